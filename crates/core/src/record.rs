@@ -1,0 +1,170 @@
+//! The in-memory record of a run: what the coupler measures and `hotfrac-io` writes.
+//!
+//! These are plain data types with no file format attached; `hotfrac-io` owns every format
+//! (JSON, CSV, MCAP, PNG). Stresses are compression positive (MODEL §0).
+
+use serde::{Deserialize, Serialize};
+
+/// A table of scalar samples over time. Column 0 is always `time_s`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct ScalarSeries {
+    /// Column names, e.g. `["time_s", "stress_mpa", ...]`.
+    pub columns: Vec<String>,
+    /// Unit of each column, e.g. `["s", "MPa (compression positive)", ...]`.
+    pub units: Vec<String>,
+    /// One row per sample, each with `columns.len()` values.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl ScalarSeries {
+    /// An empty table with the given `(name, unit)` columns.
+    pub fn new(columns: &[(&str, &str)]) -> Self {
+        Self {
+            columns: columns.iter().map(|c| c.0.to_string()).collect(),
+            units: columns.iter().map(|c| c.1.to_string()).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Index of a column by name.
+    pub fn column_index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// All values of one column.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.column_index(name)?;
+        Some(self.rows.iter().map(|r| r[k]).collect())
+    }
+
+    /// Append a row; panics if its length does not match the columns (a programming error).
+    pub fn push(&mut self, row: Vec<f64>) {
+        assert_eq!(row.len(), self.columns.len(), "row length must match columns");
+        self.rows.push(row);
+    }
+}
+
+/// A snapshot of every particle at one instant.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct ParticleFrame {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Mechanical step number.
+    pub step: u64,
+    /// Centre x, m.
+    pub x: Vec<f64>,
+    /// Centre y, m.
+    pub y: Vec<f64>,
+    /// Current radius, m.
+    pub radius: Vec<f64>,
+    /// Extra per-particle fields `(name, values)`, e.g. `("speed_m_s", ...)`.
+    pub fields: Vec<(String, Vec<f64>)>,
+}
+
+/// How a bond broke (MODEL §3 item 6).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CrackMode {
+    /// The normal (tensile) part dominated the damage.
+    Tensile,
+    /// The shear part dominated the damage.
+    Shear,
+}
+
+/// One crack: a fully damaged bond (MODEL §3 item 6, width by Eq. 28).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CrackRow {
+    /// Time the bond was removed, s.
+    pub time_s: f64,
+    /// Midpoint of the pair at breakage, m.
+    pub x: f64,
+    /// Midpoint of the pair at breakage, m.
+    pub y: f64,
+    /// Failure mode.
+    pub mode: CrackMode,
+    /// First particle index.
+    pub i: u32,
+    /// Second particle index.
+    pub j: u32,
+    /// Normal opening D_n (0 in compression), m, at the time of the record.
+    pub dn_m: f64,
+    /// Tangential offset D_s, m, at the time of the record.
+    pub ds_m: f64,
+    /// Crack width ω = √(D_n² + D_s²) (Eq. 28), m.
+    pub width_m: f64,
+    /// Whether the crack formed during a thermal treatment (before loading).
+    pub thermal: bool,
+}
+
+/// What every run reports in `summary.json` (issue 2 item 8). Stresses in MPa, compression
+/// positive; `None` where a quantity does not apply to the scene.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Scenario seed.
+    pub seed: u64,
+    /// Scene kind, e.g. `"uniaxial_compression"`.
+    pub test: String,
+    /// Number of particles.
+    pub particles: usize,
+    /// Number of bonds installed at the start.
+    pub bonds: usize,
+    /// Mechanical steps run.
+    pub steps: u64,
+    /// Mechanical time step, s.
+    pub dt_s: f64,
+    /// Computed stable step before the safety factor, s.
+    pub dt_stable_s: f64,
+    /// Simulated time, s.
+    pub simulated_time_s: f64,
+    /// Wall-clock seconds of the stepping loop.
+    pub wall_seconds: f64,
+    /// particles × steps / wall_seconds.
+    pub particle_steps_per_second: f64,
+    /// Threads used by the step loop.
+    pub threads: usize,
+    /// Young's modulus from sensor particles (tangent at 50 % of peak), GPa.
+    pub youngs_modulus_gpa: Option<f64>,
+    /// Poisson's ratio from sensor particles.
+    pub poisson_ratio: Option<f64>,
+    /// Peak axial stress (UCS or biaxial peak), MPa, compression positive.
+    pub peak_stress_mpa: Option<f64>,
+    /// Residual axial stress at the end of the run, MPa.
+    pub residual_stress_mpa: Option<f64>,
+    /// Confining stress σ3 of a biaxial test, MPa.
+    pub confining_stress_mpa: Option<f64>,
+    /// Peak tensile stress of a direct tension test, MPa (tension positive here).
+    pub tensile_strength_mpa: Option<f64>,
+    /// Axial strain at peak (wall-based), dimensionless.
+    pub peak_strain: Option<f64>,
+    /// Bonds broken with tensile mode.
+    pub cracks_tensile: usize,
+    /// Bonds broken with shear mode.
+    pub cracks_shear: usize,
+    /// Mean D_n/ω over cracks existing at peak stress (Table 3).
+    pub mean_dn_over_omega_at_peak: Option<f64>,
+    /// Relative energy balance error |W_ext − (E_k + E_s + E_damp + E_fric + E_frac)| / W_ext.
+    pub energy_balance_error: f64,
+    /// Why the run stopped.
+    pub stop_reason: String,
+}
+
+/// Everything a run produced, in memory.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct RunRecord {
+    /// Scenario name.
+    pub scenario: String,
+    /// The sub-step schedule as printed lines (stage, clock, every N steps).
+    pub schedule: Vec<String>,
+    /// Scalar time series (stress, strain, energies, crack counts).
+    pub series: ScalarSeries,
+    /// Particle snapshots.
+    pub frames: Vec<ParticleFrame>,
+    /// Cracks at the end of the run (widths measured at the end).
+    pub cracks: Vec<CrackRow>,
+    /// Initial specimen box `[xmin, ymin, xmax, ymax]`, m.
+    pub specimen_box: [f64; 4],
+    /// The summary.
+    pub summary: Summary,
+}

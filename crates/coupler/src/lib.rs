@@ -1,0 +1,1 @@
+//! hotfrac-coupler (work in progress).

@@ -1,0 +1,1 @@
+//! hotfrac-io (work in progress).

@@ -1,0 +1,1 @@
+//! hotfrac-mechanics (work in progress).

@@ -1,0 +1,1 @@
+//! hotfrac-neighbors (work in progress).

@@ -1,0 +1,1 @@
+//! hotfrac-packing (work in progress).

@@ -1,0 +1,1 @@
+//! hotfrac-scenario (work in progress).
