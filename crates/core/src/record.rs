@@ -39,7 +39,11 @@ impl ScalarSeries {
 
     /// Append a row; panics if its length does not match the columns (a programming error).
     pub fn push(&mut self, row: Vec<f64>) {
-        assert_eq!(row.len(), self.columns.len(), "row length must match columns");
+        assert_eq!(
+            row.len(),
+            self.columns.len(),
+            "row length must match columns"
+        );
         self.rows.push(row);
     }
 }

@@ -39,7 +39,9 @@ impl Stream {
 
     /// The `index`-th raw 64-bit value of this stream, without advancing it.
     pub fn at(&self, index: u64) -> u64 {
-        mix(self.key.wrapping_add(index.wrapping_mul(0x9e37_79b9_7f4a_7c15)))
+        mix(self
+            .key
+            .wrapping_add(index.wrapping_mul(0x9e37_79b9_7f4a_7c15)))
     }
 
     /// Next raw 64-bit value.

@@ -1,0 +1,375 @@
+//! Parallel bonds with damage, softening and the brittle–ductile transition (MODEL §2–3).
+//!
+//! Kinematics (Eq. 1, 2): L = r_i + r_j, D = 4 r_i r_j/(r_i + r_j), A = D t, I = D³ t/12.
+//! The normal displacement is total, u_n = d − (r_i^T + r_j^T + g0) (tension positive), so a
+//! uniform expansion with a free boundary gives exactly zero force; the shear displacement and
+//! the relative rotation accumulate incrementally, du_s = [(v_j − v_i)·t − (L/2)(ω_i + ω_j)] dt,
+//! dθ = (ω_j − ω_i) dt (Eq. 1).
+//!
+//! Damage (Eq. 6): with ε_n = (u_n + |θ| D/2)/L, ε_s = |u_s|/L and the onset strains
+//! ε_n^u = σ_c,T/E, ε_s^u = τ_c,T/(0.4 E),
+//! D = 1 − exp(−(x_n + x_s)), x = max(0, (ε − ε^u)/ε^u); this is the four cases of Eq. 6 at once.
+//! Brittle–ductile (Eq. 14–15): D̃ = γ_d D, γ_d = exp(−n_d σ3), never decreasing.
+//! Forces (Eq. 7): stiffnesses × (1 − D̃); the tensile stress σ = F_n/A + |M|(D/2)/I and the shear
+//! stress τ = |F_s|/A are capped at σ_c,T(1 − D̃), τ_c,T(1 − D̃); the excess becomes plastic
+//! displacement. The bond is removed when D̃ > 0.999 (MODEL §3.6).
+
+use hotfrac_core::{Real, Vec2, THICKNESS};
+
+/// Damage above which a bond is removed (MODEL §3.6).
+pub const DAMAGE_REMOVAL: Real = 0.999;
+
+/// Hot per-bond state, updated together by the bond kernel.
+///
+/// NOTE PERF: the kernel reads and writes every field of a bond at once, so the mutable state of
+/// one bond is one record (a cache line), while the pair indices stay in their own arrays.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondState {
+    /// Gap at bond creation g0, m (negative = overlap at creation).
+    pub gap0: Real,
+    /// Accumulated shear displacement u_s, m.
+    pub us: Real,
+    /// Accumulated relative rotation θ = θ_j − θ_i, rad.
+    pub theta: Real,
+    /// Plastic normal displacement, m.
+    pub un_p: Real,
+    /// Plastic shear displacement, m.
+    pub us_p: Real,
+    /// Plastic rotation, rad.
+    pub theta_p: Real,
+    /// Normal force, N/m, tension positive.
+    pub fn_: Real,
+    /// Shear force on j along t, N/m.
+    pub fs: Real,
+    /// Moment on i (τ_i = +M, τ_j = −M), N·m/m.
+    pub m: Real,
+    /// Normal displacement of the previous step, m (energy account).
+    pub un_prev: Real,
+    /// Stored elastic energy of the previous step, J/m.
+    pub energy: Real,
+    /// Damage D̃ (history maximum).
+    pub damage: Real,
+    /// Whether the normal part dominated the last damage increase (crack mode).
+    pub normal_dominated: bool,
+    /// False once removed.
+    pub alive: bool,
+}
+
+/// The bonds: pair indices, creation geometry for crack widths, and hot state.
+#[derive(Clone, Debug, Default)]
+pub struct BondSet {
+    /// First particle (i < j).
+    pub i: Vec<u32>,
+    /// Second particle.
+    pub j: Vec<u32>,
+    /// Hot state.
+    pub state: Vec<BondState>,
+    /// Body-frame angle of the bond direction in particle i at creation (crack width, Eq. 28), rad.
+    pub angle_i: Vec<Real>,
+    /// Body-frame angle of the reverse bond direction in particle j at creation, rad.
+    pub angle_j: Vec<Real>,
+    /// Number of bonds installed at the start.
+    pub installed: usize,
+}
+
+impl BondSet {
+    /// Bonds between the given pairs, created at the current positions with gaps `gap0`.
+    pub fn new(pairs: &[(u32, u32)], gap0: &[Real], pos: &[Vec2], rot: &[Real]) -> Self {
+        assert_eq!(pairs.len(), gap0.len());
+        let mut s = Self::default();
+        for (&(i, j), &g) in pairs.iter().zip(gap0) {
+            assert!(i < j, "bond pairs must have i < j");
+            let d = pos[j as usize] - pos[i as usize];
+            let a = d.y.atan2(d.x);
+            s.i.push(i);
+            s.j.push(j);
+            s.angle_i.push(a - rot[i as usize]);
+            s.angle_j.push(a + std::f64::consts::PI - rot[j as usize]);
+            s.state.push(BondState {
+                gap0: g,
+                un_prev: 0.0,
+                alive: true,
+                ..Default::default()
+            });
+        }
+        s.installed = s.i.len();
+        s
+    }
+
+    /// Number of bonds still stored (alive or awaiting compaction).
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    /// True when no bonds are stored.
+    pub fn is_empty(&self) -> bool {
+        self.i.is_empty()
+    }
+
+    /// Number of intact (alive) bonds.
+    pub fn alive_count(&self) -> usize {
+        self.state.iter().filter(|s| s.alive).count()
+    }
+
+    /// Drop removed bonds (keeps order, so lists stay sorted).
+    pub fn compact(&mut self) {
+        let mut w = 0;
+        for r in 0..self.i.len() {
+            if self.state[r].alive {
+                self.i[w] = self.i[r];
+                self.j[w] = self.j[r];
+                self.state[w] = self.state[r];
+                self.angle_i[w] = self.angle_i[r];
+                self.angle_j[w] = self.angle_j[r];
+                w += 1;
+            }
+        }
+        self.i.truncate(w);
+        self.j.truncate(w);
+        self.state.truncate(w);
+        self.angle_i.truncate(w);
+        self.angle_j.truncate(w);
+    }
+}
+
+/// Everything the bond kernel needs that is the same for all bonds.
+#[derive(Clone, Copy, Debug)]
+pub struct BondConstants {
+    /// E, Pa.
+    pub e: Real,
+    /// k_s/k_n.
+    pub ratio: Real,
+    /// σ_c, Pa.
+    pub sigma_c: Real,
+    /// τ_c, Pa.
+    pub tau_c: Real,
+    /// n_d, 1/MPa.
+    pub n_d: Real,
+    /// Fixed σ3 in MPa, or negative to use the local stress.
+    pub applied_sigma3_mpa: Real,
+    /// Brittle law instead of damage.
+    pub brittle: bool,
+    /// Viscous damping ratio β (0 = none).
+    pub beta: Real,
+    /// Time step, s.
+    pub dt: Real,
+}
+
+/// Per-particle inputs of one bond or contact evaluation.
+#[derive(Clone, Copy, Debug)]
+pub struct PairInput {
+    /// Centre of i.
+    pub xi: Vec2,
+    /// Centre of j.
+    pub xj: Vec2,
+    /// Velocity of i.
+    pub vi: Vec2,
+    /// Velocity of j.
+    pub vj: Vec2,
+    /// Angular velocity of i.
+    pub wi: Real,
+    /// Angular velocity of j.
+    pub wj: Real,
+    /// Current radius of i.
+    pub ri: Real,
+    /// Current radius of j.
+    pub rj: Real,
+    /// Contact mass m_i m_j/(m_i + m_j).
+    pub mc: Real,
+    /// Contact inertia I_i I_j/(I_i + I_j).
+    pub ic: Real,
+}
+
+/// Result of one pair evaluation: force on j (the force on i is its negative), torques, normal.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairOut {
+    /// Force on j, N/m.
+    pub f: Vec2,
+    /// Unit normal from i to j.
+    pub n: Vec2,
+    /// Torque on i, N·m/m.
+    pub ti: Real,
+    /// Torque on j, N·m/m.
+    pub tj: Real,
+}
+
+/// What one bond evaluation did besides forces.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondEvent {
+    /// Stored elastic energy now, J/m.
+    pub stored: Real,
+    /// Energy dissipated this step by plasticity and damage (including release at removal), J/m.
+    pub dissipated: Real,
+    /// Energy dissipated by the bond's dashpots this step, J/m.
+    pub damping: Real,
+    /// The bond was removed this step.
+    pub broke: bool,
+}
+
+/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15). `sigma3_pa` is the local minor principal
+/// compressive stress (used unless `c.applied_sigma3_mpa ≥ 0`), `strength` the Eq. 9 factor.
+#[inline]
+pub fn bond_kernel(
+    s: &mut BondState,
+    p: &PairInput,
+    c: &BondConstants,
+    sigma3_pa: Real,
+    strength: Real,
+    out: &mut PairOut,
+) -> BondEvent {
+    let mut ev = BondEvent::default();
+    if !s.alive {
+        *out = PairOut::default();
+        return ev;
+    }
+    let d = p.xj - p.xi;
+    let dist = d.length();
+    let n = d / dist;
+    let t = Vec2::new(-n.y, n.x);
+    let l = p.ri + p.rj;
+    let dia = 4.0 * p.ri * p.rj / l;
+    let area = dia * THICKNESS;
+    let inert = dia * dia * dia * THICKNESS / 12.0;
+    let kn0 = c.e * area / l;
+    let ks0 = c.ratio * kn0;
+    let kt0 = c.e * inert / l;
+
+    // Kinematics (Eq. 1).
+    let dv = p.vj - p.vi;
+    let vn = dv.dot(n);
+    let vs = dv.dot(t) - 0.5 * l * (p.wi + p.wj);
+    let vr = p.wj - p.wi;
+    let un = dist - (l + s.gap0);
+    let dun = un - s.un_prev;
+    let dus = vs * c.dt;
+    let dth = vr * c.dt;
+    s.us += dus;
+    s.theta += dth;
+    s.un_prev = un;
+
+    let sig_c = c.sigma_c * strength;
+    let tau_c = c.tau_c * strength;
+    let (fn_old, fs_old, m_old) = (s.fn_, s.fs, s.m);
+
+    if c.brittle {
+        let fnv = kn0 * (un - s.un_p);
+        let mv = kt0 * (s.theta - s.theta_p);
+        let fsv = -ks0 * (s.us - s.us_p);
+        let sigma = fnv / area + mv.abs() * 0.5 * dia / inert;
+        let tau = fsv.abs() / area;
+        if sigma >= sig_c || tau >= tau_c {
+            s.alive = false;
+            s.damage = 1.0;
+            s.normal_dominated = sigma / sig_c >= tau / tau_c;
+            ev.broke = true;
+            ev.dissipated = s.energy;
+            s.energy = 0.0;
+            s.fn_ = 0.0;
+            s.fs = 0.0;
+            s.m = 0.0;
+            *out = PairOut {
+                n,
+                ..Default::default()
+            };
+            return ev;
+        }
+        s.fn_ = fnv;
+        s.fs = fsv;
+        s.m = mv;
+    } else {
+        // Damage (Eq. 6) with γ_d (Eq. 14–15).
+        let eps_n = (un + s.theta.abs() * 0.5 * dia) / l;
+        let eps_s = s.us.abs() / l;
+        let eu_n = sig_c / c.e;
+        let eu_s = tau_c / (c.ratio * c.e);
+        let xn = ((eps_n - eu_n) / eu_n).max(0.0);
+        let xs = ((eps_s - eu_s) / eu_s).max(0.0);
+        if xn + xs > 0.0 {
+            let dmg = 1.0 - (-(xn + xs)).exp();
+            let s3 = if c.applied_sigma3_mpa >= 0.0 {
+                c.applied_sigma3_mpa
+            } else {
+                (sigma3_pa * 1e-6).max(0.0)
+            };
+            let dt_ = dmg * (-c.n_d * s3).exp();
+            if dt_ > s.damage {
+                s.damage = dt_;
+                s.normal_dominated = xn >= xs;
+            }
+        }
+        if s.damage > DAMAGE_REMOVAL {
+            s.alive = false;
+            ev.broke = true;
+            ev.dissipated = s.energy;
+            s.energy = 0.0;
+            s.fn_ = 0.0;
+            s.fs = 0.0;
+            s.m = 0.0;
+            *out = PairOut {
+                n,
+                ..Default::default()
+            };
+            return ev;
+        }
+        let keep = 1.0 - s.damage;
+        let kn = kn0 * keep;
+        let ks = ks0 * keep;
+        let kt = kt0 * keep;
+        // Elastic trial forces (Eq. 7 stiffnesses).
+        let mut fnv = kn * (un - s.un_p);
+        let mut mv = kt * (s.theta - s.theta_p);
+        let mut fsv = -ks * (s.us - s.us_p);
+        // Tensile cap σ ≤ σ_c,T (1 − D̃) (Eq. 7); compression is not capped.
+        let cap_s = sig_c * keep;
+        let bend = mv.abs() * 0.5 * dia / inert;
+        let sigma = fnv / area + bend;
+        if sigma > cap_s {
+            if fnv > 0.0 {
+                let f = cap_s / sigma;
+                fnv *= f;
+                mv *= f;
+            } else {
+                let mabs = (cap_s - fnv / area).max(0.0) * inert / (0.5 * dia);
+                mv = mv.signum() * mabs;
+            }
+            s.un_p = un - fnv / kn;
+            s.theta_p = s.theta - mv / kt;
+        }
+        let cap_t = tau_c * keep * area;
+        if fsv.abs() > cap_t {
+            fsv = fsv.signum() * cap_t;
+            s.us_p = s.us + fsv / ks;
+        }
+        s.fn_ = fnv;
+        s.fs = fsv;
+        s.m = mv;
+    }
+
+    // Energy account: work done on the bond by the particles (midpoint rule) minus the change
+    // of stored energy is what plasticity and damage dissipated.
+    let keep = 1.0 - s.damage;
+    let stored = 0.5 * s.fn_ * s.fn_ / (kn0 * keep)
+        + 0.5 * s.fs * s.fs / (ks0 * keep)
+        + 0.5 * s.m * s.m / (kt0 * keep);
+    let work =
+        0.5 * (fn_old + s.fn_) * dun - 0.5 * (fs_old + s.fs) * dus + 0.5 * (m_old + s.m) * dth;
+    ev.dissipated = work - (stored - s.energy);
+    ev.stored = stored;
+    s.energy = stored;
+
+    // Dashpots (Eq. 4–5, with a rotational one, C = 2β√(k m_c)).
+    let (mut fdn, mut fds, mut md) = (0.0, 0.0, 0.0);
+    if c.beta > 0.0 {
+        fdn = -2.0 * c.beta * (kn0 * keep * p.mc).sqrt() * vn;
+        fds = -2.0 * c.beta * (ks0 * keep * p.mc).sqrt() * vs;
+        md = -2.0 * c.beta * (kt0 * keep * p.ic).sqrt() * vr;
+        ev.damping = -(fdn * vn + fds * vs + md * vr) * c.dt;
+    }
+    let f_on_j = n * (-s.fn_ + fdn) + t * (s.fs + fds);
+    let ft = f_on_j.dot(t);
+    out.f = f_on_j;
+    out.n = n;
+    out.ti = -0.5 * l * ft + s.m - md;
+    out.tj = -0.5 * l * ft - s.m + md;
+    ev
+}

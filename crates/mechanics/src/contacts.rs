@@ -1,0 +1,217 @@
+//! Linear contacts with Coulomb friction (Eq. 2, 3, MODEL §2).
+//!
+//! Overlap δ = r_i^T + r_j^T − g − d, with g the extra gap of Eq. 12 for pairs whose bond broke
+//! (a pair with an extra gap touches only after closing it, paper §2.2). k_n = E D t/L (times
+//! the Eq. 10 stiffness factor), k_s = 0.4 k_n. Normal force k_n δ, no tension; the shear force
+//! accumulates incrementally, dF_s = −k_s [(v_j − v_i)·t − (r_i ω_i + r_j ω_j)] dt (Eq. 3), and is
+//! capped at μ_f F_n.
+
+use crate::bonds::{PairInput, PairOut};
+use hotfrac_core::{Real, Vec2, THICKNESS};
+
+/// Hot per-contact state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactState {
+    /// Shear force on j along t, N/m.
+    pub fs: Real,
+    /// Normal force of the previous step (compression positive), N/m.
+    pub fn_: Real,
+    /// Overlap of the previous step, m.
+    pub overlap: Real,
+    /// Stored elastic energy of the previous step, J/m.
+    pub energy: Real,
+    /// Extra gap g of Eq. 12, m.
+    pub gap: Real,
+}
+
+/// Candidate contact pairs (from the Verlet list) and their state; sorted by (i, j).
+#[derive(Clone, Debug, Default)]
+pub struct ContactSet {
+    /// First particle.
+    pub i: Vec<u32>,
+    /// Second particle.
+    pub j: Vec<u32>,
+    /// State.
+    pub state: Vec<ContactState>,
+    scratch_i: Vec<u32>,
+    scratch_j: Vec<u32>,
+    scratch_s: Vec<ContactState>,
+}
+
+/// Sorted list of pairs with an extra gap (broken bonds, Eq. 12): `(key, gap)`.
+pub type GapList = Vec<(u64, Real)>;
+
+/// Sort key of a pair.
+#[inline]
+pub fn pair_key(i: u32, j: u32) -> u64 {
+    ((i as u64) << 32) | j as u64
+}
+
+impl ContactSet {
+    /// Replace the candidates by `pairs` (sorted, i < j), carrying over the state of pairs that
+    /// stay and taking extra gaps from `gaps`. Allocation-free once the buffers are warm.
+    pub fn rebuild(&mut self, pairs: &[(u32, u32)], gaps: &GapList) {
+        self.scratch_i.clear();
+        self.scratch_j.clear();
+        self.scratch_s.clear();
+        let mut a = 0;
+        let mut g = 0;
+        for &(i, j) in pairs {
+            let k = pair_key(i, j);
+            while a < self.i.len() && pair_key(self.i[a], self.j[a]) < k {
+                a += 1;
+            }
+            while g < gaps.len() && gaps[g].0 < k {
+                g += 1;
+            }
+            let mut st = if a < self.i.len() && pair_key(self.i[a], self.j[a]) == k {
+                self.state[a]
+            } else {
+                ContactState::default()
+            };
+            st.gap = if g < gaps.len() && gaps[g].0 == k {
+                gaps[g].1
+            } else {
+                0.0
+            };
+            self.scratch_i.push(i);
+            self.scratch_j.push(j);
+            self.scratch_s.push(st);
+        }
+        std::mem::swap(&mut self.i, &mut self.scratch_i);
+        std::mem::swap(&mut self.j, &mut self.scratch_j);
+        std::mem::swap(&mut self.state, &mut self.scratch_s);
+    }
+
+    /// Set the extra gap of one pair if it is a candidate.
+    pub fn set_gap(&mut self, i: u32, j: u32, gap: Real) {
+        let k = pair_key(i, j);
+        let (mut lo, mut hi) = (0, self.i.len());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if pair_key(self.i[mid], self.j[mid]) < k {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        if lo < self.i.len() && pair_key(self.i[lo], self.j[lo]) == k {
+            self.state[lo].gap = gap;
+        }
+    }
+
+    /// Number of candidates.
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    /// True when there are no candidates.
+    pub fn is_empty(&self) -> bool {
+        self.i.is_empty()
+    }
+}
+
+/// Constants of the contact kernel.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactConstants {
+    /// E, Pa.
+    pub e: Real,
+    /// k_s/k_n.
+    pub ratio: Real,
+    /// μ_f.
+    pub friction: Real,
+    /// Viscous damping ratio β (0 = none).
+    pub beta: Real,
+    /// Time step, s.
+    pub dt: Real,
+}
+
+/// Energy bookkeeping of one contact evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactEvent {
+    /// Stored energy now, J/m.
+    pub stored: Real,
+    /// Energy dissipated by sliding this step, J/m.
+    pub friction: Real,
+    /// Energy dissipated by the dashpots this step, J/m.
+    pub damping: Real,
+    /// Whether the pair touches.
+    pub active: bool,
+}
+
+/// Evaluate one contact (Eq. 3–5). `stiffness` is the Eq. 10 factor of the pair.
+#[inline]
+pub fn contact_kernel(
+    s: &mut ContactState,
+    p: &PairInput,
+    c: &ContactConstants,
+    stiffness: Real,
+    out: &mut PairOut,
+) -> ContactEvent {
+    let d = p.xj - p.xi;
+    let l = p.ri + p.rj;
+    let reach = l - s.gap;
+    let d2 = d.length_squared();
+    let mut ev = ContactEvent::default();
+    if d2 >= reach * reach {
+        // Not touching: the shear history is lost, any stored energy is released to nothing
+        // (it is zero at separation for the normal part; the shear part is counted as friction).
+        ev.friction = s.energy;
+        *s = ContactState {
+            gap: s.gap,
+            ..Default::default()
+        };
+        *out = PairOut::default();
+        return ev;
+    }
+    let dist = d2.sqrt();
+    let n = d / dist;
+    let t = Vec2::new(-n.y, n.x);
+    let overlap = reach - dist;
+    let dia = 4.0 * p.ri * p.rj / l;
+    let kn = c.e * dia * THICKNESS / l * stiffness;
+    let ks = c.ratio * kn;
+    let dv = p.vj - p.vi;
+    let vn = dv.dot(n);
+    let vs = dv.dot(t) - (p.ri * p.wi + p.rj * p.wj);
+    let fn_ = kn * overlap;
+    let fs_old = s.fs;
+    let mut fs = s.fs - ks * vs * c.dt;
+    let cap = c.friction * fn_;
+    if fs.abs() > cap {
+        fs = fs.signum() * cap;
+    }
+    let stored = 0.5 * fn_ * fn_ / kn + 0.5 * fs * fs / ks;
+    // Work done on the contact springs (midpoint rule) minus the change of stored energy.
+    let dov = if s.fn_ > 0.0 {
+        overlap - s.overlap
+    } else {
+        overlap
+    };
+    let work = 0.5 * (s.fn_ + fn_) * dov - 0.5 * (fs_old + fs) * vs * c.dt;
+    ev.friction = work - (stored - s.energy);
+    ev.stored = stored;
+    ev.active = true;
+    s.fs = fs;
+    s.fn_ = fn_;
+    s.overlap = overlap;
+    s.energy = stored;
+
+    let (mut fdn, mut fds) = (0.0, 0.0);
+    if c.beta > 0.0 {
+        fdn = -2.0 * c.beta * (kn * p.mc).sqrt() * vn;
+        fds = -2.0 * c.beta * (ks * p.mc).sqrt() * vs;
+        // No tensile total normal force (a dashpot cannot pull a contact together).
+        if fn_ + fdn < 0.0 {
+            fdn = -fn_;
+        }
+        ev.damping = -(fdn * vn + fds * vs) * c.dt;
+    }
+    let f_on_j = n * (fn_ + fdn) + t * (fs + fds);
+    let ft = fs + fds;
+    out.f = f_on_j;
+    out.n = n;
+    out.ti = -p.ri * ft;
+    out.tj = -p.rj * ft;
+    ev
+}

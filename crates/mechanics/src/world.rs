@@ -1,0 +1,775 @@
+//! The mechanical world (state) and the pipeline that steps it.
+//!
+//! [`MechanicsWorld`] holds every piece of simulation state; [`MechanicsPipeline`] owns only
+//! scratch buffers, the neighbour search and counters, and can always be rebuilt (rapier's
+//! split). One step (leapfrog form of velocity Verlet):
+//! 1. walls set their velocities (servo law);
+//! 2. the Verlet list is refreshed if some particle moved more than half the skin, and then the
+//!    contact candidates and the particle→pair incidence (CSR) are rebuilt;
+//! 3. the bond and contact kernels run over fixed-size chunks of pairs in parallel, each pair
+//!    writing its own output slot;
+//! 4. each particle gathers its pairs' outputs in a fixed order (CSR), adds wall and external
+//!    forces and damping, and is integrated: v(t+dt/2) = v(t−dt/2) + dt F/m, x(t+dt) = x(t) +
+//!    dt v(t+dt/2);
+//! 5. walls move; energies are accumulated from per-chunk partial sums in chunk order.
+//!
+//! Because every sum has a fixed order and chunks have a fixed size, results are bit-identical
+//! at any thread count.
+
+use crate::bonds::{bond_kernel, BondConstants, BondSet, PairInput, PairOut};
+use crate::contacts::{contact_kernel, pair_key, ContactConstants, ContactSet, GapList};
+use crate::energy::EnergyAccount;
+use crate::params::{
+    BondLaw, ConfinementSource, DampingModel, IntegrationParameters, MaterialParameters,
+};
+use crate::particles::{Motion, ParticleSet};
+use crate::timestep::{stable_step, StepEstimator};
+use crate::walls::{WallControl, WallSet};
+use hotfrac_core::record::CrackMode;
+use hotfrac_core::{Real, Vec2, THICKNESS};
+use hotfrac_neighbors::{BroadPhase, VerletList};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Fixed chunk length of the parallel loops (results do not depend on the thread count).
+pub const CHUNK: usize = 1024;
+
+/// A removed bond (MODEL §3.6).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crack {
+    /// Time of removal, s.
+    pub time: Real,
+    /// First particle.
+    pub i: u32,
+    /// Second particle.
+    pub j: u32,
+    /// Failure mode.
+    pub mode: CrackMode,
+    /// Midpoint at removal, m.
+    pub midpoint: Vec2,
+    /// Gap at bond creation, m.
+    pub gap0: Real,
+    /// Body-frame angle of the bond direction in i at creation.
+    pub angle_i: Real,
+    /// Body-frame angle of the reverse direction in j at creation.
+    pub angle_j: Real,
+    /// Whether it formed during a thermal stage (set by the coupler through [`MechanicsWorld::thermal_phase`]).
+    pub thermal: bool,
+}
+
+/// All mechanical state.
+#[derive(Clone, Debug)]
+pub struct MechanicsWorld {
+    /// Particles.
+    pub particles: ParticleSet,
+    /// Bonds.
+    pub bonds: BondSet,
+    /// Contact candidates.
+    pub contacts: ContactSet,
+    /// Walls.
+    pub walls: WallSet,
+    /// Extra gaps of pairs whose bond broke (Eq. 12), sorted by pair key.
+    pub gaps: GapList,
+    /// Cracks in order of formation.
+    pub cracks: Vec<Crack>,
+    /// Energy account.
+    pub energy: EnergyAccount,
+    /// Material.
+    pub material: MaterialParameters,
+    /// Integration.
+    pub integration: IntegrationParameters,
+    /// Simulated time, s.
+    pub time: Real,
+    /// Steps taken.
+    pub step: u64,
+    /// Current time step, s.
+    pub dt: Real,
+    /// Current computed stable step (before the safety factor), s.
+    pub dt_stable: Real,
+    /// Cracks formed now are marked thermal.
+    pub thermal_phase: bool,
+}
+
+/// Errors of building or stepping a world.
+#[derive(Debug, thiserror::Error)]
+pub enum MechanicsError {
+    /// A parameter is out of range.
+    #[error("{field} = {value} is not allowed: {allowed}")]
+    BadParameter {
+        /// Field name.
+        field: &'static str,
+        /// Given value.
+        value: Real,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+    /// The state became non-finite.
+    #[error("the simulation blew up at step {step} (t = {time:e} s): {what}")]
+    NonFinite {
+        /// Step.
+        step: u64,
+        /// Time.
+        time: Real,
+        /// What was found.
+        what: String,
+    },
+}
+
+impl MechanicsWorld {
+    /// A world from particles, bonds and walls. Applies density scaling and validates parameters.
+    pub fn new(
+        mut particles: ParticleSet,
+        bonds: BondSet,
+        walls: WallSet,
+        material: MaterialParameters,
+        integration: IntegrationParameters,
+    ) -> Result<Self, MechanicsError> {
+        let sf = integration.safety_factor;
+        if !(sf > 0.0 && sf <= 1.0) {
+            return Err(MechanicsError::BadParameter {
+                field: "safety_factor",
+                value: sf,
+                allowed: "0 < safety_factor ≤ 1 (the computed stable step is an upper bound; a larger step can diverge)",
+            });
+        }
+        if !(integration.density_scaling >= 1.0 && integration.density_scaling.is_finite()) {
+            return Err(MechanicsError::BadParameter {
+                field: "density_scaling",
+                value: integration.density_scaling,
+                allowed: "a finite factor ≥ 1",
+            });
+        }
+        if !(integration.verlet_skin > 0.0 && integration.verlet_skin <= 2.0) {
+            return Err(MechanicsError::BadParameter {
+                field: "verlet_skin",
+                value: integration.verlet_skin,
+                allowed: "0 < verlet_skin ≤ 2 (fraction of the minimum radius)",
+            });
+        }
+        check_positive("youngs_modulus_pa", material.youngs_modulus_pa)?;
+        check_positive("density", material.density)?;
+        check_positive(
+            "bond_tensile_strength_pa",
+            material.bond_tensile_strength_pa,
+        )?;
+        check_positive("bond_shear_strength_pa", material.bond_shear_strength_pa)?;
+        check_positive("stiffness_ratio", material.stiffness_ratio)?;
+        if material.friction < 0.0 || !material.friction.is_finite() {
+            return Err(MechanicsError::BadParameter {
+                field: "friction",
+                value: material.friction,
+                allowed: "a finite coefficient ≥ 0",
+            });
+        }
+        match integration.damping {
+            DampingModel::Local { coefficient } if !(0.0..1.0).contains(&coefficient) => {
+                return Err(MechanicsError::BadParameter {
+                    field: "damping.local.coefficient",
+                    value: coefficient,
+                    allowed: "0 ≤ coefficient < 1",
+                })
+            }
+            DampingModel::Viscous { ratio } if !(ratio >= 0.0 && ratio.is_finite()) => {
+                return Err(MechanicsError::BadParameter {
+                    field: "damping.viscous.ratio",
+                    value: ratio,
+                    allowed: "a finite ratio ≥ 0",
+                })
+            }
+            _ => {}
+        }
+        if integration.density_scaling != 1.0 {
+            particles.scale_density(integration.density_scaling);
+        }
+        Ok(Self {
+            particles,
+            bonds,
+            contacts: ContactSet::default(),
+            walls,
+            gaps: GapList::new(),
+            cracks: Vec::new(),
+            energy: EnergyAccount::default(),
+            material,
+            integration,
+            time: 0.0,
+            step: 0,
+            dt: 0.0,
+            dt_stable: 0.0,
+            thermal_phase: false,
+        })
+    }
+
+    /// Crack opening (D_n, D_s) now (Eq. 28): D_n = max(0, d − (r_i + r_j + g0)) (0 when the
+    /// pair is in contact), D_s = the tangential offset of the two material points that met at
+    /// the bond when it was created.
+    pub fn crack_opening(&self, c: &Crack) -> (Real, Real) {
+        let p = &self.particles;
+        let (i, j) = (c.i as usize, c.j as usize);
+        let d = p.pos[j] - p.pos[i];
+        let dist = d.length();
+        let n = d / dist;
+        let t = Vec2::new(-n.y, n.x);
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let ai = c.angle_i + p.rot[i];
+        let aj = c.angle_j + p.rot[j];
+        let pi = p.pos[i] + (ri + 0.5 * c.gap0) * Vec2::new(ai.cos(), ai.sin());
+        let pj = p.pos[j] + (rj + 0.5 * c.gap0) * Vec2::new(aj.cos(), aj.sin());
+        let delta = pj - pi;
+        let dn = (dist - (ri + rj + c.gap0)).max(0.0);
+        (dn, delta.dot(t).abs())
+    }
+
+    /// Total number of particles × steps so far.
+    pub fn particle_steps(&self) -> u64 {
+        self.step * self.particles.len() as u64
+    }
+}
+
+#[inline(always)]
+fn sgn(x: Real) -> Real {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn check_positive(field: &'static str, v: Real) -> Result<(), MechanicsError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(MechanicsError::BadParameter {
+            field,
+            value: v,
+            allowed: "a finite value > 0",
+        })
+    }
+}
+
+/// Per-chunk partial sums of the pair kernels.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairPartial {
+    stored: Real,
+    friction: Real,
+    bond: Real,
+    damping: Real,
+    broke: u32,
+}
+
+/// Per-chunk partial sums of the particle pass.
+#[derive(Clone, Copy, Debug, Default)]
+struct ParticlePartial {
+    kinetic: Real,
+    local_damping: Real,
+    wall_force: [Real; 4],
+    wall_contacts: [u32; 4],
+    wall_stiffness: [Real; 4],
+    wall_energy: Real,
+    prescribed_work: Real,
+    external_work: Real,
+    nonfinite: u32,
+    max_speed: Real,
+}
+
+/// Always-on counters of the pipeline.
+#[derive(Clone, Debug, Default)]
+pub struct Counters {
+    /// Verlet rebuilds.
+    pub rebuilds: u64,
+    /// Seconds in the neighbour search and list rebuilds.
+    pub neighbor_seconds: f64,
+    /// Seconds in the pair kernels.
+    pub pair_seconds: f64,
+    /// Seconds in the particle pass.
+    pub particle_seconds: f64,
+    /// Steps.
+    pub steps: u64,
+}
+
+/// Scratch buffers, neighbour search and counters for stepping a [`MechanicsWorld`].
+pub struct MechanicsPipeline {
+    broad: Box<dyn BroadPhase>,
+    verlet: VerletList,
+    out: Vec<PairOut>,
+    pair_partials: Vec<PairPartial>,
+    particle_partials: Vec<ParticlePartial>,
+    csr_offsets: Vec<u32>,
+    csr_items: Vec<u32>,
+    csr_fill: Vec<u32>,
+    estimator: StepEstimator,
+    initialised: bool,
+    /// Counters.
+    pub counters: Counters,
+}
+
+impl MechanicsPipeline {
+    /// A pipeline for `world` (uses its broad-phase choice and skin).
+    pub fn new(world: &MechanicsWorld) -> Self {
+        let rmin = world
+            .particles
+            .radius0
+            .iter()
+            .fold(Real::INFINITY, |a, &b| a.min(b));
+        let skin = if rmin.is_finite() {
+            world.integration.verlet_skin * rmin
+        } else {
+            1e-3
+        };
+        Self {
+            broad: world.integration.broad_phase.build(),
+            verlet: VerletList::new(skin),
+            out: Vec::new(),
+            pair_partials: Vec::new(),
+            particle_partials: Vec::new(),
+            csr_offsets: Vec::new(),
+            csr_items: Vec::new(),
+            csr_fill: Vec::new(),
+            estimator: StepEstimator::default(),
+            initialised: false,
+            counters: Counters::default(),
+        }
+    }
+
+    /// Name of the broad phase in use.
+    pub fn broad_phase_name(&self) -> &'static str {
+        self.broad.name()
+    }
+
+    /// Recompute the stable step and dt = safety × it (never increasing dt during a run except
+    /// on the first call). Returns the stable step.
+    pub fn update_time_step(&mut self, w: &mut MechanicsWorld) -> Real {
+        self.refresh_neighbors(w, false);
+        let om = self.estimator.omega_max(
+            &w.particles,
+            &w.bonds,
+            &w.contacts,
+            &w.walls,
+            w.material.youngs_modulus_pa,
+            w.material.stiffness_ratio,
+        );
+        let st = stable_step(om, w.integration.damping.viscous_ratio());
+        w.dt_stable = st;
+        let dt = w.integration.safety_factor * st;
+        w.dt = if w.dt > 0.0 { w.dt.min(dt) } else { dt };
+        st
+    }
+
+    /// Force a full neighbour rebuild (after radii or positions were changed from outside).
+    pub fn invalidate_neighbors(&mut self) {
+        self.initialised = false;
+    }
+
+    fn refresh_neighbors(&mut self, w: &mut MechanicsWorld, force: bool) {
+        let t0 = Instant::now();
+        let n = w.particles.len();
+        let rebuilt = if force || !self.initialised {
+            self.verlet
+                .force_rebuild(&mut *self.broad, &w.particles.pos, &w.particles.radius);
+            true
+        } else {
+            self.verlet
+                .update(&mut *self.broad, &w.particles.pos, &w.particles.radius)
+        };
+        if rebuilt || !self.initialised {
+            w.contacts.rebuild(&self.verlet.pairs, &w.gaps);
+            if w.bonds.alive_count() != w.bonds.len() {
+                w.bonds.compact();
+            }
+            self.rebuild_csr(n, &w.bonds, &w.contacts);
+            self.counters.rebuilds += 1;
+            self.initialised = true;
+        }
+        self.counters.neighbor_seconds += t0.elapsed().as_secs_f64();
+    }
+
+    fn rebuild_csr(&mut self, n: usize, bonds: &BondSet, contacts: &ContactSet) {
+        let nb = bonds.len();
+        let np = nb + contacts.len();
+        self.out.resize(np, PairOut::default());
+        self.csr_offsets.clear();
+        self.csr_offsets.resize(n + 1, 0);
+        let pair = |p: usize| -> (u32, u32) {
+            if p < nb {
+                (bonds.i[p], bonds.j[p])
+            } else {
+                (contacts.i[p - nb], contacts.j[p - nb])
+            }
+        };
+        for p in 0..np {
+            let (i, j) = pair(p);
+            self.csr_offsets[i as usize + 1] += 1;
+            self.csr_offsets[j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            self.csr_offsets[k + 1] += self.csr_offsets[k];
+        }
+        self.csr_items.clear();
+        self.csr_items.resize(self.csr_offsets[n] as usize, 0);
+        self.csr_fill.clear();
+        self.csr_fill.extend_from_slice(&self.csr_offsets[..n]);
+        for p in 0..np {
+            let (i, j) = pair(p);
+            let a = &mut self.csr_fill[i as usize];
+            self.csr_items[*a as usize] = (p as u32) << 1;
+            *a += 1;
+            let b = &mut self.csr_fill[j as usize];
+            self.csr_items[*b as usize] = ((p as u32) << 1) | 1;
+            *b += 1;
+        }
+    }
+
+    /// Advance the world by one step.
+    pub fn step(&mut self, w: &mut MechanicsWorld) -> Result<(), MechanicsError> {
+        if w.dt <= 0.0 {
+            self.update_time_step(w);
+        } else if w.step > 0 && w.step % w.integration.dt_update_interval.max(1) == 0 {
+            self.update_time_step(w);
+        }
+        let dt = w.dt;
+        w.walls.control(dt);
+        self.refresh_neighbors(w, false);
+
+        // Pair kernels.
+        let t0 = Instant::now();
+        let mat = &w.material;
+        let beta = w.integration.damping.viscous_ratio();
+        let bc = BondConstants {
+            e: mat.youngs_modulus_pa,
+            ratio: mat.stiffness_ratio,
+            sigma_c: mat.bond_tensile_strength_pa,
+            tau_c: mat.bond_shear_strength_pa,
+            n_d: mat.degradation_n_d_per_mpa,
+            applied_sigma3_mpa: match mat.confinement {
+                ConfinementSource::LocalStress => -1.0,
+                ConfinementSource::AppliedMpa(s) => s.max(0.0),
+            },
+            brittle: mat.bond_law == BondLaw::Brittle,
+            beta,
+            dt,
+        };
+        let cc = ContactConstants {
+            e: mat.youngs_modulus_pa,
+            ratio: mat.stiffness_ratio,
+            friction: mat.friction,
+            beta,
+            dt,
+        };
+        let nb = w.bonds.len();
+        let nbc = nb.div_ceil(CHUNK);
+        let ncc = w.contacts.len().div_ceil(CHUNK);
+        self.pair_partials.clear();
+        self.pair_partials.resize(nbc + ncc, PairPartial::default());
+        let (out_b, out_c) = self.out.split_at_mut(nb);
+        let (pp_b, pp_c) = self.pair_partials.split_at_mut(nbc);
+        let p = &w.particles;
+        let input = |i: usize, j: usize| PairInput {
+            xi: p.pos[i],
+            xj: p.pos[j],
+            vi: p.vel[i],
+            vj: p.vel[j],
+            wi: p.ang_vel[i],
+            wj: p.ang_vel[j],
+            ri: p.radius[i],
+            rj: p.radius[j],
+            mc: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
+            ic: p.inertia[i] * p.inertia[j] / (p.inertia[i] + p.inertia[j]),
+        };
+        let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
+        {
+            let bi = &w.bonds.i;
+            let bj = &w.bonds.j;
+            w.bonds
+                .state
+                .par_chunks_mut(CHUNK)
+                .zip(out_b.par_chunks_mut(CHUNK))
+                .zip(pp_b.par_iter_mut())
+                .enumerate()
+                .for_each(|(ci, ((st, out), part))| {
+                    let base = ci * CHUNK;
+                    for k in 0..st.len() {
+                        let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
+                        let s3 = if need_s3 {
+                            let a = p.stress[i];
+                            let b = p.stress[j];
+                            crate::particles::principal([
+                                0.5 * (a[0] + b[0]),
+                                0.5 * (a[1] + b[1]),
+                                0.5 * (a[2] + b[2]),
+                            ])
+                            .1
+                        } else {
+                            0.0
+                        };
+                        let strength = 0.5 * (p.strength_factor[i] + p.strength_factor[j]);
+                        let ev =
+                            bond_kernel(&mut st[k], &input(i, j), &bc, s3, strength, &mut out[k]);
+                        part.stored += ev.stored;
+                        part.bond += ev.dissipated;
+                        part.damping += ev.damping;
+                        part.broke += ev.broke as u32;
+                    }
+                });
+        }
+        {
+            let ci_ = &w.contacts.i;
+            let cj_ = &w.contacts.j;
+            w.contacts
+                .state
+                .par_chunks_mut(CHUNK)
+                .zip(out_c.par_chunks_mut(CHUNK))
+                .zip(pp_c.par_iter_mut())
+                .enumerate()
+                .for_each(|(ci, ((st, out), part))| {
+                    let base = ci * CHUNK;
+                    for k in 0..st.len() {
+                        let (i, j) = (ci_[base + k] as usize, cj_[base + k] as usize);
+                        let sf = 0.5 * (p.stiffness_factor[i] + p.stiffness_factor[j]);
+                        let ev = contact_kernel(&mut st[k], &input(i, j), &cc, sf, &mut out[k]);
+                        part.stored += ev.stored;
+                        part.friction += ev.friction;
+                        part.damping += ev.damping;
+                    }
+                });
+        }
+        self.counters.pair_seconds += t0.elapsed().as_secs_f64();
+
+        // Record cracks (rare; sequential in bond order).
+        let broke: u32 = self.pair_partials[..nbc].iter().map(|q| q.broke).sum();
+        if broke > 0 {
+            self.record_cracks(w, nbc);
+        }
+
+        // Particle pass.
+        let t1 = Instant::now();
+        let alpha = match w.integration.damping {
+            DampingModel::Local { coefficient } => coefficient,
+            _ => 0.0,
+        };
+        let e_mod = w.material.youngs_modulus_pa;
+        let walls = w.walls.walls;
+        let np = w.particles.len();
+        self.particle_partials.clear();
+        self.particle_partials
+            .resize(np.div_ceil(CHUNK), ParticlePartial::default());
+        let out = &self.out;
+        let offs = &self.csr_offsets;
+        let items = &self.csr_items;
+        let ps = &mut w.particles;
+        let area_factor = std::f64::consts::PI / (1.0 - ps.porosity).max(1e-6);
+        let (radius, mass, inertia, ext, motion, stiff) = (
+            &ps.radius,
+            &ps.mass,
+            &ps.inertia,
+            &ps.external_force,
+            &ps.motion,
+            &ps.stiffness_factor,
+        );
+        ps.pos
+            .par_chunks_mut(CHUNK)
+            .zip(ps.vel.par_chunks_mut(CHUNK))
+            .zip(ps.rot.par_chunks_mut(CHUNK))
+            .zip(ps.ang_vel.par_chunks_mut(CHUNK))
+            .zip(ps.force.par_chunks_mut(CHUNK))
+            .zip(ps.torque.par_chunks_mut(CHUNK))
+            .zip(ps.stress.par_chunks_mut(CHUNK))
+            .zip(self.particle_partials.par_iter_mut())
+            .enumerate()
+            .for_each(
+                |(ci, (((((((pos, vel), rot), av), frc), tq), stress), part))| {
+                    let base = ci * CHUNK;
+                    for k in 0..pos.len() {
+                        let i = base + k;
+                        let r = radius[i];
+                        let mut f = Vec2::ZERO;
+                        let mut t = 0.0;
+                        let mut s = [0.0; 3];
+                        for &it in &items[offs[i] as usize..offs[i + 1] as usize] {
+                            let o = &out[(it >> 1) as usize];
+                            if it & 1 == 0 {
+                                f -= o.f;
+                                t += o.ti;
+                            } else {
+                                f += o.f;
+                                t += o.tj;
+                            }
+                            s[0] += o.n.x * o.f.x;
+                            s[1] += o.n.y * o.f.y;
+                            s[2] += 0.5 * (o.n.x * o.f.y + o.n.y * o.f.x);
+                        }
+                        // Walls (frictionless, k_w = 2 E t).
+                        for (wk, wall) in walls.iter().enumerate() {
+                            if wall.control == WallControl::Absent {
+                                continue;
+                            }
+                            let coord = if wall.side.is_horizontal() {
+                                pos[k].y
+                            } else {
+                                pos[k].x
+                            };
+                            let dist = (coord - wall.position) * wall.side.inward();
+                            let ov = r - dist;
+                            if ov > 0.0 {
+                                let kw = 2.0 * e_mod * THICKNESS * stiff[i];
+                                let fw = kw * ov;
+                                let fv = fw * wall.side.inward();
+                                if wall.side.is_horizontal() {
+                                    f.y += fv;
+                                    s[1] += fw;
+                                } else {
+                                    f.x += fv;
+                                    s[0] += fw;
+                                }
+                                part.wall_force[wk] += fw;
+                                part.wall_contacts[wk] += 1;
+                                part.wall_stiffness[wk] += kw;
+                                part.wall_energy += 0.5 * fw * ov;
+                            }
+                        }
+                        let ap = area_factor * r * r;
+                        // The pair terms above lack the branch length r: σ = (r/A_p) Σ n ⊗ F.
+                        let scale = r / ap;
+                        stress[k] = [s[0] * scale, s[1] * scale, s[2] * scale];
+                        // Wall terms were added as force; they need r/A_p too, which `scale` did.
+                        f += ext[i];
+                        part.external_work += ext[i].dot(vel[k]) * dt;
+                        match motion[i] {
+                            Motion::Free => {
+                                let mut fd = Vec2::ZERO;
+                                let mut td = 0.0;
+                                if alpha > 0.0 {
+                                    fd = Vec2::new(
+                                        -alpha * f.x.abs() * sgn(vel[k].x),
+                                        -alpha * f.y.abs() * sgn(vel[k].y),
+                                    );
+                                    td = -alpha * t.abs() * sgn(av[k]);
+                                }
+                                let v_old = vel[k];
+                                let w_old = av[k];
+                                vel[k] += (f + fd) * (dt / mass[i]);
+                                av[k] += (t + td) * (dt / inertia[i]);
+                                // Dissipation of local damping: −F_d · v at mid-step.
+                                part.local_damping -= (fd.dot(0.5 * (v_old + vel[k]))
+                                    + td * 0.5 * (w_old + av[k]))
+                                    * dt;
+                                pos[k] += vel[k] * dt;
+                                rot[k] += av[k] * dt;
+                            }
+                            Motion::Prescribed => {
+                                // The grip supplies −f to keep its velocity.
+                                part.prescribed_work -= f.dot(vel[k]) * dt;
+                                pos[k] += vel[k] * dt;
+                            }
+                        }
+                        frc[k] = f;
+                        tq[k] = t;
+                        let ke = 0.5 * mass[i] * vel[k].length_squared()
+                            + 0.5 * inertia[i] * av[k] * av[k];
+                        if !ke.is_finite() || !pos[k].is_finite() {
+                            part.nonfinite += 1;
+                        }
+                        part.kinetic += ke;
+                        part.max_speed = part.max_speed.max(vel[k].length());
+                    }
+                },
+            );
+        self.counters.particle_seconds += t1.elapsed().as_secs_f64();
+
+        // Reductions in chunk order.
+        let mut kinetic = 0.0;
+        let mut local = 0.0;
+        let mut wall_energy = 0.0;
+        let mut work = 0.0;
+        let mut nonfinite = 0;
+        let mut wf = [0.0; 4];
+        let mut wc = [0u32; 4];
+        let mut wkk = [0.0; 4];
+        for q in &self.particle_partials {
+            kinetic += q.kinetic;
+            local += q.local_damping;
+            wall_energy += q.wall_energy;
+            work += q.prescribed_work + q.external_work;
+            nonfinite += q.nonfinite;
+            for k in 0..4 {
+                wf[k] += q.wall_force[k];
+                wc[k] += q.wall_contacts[k];
+                wkk[k] += q.wall_stiffness[k];
+            }
+        }
+        for (k, wall) in w.walls.walls.iter_mut().enumerate() {
+            wall.force = wf[k];
+            wall.contacts = wc[k];
+            wall.stiffness = wkk[k];
+            // Work of the wall on the particles over this step.
+            work += wf[k] * wall.velocity * wall.side.inward() * dt;
+        }
+        w.walls.advance(dt);
+        let mut stored = wall_energy;
+        let mut friction = 0.0;
+        let mut bond = 0.0;
+        let mut damping = local;
+        for q in &self.pair_partials {
+            stored += q.stored;
+            friction += q.friction;
+            bond += q.bond;
+            damping += q.damping;
+        }
+        w.energy
+            .add_step(work, kinetic, stored, damping, friction, bond);
+        w.time += dt;
+        w.step += 1;
+        self.counters.steps += 1;
+        if nonfinite > 0 {
+            return Err(MechanicsError::NonFinite {
+                step: w.step,
+                time: w.time,
+                what: format!("{nonfinite} particles have a non-finite position or velocity"),
+            });
+        }
+        Ok(())
+    }
+
+    fn record_cracks(&mut self, w: &mut MechanicsWorld, nbc: usize) {
+        for c in 0..nbc {
+            if self.pair_partials[c].broke == 0 {
+                continue;
+            }
+            let end = ((c + 1) * CHUNK).min(w.bonds.len());
+            for b in c * CHUNK..end {
+                let s = &mut w.bonds.state[b];
+                if s.alive || s.gap0.is_nan() {
+                    continue;
+                }
+                let (i, j) = (w.bonds.i[b], w.bonds.j[b]);
+                let p = &w.particles;
+                let mid = 0.5 * (p.pos[i as usize] + p.pos[j as usize]);
+                w.cracks.push(Crack {
+                    time: w.time,
+                    i,
+                    j,
+                    mode: if s.normal_dominated {
+                        CrackMode::Tensile
+                    } else {
+                        CrackMode::Shear
+                    },
+                    midpoint: mid,
+                    gap0: s.gap0,
+                    angle_i: w.bonds.angle_i[b],
+                    angle_j: w.bonds.angle_j[b],
+                    thermal: w.thermal_phase,
+                });
+                // Mark as recorded.
+                s.gap0 = Real::NAN;
+                let g = w.material.extra_gap_coefficient
+                    * (p.radius0[i as usize] + p.radius0[j as usize]);
+                if g > 0.0 {
+                    let key = pair_key(i, j);
+                    let pos = w.gaps.partition_point(|e| e.0 < key);
+                    w.gaps.insert(pos, (key, g));
+                    w.contacts.set_gap(i, j, g);
+                }
+            }
+        }
+    }
+}
