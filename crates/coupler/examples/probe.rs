@@ -46,6 +46,8 @@ fn main() {
             "mu" => s.material.friction = v,
             "nd" => s.material.degradation_n_d_per_mpa = v,
             "ds" => s.integration.density_scaling = v,
+            "gt" => s.specimen.bond_gap_tolerance = v,
+            "ratio" => s.material.stiffness_ratio = v,
             "sf" => s.integration.safety_factor = v,
             "vel" => {
                 if let LabTest::UniaxialCompression(l) = &mut s.test {

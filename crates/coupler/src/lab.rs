@@ -424,6 +424,7 @@ pub fn run_lab(
         for &i in lab.top_grip.iter().chain(&bottom_grip) {
             lab.world.particles.motion[i as usize] = Motion::Prescribed;
         }
+        lab.top_grip_y0 = mean_coord(&lab.world, &lab.top_grip, true);
     }
     let dt_stable = lab.pipe.update_time_step(&mut lab.world);
     let t_start = Instant::now();

@@ -349,6 +349,18 @@ impl MechanicsPipeline {
             w.material.youngs_modulus_pa,
             w.material.stiffness_ratio,
         );
+        // A particle with no spring yet still meets others: bound ω below by one contact of
+        // stiffness E t on the lightest particle, so the step is always finite.
+        let m_min = w
+            .particles
+            .mass
+            .iter()
+            .fold(Real::INFINITY, |a, &b| a.min(b));
+        let om = if m_min.is_finite() {
+            om.max((2.0 * w.material.youngs_modulus_pa * THICKNESS / m_min).sqrt())
+        } else {
+            om
+        };
         let st = stable_step(om, w.integration.damping.viscous_ratio());
         w.dt_stable = st;
         let dt = w.integration.safety_factor * st;
@@ -634,6 +646,8 @@ impl MechanicsPipeline {
                         // Wall terms were added as force; they need r/A_p too, which `scale` did.
                         f += ext[i];
                         part.external_work += ext[i].dot(vel[k]) * dt;
+                        let v_old = vel[k];
+                        let w_old = av[k];
                         match motion[i] {
                             Motion::Free => {
                                 let mut fd = Vec2::ZERO;
@@ -645,8 +659,6 @@ impl MechanicsPipeline {
                                     );
                                     td = -alpha * t.abs() * sgn(av[k]);
                                 }
-                                let v_old = vel[k];
-                                let w_old = av[k];
                                 vel[k] += (f + fd) * (dt / mass[i]);
                                 av[k] += (t + td) * (dt / inertia[i]);
                                 // Dissipation of local damping: −F_d · v at mid-step.
@@ -664,8 +676,11 @@ impl MechanicsPipeline {
                         }
                         frc[k] = f;
                         tq[k] = t;
-                        let ke = 0.5 * mass[i] * vel[k].length_squared()
-                            + 0.5 * inertia[i] * av[k] * av[k];
+                        // Kinetic energy at time t, from the mean of the two half-step
+                        // velocities, to match the stored energy at the positions x(t).
+                        let vm = 0.5 * (v_old + vel[k]);
+                        let wm = 0.5 * (w_old + av[k]);
+                        let ke = 0.5 * mass[i] * vm.length_squared() + 0.5 * inertia[i] * wm * wm;
                         if !ke.is_finite() || !pos[k].is_finite() {
                             part.nonfinite += 1;
                         }
