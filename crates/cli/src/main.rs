@@ -1,1 +1,114 @@
-fn main() {}
+//! `hotfrac`: run, check and inspect scenes.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use hotfrac_coupler::Schedule;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "hotfrac",
+    version,
+    about = "2D bonded-particle DEM of hot granite (Zhou et al.)"
+)]
+struct Cli {
+    /// Worker threads of the step loop (results are identical at any count). Default: all cores.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario and write summary.json, series.csv, PNG figures and run.mcap into --out.
+    Run {
+        /// The scenario file (RON).
+        scenario: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Validate a scenario without running it; prints the schedule.
+    Check {
+        /// The scenario file(s) (RON).
+        #[arg(required = true)]
+        scenario: Vec<PathBuf>,
+    },
+    /// Describe a recording written by `run`.
+    Inspect {
+        /// The run.mcap file.
+        recording: PathBuf,
+    },
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn real_main() -> Result<()> {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()?;
+    }
+    match cli.cmd {
+        Cmd::Run { scenario, out } => {
+            let rec = hotfrac_cli::run_file(&scenario, &out, std::io::stderr().is_terminal())?;
+            let s = &rec.summary;
+            println!(
+                "{}: {} particles, {} bonds, {} steps in {:.1} s ({:.3e} particle-steps/s)",
+                s.scenario,
+                s.particles,
+                s.bonds,
+                s.steps,
+                s.wall_seconds,
+                s.particle_steps_per_second
+            );
+            if let Some(v) = s.peak_stress_mpa {
+                println!("  peak stress {v:.2} MPa (compression positive)");
+            }
+            if let Some(v) = s.tensile_strength_mpa {
+                println!("  tensile strength {v:.2} MPa");
+            }
+            if let (Some(e), Some(n)) = (s.youngs_modulus_gpa, s.poisson_ratio) {
+                println!("  E {e:.2} GPa, ν {n:.3}");
+            }
+            println!(
+                "  cracks: {} tensile, {} shear; energy balance error {:.2e}",
+                s.cracks_tensile, s.cracks_shear, s.energy_balance_error
+            );
+            println!("  stopped: {}", s.stop_reason);
+            println!("  outputs in {}", out.display());
+        }
+        Cmd::Check { scenario } => {
+            let mut bad = 0;
+            for path in &scenario {
+                match hotfrac_io::scenario::load_scenario(path) {
+                    Ok(s) => {
+                        println!("{}: ok ({}, {})", path.display(), s.name, s.test.kind());
+                        for l in Schedule::for_scenario(&s).lines() {
+                            println!("  {l}");
+                        }
+                    }
+                    Err(e) => {
+                        eprintln!("{e}");
+                        bad += 1;
+                    }
+                }
+            }
+            if bad > 0 {
+                anyhow::bail!("{bad} of {} scenario file(s) are not valid", scenario.len());
+            }
+        }
+        Cmd::Inspect { recording } => {
+            print!("{}", hotfrac_io::describe_mcap(&recording)?);
+        }
+    }
+    Ok(())
+}

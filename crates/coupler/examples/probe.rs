@@ -47,6 +47,11 @@ fn main() {
             "nd" => s.material.degradation_n_d_per_mpa = v,
             "ds" => s.integration.density_scaling = v,
             "gt" => s.specimen.bond_gap_tolerance = v,
+            "iso" => {
+                if let PackingSource::Random(r) = &mut s.specimen.packing {
+                    r.isotropic_stress_pa = v
+                }
+            }
             "ratio" => s.material.stiffness_ratio = v,
             "sf" => s.integration.safety_factor = v,
             "vel" => {

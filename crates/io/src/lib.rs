@@ -1,1 +1,52 @@
-//! hotfrac-io (work in progress).
+//! # hotfrac-io
+//!
+//! Every file format of hotfrac. The physics crates fill the in-memory records of
+//! [`hotfrac_core::record`]; this crate writes (and reads back) them:
+//!
+//! * [`json`]: `summary.json` ([`write_summary`], [`read_summary`]);
+//! * [`csv`]: the scalar time series as CSV ([`write_series_csv`], [`read_series_csv`]);
+//! * [`mod@mcap`]: the whole run as one MCAP file that opens in Foxglove Studio
+//!   ([`write_run_mcap`], [`read_run_mcap`], [`describe_mcap`]);
+//! * [`plot`]: PNG figures ([`line_plot_png`], [`crack_pattern_png`], [`particle_field_png`]).
+//!
+//! Every write is atomic ([`atomic`]): an interrupted run never leaves a truncated file. Every
+//! failure is an [`IoError`] naming the file and what was wrong; bad files never panic.
+//!
+//! ```
+//! use hotfrac_core::record::ScalarSeries;
+//! use hotfrac_io::{read_series_csv, write_series_csv};
+//!
+//! let dir = std::env::temp_dir().join(format!("hotfrac-io-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! let mut series = ScalarSeries::new(&[("time_s", "s"), ("stress_mpa", "MPa")]);
+//! series.push(vec![0.0, 0.0]);
+//! series.push(vec![1.0e-6, 0.1 + 0.2]);
+//! let path = dir.join("series.csv");
+//! write_series_csv(&path, &series)?;
+//! let back = read_series_csv(&path)?;
+//! assert_eq!(back.columns, series.columns);
+//! assert_eq!(back.rows, series.rows); // bit-exact
+//! # std::fs::remove_dir_all(&dir)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod atomic;
+mod base64;
+pub mod csv;
+pub mod error;
+pub mod json;
+pub mod mcap;
+pub mod outputs;
+pub mod packing_file;
+pub mod plot;
+pub mod scenario;
+mod style;
+#[cfg(test)]
+mod test_support;
+
+pub use crate::atomic::{with_temp_path, write_atomic};
+pub use crate::csv::{read_series_csv, write_series_csv};
+pub use crate::error::IoError;
+pub use crate::json::{read_summary, write_summary};
+pub use crate::mcap::{describe_mcap, read_run_mcap, write_run_mcap};
+pub use crate::plot::{crack_pattern_png, line_plot_png, particle_field_png, Curve, LinePlot};

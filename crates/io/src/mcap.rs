@@ -1,0 +1,1157 @@
+//! `run.mcap`: the whole [`RunRecord`] in one MCAP file that opens in Foxglove Studio.
+//!
+//! | topic | schema (encoding) | messages |
+//! | --- | --- | --- |
+//! | `/scalars` | `hotfrac.Scalars` (jsonschema) | one JSON object per series row: `{"time_s": .., "<col>": .., ..}` (non-finite values as `null`) |
+//! | `/particles` | `foxglove.PointCloud` (jsonschema) | one per [`ParticleFrame`]: fields `x, y, z` (z = 0), `radius` and every extra field, all FLOAT64, base64 data; extra keys `time_s`, `step` keep the frame exact |
+//! | `/cracks` | `hotfrac.Cracks` (jsonschema) | one `{"cracks": [CrackRow, ..]}` at the end of the run |
+//! | `/cracks_scene` | `foxglove.SceneUpdate` (jsonschema) | one at the end: a line per crack, perpendicular to its bond, coloured by normalised width (viridis; thermal cracks yellow–red); only when the run has a frame |
+//!
+//! Every message uses the `json` encoding; log times are `round(time_s · 1e9)` ns. The `/scalars`
+//! channel metadata holds the column names and units (`columns`, `units`, JSON arrays) so that
+//! the series reads back in its original column order. A metadata record named `hotfrac` holds
+//! `scenario`, `schedule` (lines joined by `\n`), `summary` (JSON) and `specimen_box` (JSON
+//! array `[xmin, ymin, xmax, ymax]`, m).
+
+use crate::atomic::write_atomic;
+use crate::{base64, style, IoError};
+use ::mcap::records::{MessageHeader, Metadata};
+use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries};
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Topic of the scalar time series.
+pub const SCALARS_TOPIC: &str = "/scalars";
+/// Topic of the particle snapshots.
+pub const PARTICLES_TOPIC: &str = "/particles";
+/// Topic of the crack list.
+pub const CRACKS_TOPIC: &str = "/cracks";
+/// Topic of the crack scene (Foxglove 3D panel).
+pub const CRACKS_SCENE_TOPIC: &str = "/cracks_scene";
+/// Name of the metadata record holding scenario, schedule, summary and specimen box.
+pub const METADATA_NAME: &str = "hotfrac";
+/// Coordinate frame of every spatial message.
+pub const FRAME_ID: &str = "specimen";
+
+/// Foxglove's `PackedElementField` numeric type code of FLOAT64.
+const FLOAT64: u8 = 8;
+
+/// Write `run` to `path` as MCAP (atomically: the file appears complete or not at all).
+pub fn write_run_mcap(path: &Path, run: &RunRecord) -> Result<(), IoError> {
+    let bytes = encode_run(path, run)?;
+    write_atomic(path, &bytes)
+}
+
+/// Read back a file written by [`write_run_mcap`].
+pub fn read_run_mcap(path: &Path) -> Result<RunRecord, IoError> {
+    let bytes = std::fs::read(path).map_err(|e| IoError::os(path, "read", e))?;
+    Ok(decode_run(path, &bytes)?.run)
+}
+
+/// A human summary of a run file, for `hotfrac inspect RUN.mcap`: channels with schema names
+/// and message counts, time span, particles in the last frame, cracks, schedule, and the key
+/// numbers of the summary.
+pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
+    let bytes = std::fs::read(path).map_err(|e| IoError::os(path, "read", e))?;
+    let Decoded {
+        run,
+        channels,
+        span_ns,
+    } = decode_run(path, &bytes)?;
+    let mut out = String::new();
+    // Writing to a String cannot fail: the `let _ =` below discard an always-Ok result.
+    let _ = writeln!(out, "{}  (scenario {:?})", path.display(), run.scenario);
+    let _ = writeln!(out, "channels:");
+    for c in &channels {
+        let _ = writeln!(
+            out,
+            "  {:<15} {:<22} {:>7} messages",
+            c.topic, c.schema, c.messages
+        );
+    }
+    match span_ns {
+        Some((a, b)) => {
+            let _ = writeln!(out, "time span: {} s .. {} s", fmt_ns(a), fmt_ns(b));
+        }
+        None => {
+            let _ = writeln!(out, "time span: no messages");
+        }
+    }
+    match run.frames.last() {
+        Some(f) => {
+            let _ = writeln!(
+                out,
+                "last frame: {} particles at t = {} s (step {}), fields: {}",
+                f.x.len(),
+                fmt_num(f.time_s),
+                f.step,
+                f.fields
+                    .iter()
+                    .map(|(n, _)| n.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        None => {
+            let _ = writeln!(out, "last frame: none");
+        }
+    }
+    let count = |p: &dyn Fn(&CrackRow) -> bool| run.cracks.iter().filter(|c| p(c)).count();
+    let _ = writeln!(
+        out,
+        "cracks: {} (tensile {}, shear {}, thermal {})",
+        run.cracks.len(),
+        count(&|c| c.mode == CrackMode::Tensile),
+        count(&|c| c.mode == CrackMode::Shear),
+        count(&|c| c.thermal)
+    );
+    let b = run.specimen_box;
+    let _ = writeln!(
+        out,
+        "specimen box: [{}, {}] x [{}, {}] m",
+        fmt_num(b[0]),
+        fmt_num(b[2]),
+        fmt_num(b[1]),
+        fmt_num(b[3])
+    );
+    let _ = writeln!(out, "schedule:");
+    for line in &run.schedule {
+        let _ = writeln!(out, "  {line}");
+    }
+    let _ = writeln!(out, "summary:");
+    for (key, value) in summary_lines(&run.summary) {
+        let _ = writeln!(out, "  {key:<28} {value}");
+    }
+    Ok(out)
+}
+
+/// A number in plain notation when of moderate size, else in shortest exact scientific notation.
+fn fmt_num(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) || !v.is_finite() {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Nanoseconds as exact decimal seconds.
+fn fmt_ns(ns: u64) -> String {
+    format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000)
+}
+
+/// The key numbers of the summary as `(name, value)` text, in the struct's order, skipping
+/// quantities that do not apply (`None`).
+fn summary_lines(s: &hotfrac_core::record::Summary) -> Vec<(&'static str, String)> {
+    let opt = |v: Option<f64>| v.map(fmt_num);
+    let num = |v: f64| Some(fmt_num(v));
+    let lines = [
+        ("test", Some(s.test.clone())),
+        ("seed", Some(s.seed.to_string())),
+        ("particles", Some(s.particles.to_string())),
+        ("bonds", Some(s.bonds.to_string())),
+        ("steps", Some(s.steps.to_string())),
+        ("dt_s", num(s.dt_s)),
+        ("dt_stable_s", num(s.dt_stable_s)),
+        ("simulated_time_s", num(s.simulated_time_s)),
+        ("wall_seconds", num(s.wall_seconds)),
+        (
+            "particle_steps_per_second",
+            Some(format!("{:.4e}", s.particle_steps_per_second)),
+        ),
+        ("threads", Some(s.threads.to_string())),
+        ("youngs_modulus_gpa", opt(s.youngs_modulus_gpa)),
+        ("poisson_ratio", opt(s.poisson_ratio)),
+        ("peak_stress_mpa", opt(s.peak_stress_mpa)),
+        ("residual_stress_mpa", opt(s.residual_stress_mpa)),
+        ("confining_stress_mpa", opt(s.confining_stress_mpa)),
+        ("tensile_strength_mpa", opt(s.tensile_strength_mpa)),
+        ("peak_strain", opt(s.peak_strain)),
+        ("cracks_tensile", Some(s.cracks_tensile.to_string())),
+        ("cracks_shear", Some(s.cracks_shear.to_string())),
+        (
+            "mean_dn_over_omega_at_peak",
+            opt(s.mean_dn_over_omega_at_peak),
+        ),
+        (
+            "energy_balance_error",
+            Some(s.energy_balance_error.to_string()),
+        ),
+        ("stop_reason", Some(s.stop_reason.clone())),
+    ];
+    lines
+        .into_iter()
+        .filter_map(|(k, v)| Some((k, v?)))
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Message types (serde mirrors of the Foxglove JSON schemas)
+
+/// Foxglove `Time`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+struct Time {
+    sec: u32,
+    nsec: u32,
+}
+
+impl Time {
+    fn from_ns(ns: u64) -> Self {
+        Self {
+            sec: u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
+            nsec: (ns % 1_000_000_000) as u32,
+        }
+    }
+
+    fn ns(self) -> u64 {
+        u64::from(self.sec) * 1_000_000_000 + u64::from(self.nsec)
+    }
+}
+
+/// Foxglove `Vector3` / `Point3`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+struct Vector3 {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+/// Foxglove `Quaternion`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+struct Quaternion {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+/// Foxglove `Pose`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+struct Pose {
+    position: Vector3,
+    orientation: Quaternion,
+}
+
+const IDENTITY: Pose = Pose {
+    position: Vector3 {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+    },
+    orientation: Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 1.0,
+    },
+};
+
+/// Foxglove `PackedElementField`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+struct PackedElementField {
+    name: String,
+    offset: u32,
+    #[serde(rename = "type")]
+    kind: u8,
+}
+
+/// Foxglove `PointCloud`, plus the exact frame time and step (ignored by Foxglove).
+#[derive(Serialize, Deserialize, Clone, Debug)]
+struct PointCloud {
+    timestamp: Time,
+    frame_id: String,
+    pose: Pose,
+    point_stride: u32,
+    fields: Vec<PackedElementField>,
+    data: String,
+    #[serde(default)]
+    time_s: Option<f64>,
+    #[serde(default)]
+    step: Option<u64>,
+}
+
+/// The `/cracks` message.
+#[derive(Serialize, Deserialize)]
+struct Cracks {
+    cracks: Vec<CrackRow>,
+}
+
+/// Foxglove `Color`.
+#[derive(Serialize)]
+struct Color {
+    r: f64,
+    g: f64,
+    b: f64,
+    a: f64,
+}
+
+/// Foxglove `LinePrimitive`.
+#[derive(Serialize)]
+struct LinePrimitive {
+    #[serde(rename = "type")]
+    kind: u8,
+    pose: Pose,
+    thickness: f64,
+    scale_invariant: bool,
+    points: Vec<Vector3>,
+    color: Color,
+    colors: Vec<Color>,
+    indices: Vec<u32>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+
+/// Nanoseconds of a simulated time (negative or non-finite times map to 0).
+fn time_ns(time_s: f64) -> u64 {
+    if time_s.is_finite() && time_s > 0.0 {
+        // `as` saturates at u64::MAX, which is fine for absurd times.
+        (time_s * 1e9).round() as u64
+    } else {
+        0
+    }
+}
+
+/// The MCAP channels of one file, with their per-channel sequence counters.
+struct Channels<W: std::io::Write + std::io::Seek> {
+    writer: ::mcap::Writer<W>,
+    sequences: BTreeMap<u16, u32>,
+}
+
+impl<W: std::io::Write + std::io::Seek> Channels<W> {
+    /// Register a jsonschema/json channel.
+    fn add(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &Value,
+        metadata: BTreeMap<String, String>,
+    ) -> ::mcap::McapResult<u16> {
+        let schema_id =
+            self.writer
+                .add_schema(schema_name, "jsonschema", schema.to_string().as_bytes())?;
+        self.writer.add_channel(schema_id, topic, "json", &metadata)
+    }
+
+    /// Write one JSON message.
+    fn write(&mut self, channel_id: u16, log_time: u64, data: &[u8]) -> ::mcap::McapResult<()> {
+        let seq = self.sequences.entry(channel_id).or_insert(0);
+        *seq += 1;
+        let header = MessageHeader {
+            channel_id,
+            sequence: *seq,
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer.write_to_known_channel(&header, data)
+    }
+}
+
+/// Encode the whole run as MCAP bytes.
+fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
+    let series = &run.series;
+    check_series(path, series)?;
+    let clouds = run
+        .frames
+        .iter()
+        .map(|f| point_cloud(path, f))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mcap_err = |e| IoError::mcap(path, e);
+    let json_err = |e| IoError::json(path, e);
+    let writer = ::mcap::WriteOptions::new()
+        .library(concat!("hotfrac-io ", env!("CARGO_PKG_VERSION")))
+        .create(std::io::Cursor::new(Vec::new()))
+        .map_err(mcap_err)?;
+    let mut ch = Channels {
+        writer,
+        sequences: BTreeMap::new(),
+    };
+
+    let to_json_array = |v: &[String]| serde_json::to_string(v).map_err(json_err);
+    let scalar_meta = BTreeMap::from([
+        ("columns".to_string(), to_json_array(&series.columns)?),
+        ("units".to_string(), to_json_array(&series.units)?),
+    ]);
+    let scalars = ch
+        .add(
+            SCALARS_TOPIC,
+            "hotfrac.Scalars",
+            &scalars_schema(series),
+            scalar_meta,
+        )
+        .map_err(mcap_err)?;
+    let particles = ch
+        .add(
+            PARTICLES_TOPIC,
+            "foxglove.PointCloud",
+            &point_cloud_schema(),
+            BTreeMap::new(),
+        )
+        .map_err(mcap_err)?;
+    let cracks = ch
+        .add(
+            CRACKS_TOPIC,
+            "hotfrac.Cracks",
+            &cracks_schema(),
+            BTreeMap::new(),
+        )
+        .map_err(mcap_err)?;
+
+    // Series rows and frames interleaved in time order.
+    let (mut r, mut f) = (0, 0);
+    while r < series.rows.len() || f < clouds.len() {
+        let row_t = series.rows.get(r).map(|row| time_ns(row[0]));
+        let frame_t = clouds.get(f).map(|c| c.timestamp.ns());
+        if row_t.is_some() && (frame_t.is_none() || row_t <= frame_t) {
+            let data = serde_json::to_vec(&scalar_row(series, r)).map_err(json_err)?;
+            ch.write(scalars, row_t.unwrap_or(0), &data)
+                .map_err(mcap_err)?;
+            r += 1;
+        } else {
+            let data = serde_json::to_vec(&clouds[f]).map_err(json_err)?;
+            ch.write(particles, frame_t.unwrap_or(0), &data)
+                .map_err(mcap_err)?;
+            f += 1;
+        }
+    }
+
+    let end_ns = series
+        .rows
+        .last()
+        .map(|row| time_ns(row[0]))
+        .into_iter()
+        .chain(clouds.last().map(|c| c.timestamp.ns()))
+        .max()
+        .unwrap_or(0);
+    let data = serde_json::to_vec(&Cracks {
+        cracks: run.cracks.clone(),
+    })
+    .map_err(json_err)?;
+    ch.write(cracks, end_ns, &data).map_err(mcap_err)?;
+
+    if let Some(frame) = run.frames.last() {
+        let scene = ch
+            .add(
+                CRACKS_SCENE_TOPIC,
+                "foxglove.SceneUpdate",
+                &scene_update_schema(),
+                BTreeMap::new(),
+            )
+            .map_err(mcap_err)?;
+        let data =
+            serde_json::to_vec(&crack_scene(frame, &run.cracks, end_ns)).map_err(json_err)?;
+        ch.write(scene, end_ns, &data).map_err(mcap_err)?;
+    }
+
+    let summary = serde_json::to_string(&run.summary).map_err(json_err)?;
+    let specimen_box = serde_json::to_string(&run.specimen_box).map_err(json_err)?;
+    let metadata = Metadata {
+        name: METADATA_NAME.to_string(),
+        metadata: BTreeMap::from([
+            ("scenario".to_string(), run.scenario.clone()),
+            ("schedule".to_string(), run.schedule.join("\n")),
+            ("summary".to_string(), summary),
+            ("specimen_box".to_string(), specimen_box),
+        ]),
+    };
+    ch.writer.write_metadata(&metadata).map_err(mcap_err)?;
+    ch.writer.finish().map_err(mcap_err)?;
+    Ok(ch.writer.into_inner().into_inner())
+}
+
+/// Reject series that cannot be written faithfully: ragged rows or duplicate column names.
+fn check_series(path: &Path, series: &ScalarSeries) -> Result<(), IoError> {
+    if let Some((k, row)) = series
+        .rows
+        .iter()
+        .enumerate()
+        .find(|(_, row)| row.len() != series.columns.len() || row.is_empty())
+    {
+        return Err(IoError::format(
+            path,
+            format!(
+                "series row {k} has {} values but there are {} columns",
+                row.len(),
+                series.columns.len()
+            ),
+        ));
+    }
+    for (k, c) in series.columns.iter().enumerate() {
+        if series.columns[..k].contains(c) {
+            return Err(IoError::format(
+                path,
+                format!("series column {c:?} appears twice"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// One series row as a JSON object (non-finite values become `null`).
+fn scalar_row(series: &ScalarSeries, r: usize) -> Value {
+    let map: Map<String, Value> = series
+        .columns
+        .iter()
+        .zip(&series.rows[r])
+        .map(|(c, &v)| (c.clone(), json!(v)))
+        .collect();
+    Value::Object(map)
+}
+
+/// The Foxglove point cloud of one frame.
+fn point_cloud(path: &Path, frame: &ParticleFrame) -> Result<PointCloud, IoError> {
+    let n = frame.x.len();
+    let mut columns: Vec<(&str, &[f64])> = vec![("x", &frame.x), ("y", &frame.y), ("z", &[])];
+    columns.push(("radius", &frame.radius));
+    for (name, values) in &frame.fields {
+        if columns.iter().any(|(c, _)| c == name) {
+            return Err(IoError::format(
+                path,
+                format!(
+                    "frame at step {}: field name {name:?} is used twice",
+                    frame.step
+                ),
+            ));
+        }
+        columns.push((name, values));
+    }
+    for (name, values) in &columns {
+        if *name != "z" && values.len() != n {
+            return Err(IoError::format(
+                path,
+                format!(
+                    "frame at step {}: field {name:?} has {} values for {n} particles",
+                    frame.step,
+                    values.len()
+                ),
+            ));
+        }
+    }
+    let stride = 8 * columns.len();
+    let mut data = Vec::with_capacity(stride * n);
+    for p in 0..n {
+        for (_, values) in &columns {
+            data.extend_from_slice(&values.get(p).copied().unwrap_or(0.0).to_le_bytes());
+        }
+    }
+    let fields = columns
+        .iter()
+        .enumerate()
+        .map(|(k, (name, _))| PackedElementField {
+            name: name.to_string(),
+            offset: 8 * k as u32,
+            kind: FLOAT64,
+        })
+        .collect();
+    Ok(PointCloud {
+        timestamp: Time::from_ns(time_ns(frame.time_s)),
+        frame_id: FRAME_ID.to_string(),
+        pose: IDENTITY,
+        point_stride: stride as u32,
+        fields,
+        data: base64::encode(&data),
+        time_s: Some(frame.time_s),
+        step: Some(frame.step),
+    })
+}
+
+/// The crack scene: one line per crack with a geometry in `frame`.
+fn crack_scene(frame: &ParticleFrame, cracks: &[CrackRow], end_ns: u64) -> Value {
+    let max_width = style::max_width(cracks);
+    let lines: Vec<LinePrimitive> = cracks
+        .iter()
+        .filter_map(|c| {
+            let [a, b] = style::crack_segment(frame, c)?;
+            let (r, g, bl) = style::crack_colour(c, max_width);
+            Some(LinePrimitive {
+                kind: 0, // LINE_STRIP
+                pose: IDENTITY,
+                thickness: 3.0,
+                scale_invariant: true,
+                points: vec![
+                    Vector3 {
+                        x: a.0,
+                        y: a.1,
+                        z: 0.0,
+                    },
+                    Vector3 {
+                        x: b.0,
+                        y: b.1,
+                        z: 0.0,
+                    },
+                ],
+                color: Color {
+                    r: f64::from(r) / 255.0,
+                    g: f64::from(g) / 255.0,
+                    b: f64::from(bl) / 255.0,
+                    a: 1.0,
+                },
+                colors: Vec::new(),
+                indices: Vec::new(),
+            })
+        })
+        .collect();
+    json!({
+        "deletions": [],
+        "entities": [{
+            "timestamp": Time::from_ns(end_ns),
+            "frame_id": FRAME_ID,
+            "id": "cracks",
+            "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": false,
+            "metadata": [],
+            "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
+            "lines": lines,
+            "triangles": [], "texts": [], "models": []
+        }]
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// JSON schemas
+
+/// `hotfrac.Scalars`: every column a number, its unit in the description.
+fn scalars_schema(series: &ScalarSeries) -> Value {
+    let properties: Map<String, Value> = series
+        .columns
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let unit = series.units.get(k).map(String::as_str).unwrap_or("");
+            (c.clone(), json!({"type": "number", "description": unit}))
+        })
+        .collect();
+    json!({
+        "title": "hotfrac.Scalars",
+        "description": "One row of the run's scalar time series (null where a value is not finite)",
+        "type": "object",
+        "properties": properties,
+    })
+}
+
+/// The Foxglove `Time` schema fragment.
+fn time_schema() -> Value {
+    json!({
+        "type": "object",
+        "title": "time",
+        "properties": {
+            "sec": {"type": "integer", "minimum": 0},
+            "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}
+        }
+    })
+}
+
+/// The Foxglove `Pose` schema fragment.
+fn pose_schema() -> Value {
+    let axis = |names: &[&str]| -> Value {
+        let props: Map<String, Value> = names
+            .iter()
+            .map(|n| (n.to_string(), json!({"type": "number"})))
+            .collect();
+        json!({"type": "object", "properties": props})
+    };
+    json!({
+        "type": "object",
+        "title": "foxglove.Pose",
+        "description": "A position and orientation for an object or reference frame in 3D space",
+        "properties": {
+            "position": axis(&["x", "y", "z"]),
+            "orientation": axis(&["x", "y", "z", "w"])
+        }
+    })
+}
+
+/// `foxglove.PointCloud`, as in Foxglove's schema library.
+fn point_cloud_schema() -> Value {
+    json!({
+        "title": "foxglove.PointCloud",
+        "description": "A collection of N-dimensional points, which may contain additional fields with information like normals, intensity, etc.",
+        "type": "object",
+        "properties": {
+            "timestamp": time_schema(),
+            "frame_id": {"type": "string", "description": "Frame of reference"},
+            "pose": pose_schema(),
+            "point_stride": {"type": "integer", "minimum": 0, "description": "Number of bytes between points in the `data`"},
+            "fields": {
+                "type": "array",
+                "description": "Fields in `data`. At least 2 coordinate fields from `x`, `y`, and `z` are required for each point's position; `red`, `green`, `blue`, and `alpha` are optional for customizing each point's color.",
+                "items": {
+                    "type": "object",
+                    "title": "foxglove.PackedElementField",
+                    "properties": {
+                        "name": {"type": "string"},
+                        "offset": {"type": "integer", "minimum": 0},
+                        "type": {"title": "foxglove.NumericType", "type": "integer", "description": "1 UINT8, 2 INT8, 3 UINT16, 4 INT16, 5 UINT32, 6 INT32, 7 FLOAT32, 8 FLOAT64"}
+                    }
+                }
+            },
+            "data": {"type": "string", "contentEncoding": "base64", "description": "Point data, interpreted using `fields`"}
+        }
+    })
+}
+
+/// `hotfrac.Cracks`: the crack list.
+fn cracks_schema() -> Value {
+    let num = |d: &str| json!({"type": "number", "description": d});
+    json!({
+        "title": "hotfrac.Cracks",
+        "description": "Every fully damaged bond at the end of the run, widths measured at the end",
+        "type": "object",
+        "properties": {
+            "cracks": {
+                "type": "array",
+                "items": {
+                    "type": "object",
+                    "properties": {
+                        "time_s": num("s, time the bond was removed"),
+                        "x": num("m, midpoint of the pair at breakage"),
+                        "y": num("m, midpoint of the pair at breakage"),
+                        "mode": {"type": "string", "enum": ["tensile", "shear"]},
+                        "i": {"type": "integer", "description": "first particle index"},
+                        "j": {"type": "integer", "description": "second particle index"},
+                        "dn_m": num("m, normal opening"),
+                        "ds_m": num("m, tangential offset"),
+                        "width_m": num("m, crack width"),
+                        "thermal": {"type": "boolean", "description": "formed during thermal treatment"}
+                    }
+                }
+            }
+        }
+    })
+}
+
+/// `foxglove.SceneUpdate`, restricted to the parts this file uses (entities of lines).
+fn scene_update_schema() -> Value {
+    let vec3 = json!({"type": "object", "properties": {
+        "x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}});
+    let color = json!({"type": "object", "title": "foxglove.Color", "properties": {
+        "r": {"type": "number"}, "g": {"type": "number"}, "b": {"type": "number"}, "a": {"type": "number"}}});
+    let line = json!({
+        "type": "object",
+        "title": "foxglove.LinePrimitive",
+        "properties": {
+            "type": {"type": "integer", "description": "0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST"},
+            "pose": pose_schema(),
+            "thickness": {"type": "number"},
+            "scale_invariant": {"type": "boolean"},
+            "points": {"type": "array", "items": vec3},
+            "color": color,
+            "colors": {"type": "array", "items": color},
+            "indices": {"type": "array", "items": {"type": "integer", "minimum": 0}}
+        }
+    });
+    let list = json!({"type": "array", "items": {"type": "object"}});
+    json!({
+        "title": "foxglove.SceneUpdate",
+        "description": "An update to the entities displayed in a 3D scene",
+        "type": "object",
+        "properties": {
+            "deletions": list,
+            "entities": {
+                "type": "array",
+                "items": {
+                    "type": "object",
+                    "title": "foxglove.SceneEntity",
+                    "properties": {
+                        "timestamp": time_schema(),
+                        "frame_id": {"type": "string"},
+                        "id": {"type": "string"},
+                        "lifetime": {"type": "object", "properties": {
+                            "sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
+                        "frame_locked": {"type": "boolean"},
+                        "metadata": list, "arrows": list, "cubes": list, "spheres": list,
+                        "cylinders": list,
+                        "lines": {"type": "array", "items": line},
+                        "triangles": list, "texts": list, "models": list
+                    }
+                }
+            }
+        }
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+
+/// One channel as `describe_mcap` reports it.
+struct ChannelInfo {
+    topic: String,
+    schema: String,
+    messages: u64,
+}
+
+/// Everything read from a run file.
+struct Decoded {
+    run: RunRecord,
+    channels: Vec<ChannelInfo>,
+    span_ns: Option<(u64, u64)>,
+}
+
+/// Parse a run file's bytes.
+fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
+    let mcap_err = |e| IoError::mcap(path, e);
+    let bad = |m: String| IoError::format(path, m);
+    let summary = ::mcap::Summary::read(bytes)
+        .map_err(mcap_err)?
+        .ok_or_else(|| bad("no MCAP summary section (was the file written completely?)".into()))?;
+
+    // Metadata record.
+    let index = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == METADATA_NAME)
+        .ok_or_else(|| bad(format!("no metadata record named {METADATA_NAME:?}")))?;
+    let meta = ::mcap::read::metadata(bytes, index)
+        .map_err(mcap_err)?
+        .metadata;
+    let key = |k: &str| {
+        meta.get(k)
+            .ok_or_else(|| bad(format!("metadata {METADATA_NAME:?} has no key {k:?}")))
+    };
+    let mut run = RunRecord {
+        scenario: key("scenario")?.clone(),
+        schedule: match key("schedule")?.as_str() {
+            "" => Vec::new(),
+            s => s.split('\n').map(str::to_string).collect(),
+        },
+        summary: parse_metadata_json(path, "summary", key("summary")?)?,
+        specimen_box: parse_metadata_json(path, "specimen_box", key("specimen_box")?)?,
+        ..RunRecord::default()
+    };
+
+    // Series columns from the /scalars channel metadata.
+    let scalars = summary
+        .channels
+        .values()
+        .find(|c| c.topic == SCALARS_TOPIC)
+        .ok_or_else(|| bad(format!("no {SCALARS_TOPIC} channel")))?;
+    let column_list = |k: &str| -> Result<Vec<String>, IoError> {
+        let text = scalars
+            .metadata
+            .get(k)
+            .ok_or_else(|| bad(format!("{SCALARS_TOPIC} channel metadata has no {k:?}")))?;
+        serde_json::from_str(text)
+            .map_err(|e| bad(format!("{SCALARS_TOPIC} channel metadata {k:?}: {e}")))
+    };
+    run.series.columns = column_list("columns")?;
+    run.series.units = column_list("units")?;
+
+    let stream = ::mcap::MessageStream::new(bytes).map_err(mcap_err)?;
+    for message in stream {
+        let message = message.map_err(mcap_err)?;
+        let topic = message.channel.topic.as_str();
+        let at = |e: String| bad(format!("{topic} message {}: {e}", message.sequence));
+        match topic {
+            SCALARS_TOPIC => {
+                let row = parse_scalar_row(&run.series.columns, &message.data).map_err(at)?;
+                run.series.rows.push(row);
+            }
+            PARTICLES_TOPIC => {
+                let cloud: PointCloud =
+                    serde_json::from_slice(&message.data).map_err(|e| at(e.to_string()))?;
+                run.frames.push(parse_point_cloud(&cloud).map_err(at)?);
+            }
+            CRACKS_TOPIC => {
+                let cracks: Cracks =
+                    serde_json::from_slice(&message.data).map_err(|e| at(e.to_string()))?;
+                run.cracks = cracks.cracks;
+            }
+            _ => {}
+        }
+    }
+
+    let stats = summary.stats.as_ref();
+    let mut channels: Vec<(u16, ChannelInfo)> = summary
+        .channels
+        .iter()
+        .map(|(&id, c)| {
+            let info = ChannelInfo {
+                topic: c.topic.clone(),
+                schema: c
+                    .schema
+                    .as_ref()
+                    .map_or_else(|| "(no schema)".to_string(), |s| s.name.clone()),
+                messages: stats
+                    .and_then(|s| s.channel_message_counts.get(&id).copied())
+                    .unwrap_or(0),
+            };
+            (id, info)
+        })
+        .collect();
+    channels.sort_by_key(|(id, _)| *id);
+    let span_ns = stats
+        .filter(|s| s.message_count > 0)
+        .map(|s| (s.message_start_time, s.message_end_time));
+    Ok(Decoded {
+        run,
+        channels: channels.into_iter().map(|(_, c)| c).collect(),
+        span_ns,
+    })
+}
+
+/// A JSON value stored in the `hotfrac` metadata record under `key`.
+fn parse_metadata_json<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    key: &str,
+    text: &str,
+) -> Result<T, IoError> {
+    serde_json::from_str(text)
+        .map_err(|e| IoError::format(path, format!("metadata key {key:?}: {e}")))
+}
+
+/// One `/scalars` message back to a row in `columns` order (`null` → NaN).
+fn parse_scalar_row(columns: &[String], data: &[u8]) -> Result<Vec<f64>, String> {
+    let value: Value = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+    let object = value.as_object().ok_or("not a JSON object")?;
+    columns
+        .iter()
+        .map(|c| match object.get(c) {
+            Some(Value::Null) => Ok(f64::NAN),
+            Some(v) => v.as_f64().ok_or_else(|| format!("{c:?} is not a number")),
+            None => Err(format!("no value for column {c:?}")),
+        })
+        .collect()
+}
+
+/// A point cloud back to a frame: `x`, `y`, `radius` and every other field except `z`.
+fn parse_point_cloud(cloud: &PointCloud) -> Result<ParticleFrame, String> {
+    let data = base64::decode(&cloud.data).ok_or("data is not valid base64")?;
+    let stride = cloud.point_stride as usize;
+    if stride == 0 || data.len() % stride != 0 {
+        return Err(format!(
+            "data length {} is not a multiple of point_stride {stride}",
+            data.len()
+        ));
+    }
+    let n = data.len() / stride;
+    let mut columns = Vec::with_capacity(cloud.fields.len());
+    for field in &cloud.fields {
+        let offset = field.offset as usize;
+        if field.kind != FLOAT64 || offset + 8 > stride {
+            return Err(format!(
+                "field {:?} (type {}, offset {offset}) is not a FLOAT64 inside the point stride",
+                field.name, field.kind
+            ));
+        }
+        let values: Vec<f64> = (0..n)
+            .map(|p| {
+                let start = p * stride + offset;
+                let mut b = [0u8; 8];
+                b.copy_from_slice(&data[start..start + 8]);
+                f64::from_le_bytes(b)
+            })
+            .collect();
+        columns.push((field.name.clone(), values));
+    }
+    let mut take = |name: &str| {
+        columns
+            .iter()
+            .position(|(c, _)| c == name)
+            .map(|k| columns.remove(k).1)
+            .ok_or_else(|| format!("no field {name:?}"))
+    };
+    let x = take("x")?;
+    let y = take("y")?;
+    let radius = take("radius")?;
+    // z is always 0 in a 2D run; drop it if present.
+    let _ = take("z");
+    Ok(ParticleFrame {
+        time_s: cloud.time_s.unwrap_or(cloud.timestamp.ns() as f64 * 1e-9),
+        step: cloud.step.unwrap_or(0),
+        x,
+        y,
+        radius,
+        fields: columns,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::{sample_record, test_dir};
+
+    #[test]
+    fn round_trip_reads_back_everything() {
+        let dir = test_dir("mcap_rt");
+        let p = dir.join("run.mcap");
+        let mut run = sample_record();
+        run.series.rows[3][1] = f64::NAN;
+        write_run_mcap(&p, &run).unwrap();
+        let back = read_run_mcap(&p).unwrap();
+        assert!(back.series.rows[3][1].is_nan());
+        run.series.rows[3][1] = 0.0;
+        let mut back = back;
+        back.series.rows[3][1] = 0.0;
+        assert_eq!(back, run);
+        // Nothing left behind but the file.
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn empty_record_round_trips() {
+        let dir = test_dir("mcap_empty");
+        let p = dir.join("empty.mcap");
+        let run = RunRecord::default();
+        write_run_mcap(&p, &run).unwrap();
+        assert_eq!(read_run_mcap(&p).unwrap(), run);
+    }
+
+    #[test]
+    fn messages_follow_the_foxglove_layout() {
+        let dir = test_dir("mcap_layout");
+        let p = dir.join("run.mcap");
+        let run = sample_record();
+        write_run_mcap(&p, &run).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let mut seen = BTreeMap::<String, u64>::new();
+        for m in ::mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let schema = m.channel.schema.as_ref().unwrap();
+            assert_eq!(schema.encoding, "jsonschema");
+            assert_eq!(m.channel.message_encoding, "json");
+            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            *seen.entry(m.channel.topic.clone()).or_default() += 1;
+            match m.channel.topic.as_str() {
+                SCALARS_TOPIC => {
+                    assert_eq!(schema.name, "hotfrac.Scalars");
+                    let t = v["time_s"].as_f64().unwrap();
+                    assert_eq!(m.log_time, (t * 1e9).round() as u64);
+                    let s: Value = serde_json::from_slice(&schema.data).unwrap();
+                    assert_eq!(
+                        s["properties"]["stress_mpa"]["description"],
+                        "MPa (compression positive)"
+                    );
+                }
+                PARTICLES_TOPIC => {
+                    assert_eq!(schema.name, "foxglove.PointCloud");
+                    assert_eq!(v["frame_id"], "specimen");
+                    assert_eq!(v["pose"]["orientation"]["w"], 1.0);
+                    let names: Vec<&str> = v["fields"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|f| f["name"].as_str().unwrap())
+                        .collect();
+                    assert_eq!(
+                        names,
+                        ["x", "y", "z", "radius", "temperature_c", "speed_m_s"]
+                    );
+                    assert_eq!(v["point_stride"], 48);
+                    assert_eq!(v["fields"][5]["offset"], 40);
+                    assert_eq!(v["fields"][5]["type"], 8);
+                    let data = base64::decode(v["data"].as_str().unwrap()).unwrap();
+                    assert_eq!(data.len(), 48 * 48);
+                    // Second point's x, and z = 0.
+                    let x1 = f64::from_le_bytes(data[48..56].try_into().unwrap());
+                    assert_eq!(x1, run.frames[0].x[1]);
+                    assert_eq!(&data[16..24], &[0u8; 8]);
+                    let ns = v["timestamp"]["sec"].as_u64().unwrap() * 1_000_000_000
+                        + v["timestamp"]["nsec"].as_u64().unwrap();
+                    assert_eq!(ns, m.log_time);
+                }
+                CRACKS_TOPIC => {
+                    assert_eq!(schema.name, "hotfrac.Cracks");
+                    assert_eq!(v["cracks"].as_array().unwrap().len(), run.cracks.len());
+                    assert_eq!(v["cracks"][2]["mode"], "shear");
+                    let end = run.series.rows.last().unwrap()[0];
+                    assert_eq!(m.log_time, time_ns(end));
+                }
+                CRACKS_SCENE_TOPIC => {
+                    assert_eq!(schema.name, "foxglove.SceneUpdate");
+                    let lines = v["entities"][0]["lines"].as_array().unwrap();
+                    assert_eq!(lines.len(), run.cracks.len());
+                    assert_eq!(lines[0]["points"].as_array().unwrap().len(), 2);
+                }
+                other => panic!("unexpected topic {other}"),
+            }
+        }
+        let expected = BTreeMap::from([
+            (SCALARS_TOPIC.to_string(), run.series.rows.len() as u64),
+            (PARTICLES_TOPIC.to_string(), 3),
+            (CRACKS_TOPIC.to_string(), 1),
+            (CRACKS_SCENE_TOPIC.to_string(), 1),
+        ]);
+        assert_eq!(seen, expected);
+
+        let summary = ::mcap::Summary::read(&bytes).unwrap().unwrap();
+        let meta = ::mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+        assert_eq!(meta.name, "hotfrac");
+        assert_eq!(meta.metadata["schedule"], run.schedule.join("\n"));
+        assert_eq!(meta.metadata["specimen_box"], "[0.0,0.0,0.012,0.014]");
+    }
+
+    #[test]
+    fn describe_lists_channels_counts_and_key_numbers() {
+        let dir = test_dir("mcap_describe");
+        let p = dir.join("run.mcap");
+        let run = sample_record();
+        write_run_mcap(&p, &run).unwrap();
+        let text = describe_mcap(&p).unwrap();
+        for needle in [
+            "/scalars",
+            "hotfrac.Scalars",
+            "foxglove.PointCloud",
+            "      50 messages",
+            "last frame: 48 particles",
+            "cracks: 7 (tensile 5, shear 2, thermal 2)",
+            "stage 2 loading: wall velocity 0.05 m/s",
+            "peak_stress_mpa              183.4",
+            "particle_steps_per_second    4.9000e6",
+            "youngs_modulus_gpa",
+        ] {
+            assert!(text.contains(needle), "missing {needle:?} in\n{text}");
+        }
+        assert!(!text.contains("residual_stress_mpa"), "{text}");
+    }
+
+    #[test]
+    fn bad_inputs_are_errors_not_panics() {
+        let dir = test_dir("mcap_bad");
+        let p = dir.join("junk.mcap");
+        std::fs::write(&p, b"definitely not an mcap file").unwrap();
+        let err = read_run_mcap(&p).unwrap_err();
+        assert!(err.to_string().contains("junk.mcap"), "{err}");
+
+        // A truncated file.
+        let good = dir.join("good.mcap");
+        write_run_mcap(&good, &sample_record()).unwrap();
+        let bytes = std::fs::read(&good).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
+        assert!(read_run_mcap(&p).is_err());
+        assert!(describe_mcap(&p).is_err());
+
+        // Inconsistent frames are refused on write, and nothing is left behind.
+        let mut run = sample_record();
+        run.frames[1].radius.pop();
+        let out = dir.join("bad_frame.mcap");
+        let err = write_run_mcap(&out, &run).unwrap_err();
+        assert!(
+            err.to_string().contains("\"radius\" has 47 values"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+
+    #[test]
+    fn number_formatting() {
+        assert_eq!(fmt_num(1e-8), "1e-8");
+        assert_eq!(fmt_num(0.0005), "5e-4");
+        assert_eq!(fmt_num(183.4), "183.4");
+        assert_eq!(fmt_num(0.0), "0");
+        assert_eq!(fmt_ns(163_333_000), "0.163333000");
+        assert_eq!(fmt_ns(3_000_000_007), "3.000000007");
+    }
+
+    #[test]
+    fn time_conversion() {
+        assert_eq!(time_ns(1.5e-9), 2);
+        assert_eq!(time_ns(-1.0), 0);
+        assert_eq!(time_ns(f64::NAN), 0);
+        let t = Time::from_ns(3_000_000_007);
+        assert_eq!((t.sec, t.nsec), (3, 7));
+        assert_eq!(t.ns(), 3_000_000_007);
+    }
+}

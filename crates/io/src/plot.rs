@@ -1,0 +1,901 @@
+//! PNG figures: line plots (stress–strain curves, speed-vs-error, Table-3 comparisons), crack
+//! patterns and per-particle field maps.
+//!
+//! Text is drawn with DejaVu Sans, embedded in the crate (no system font lookup), so figures
+//! look the same on every machine. Every PNG is written atomically: rendered to a temporary
+//! `.png` in the destination directory, then renamed.
+
+use crate::atomic::with_temp_path;
+use crate::style::{self, Rgb};
+use crate::IoError;
+use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame};
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::error::Error;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// One curve of a [`LinePlot`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Curve {
+    /// Legend text (a curve with an empty label gets no legend entry).
+    pub label: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates, one per abscissa.
+    pub y: Vec<f64>,
+}
+
+/// A 2D line plot with a legend, one distinct colour per curve.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LinePlot {
+    /// Caption above the plot.
+    pub title: String,
+    /// Label of the x axis (with unit, e.g. `"axial strain (%)"`).
+    pub x_label: String,
+    /// Label of the y axis (with unit).
+    pub y_label: String,
+    /// The curves, drawn in order.
+    pub curves: Vec<Curve>,
+    /// Logarithmic x axis (samples with x ≤ 0 are skipped).
+    pub log_x: bool,
+    /// Logarithmic y axis (samples with y ≤ 0 are skipped).
+    pub log_y: bool,
+    /// Also mark every sample with a dot (the connecting line is always drawn).
+    pub points: bool,
+}
+
+/// Width × height of a line plot, px.
+const LINE_PLOT_SIZE: (u32, u32) = (1000, 700);
+/// Longer side of the specimen drawing area, px.
+const SPECIMEN_PX: f64 = 800.0;
+/// Width of the colour-bar panel right of a specimen drawing, px.
+const PANEL_PX: u32 = 240;
+/// Margin and axis label areas of the specimen drawing, px.
+const MARGIN: u32 = 15;
+const X_LABEL_AREA: u32 = 45;
+const Y_LABEL_AREA: u32 = 70;
+/// Height of the caption strip, px.
+const CAPTION_PX: u32 = 50;
+
+/// Tableau-10 colours: distinct and colour-blind friendly.
+const PALETTE: [Rgb; 10] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+];
+
+type DrawResult<T = ()> = Result<T, Box<dyn Error>>;
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Draw `plot` to the PNG `path`.
+pub fn line_plot_png(path: &Path, plot: &LinePlot) -> Result<(), IoError> {
+    render(path, LINE_PLOT_SIZE, |root| draw_line_plot(root, plot))
+}
+
+/// Draw a crack pattern: the particles of `frame` as light-grey discs to scale (equal aspect,
+/// axes in mm), the initial `specimen_box` `[xmin, ymin, xmax, ymax]` (m) as a thin outline,
+/// and each crack as a segment through its midpoint, perpendicular to the line joining the
+/// centres of its two particles in `frame`, as long as the smaller diameter. Segments are
+/// coloured by normalised width ω/ω_max: viridis for mechanical cracks, yellow–red for thermal
+/// ones; a side panel holds the colour bars and the tensile/shear/thermal counts.
+pub fn crack_pattern_png(
+    path: &Path,
+    frame: &ParticleFrame,
+    cracks: &[CrackRow],
+    specimen_box: [f64; 4],
+    title: &str,
+) -> Result<(), IoError> {
+    let view = SpecimenView::new(frame, specimen_box);
+    let max_width = style::max_width(cracks);
+    let mut order: Vec<&CrackRow> = cracks.iter().collect();
+    order.sort_by(|a, b| a.width_m.total_cmp(&b.width_m));
+    let stroke = (view.px_per_mm * 1e3 * min_radius(frame) * 0.35).clamp(2.0, 5.0) as u32;
+    render(path, view.image_size(), |root| {
+        let (chart_area, panel) = view.layout(root, title)?;
+        let mut chart = view.chart(&chart_area)?;
+        view.draw_discs(&mut chart, |_| ((205, 205, 205), Some((150, 150, 150))))?;
+        let segments = order.iter().filter_map(|c| {
+            let [a, b] = style::crack_segment(frame, c)?;
+            let colour = rgb(style::crack_colour(c, max_width));
+            let pts = vec![(a.0 * 1e3, a.1 * 1e3), (b.0 * 1e3, b.1 * 1e3)];
+            Some(PathElement::new(pts, colour.stroke_width(stroke)))
+        });
+        chart.draw_series(segments)?;
+
+        let count = |p: &dyn Fn(&CrackRow) -> bool| cracks.iter().filter(|c| p(c)).count();
+        let thermal = count(&|c| c.thermal);
+        let mut y = 20;
+        y = text_lines(&panel, y, &["normalised crack width", "ω / ω_max"], 18)?;
+        y = colour_bar(&panel, y + 8, "mechanical", style::viridis, &unit_ticks())?;
+        if thermal > 0 {
+            y = colour_bar(&panel, y + 12, "thermal", style::thermal, &unit_ticks())?;
+        }
+        let lines = [
+            format!("cracks: {}", cracks.len()),
+            format!(
+                "tensile {}, shear {}",
+                count(&|c| c.mode == CrackMode::Tensile),
+                count(&|c| c.mode == CrackMode::Shear)
+            ),
+            format!("thermal {thermal}"),
+            format!("ω_max = {} µm", fmt_tick(max_width * 1e6)),
+        ];
+        let lines: Vec<&str> = lines.iter().map(String::as_str).collect();
+        text_lines(&panel, y + 16, &lines, 18)?;
+        Ok(())
+    })
+}
+
+/// Draw the particles of `frame` as discs to scale, coloured (viridis) by the per-particle field
+/// `field_name`, with a colour bar labelled `colorbar_label` showing the field's range.
+/// Particles whose value is not finite are drawn grey.
+pub fn particle_field_png(
+    path: &Path,
+    frame: &ParticleFrame,
+    field_name: &str,
+    colorbar_label: &str,
+    title: &str,
+) -> Result<(), IoError> {
+    let values = frame
+        .fields
+        .iter()
+        .find(|(n, _)| n == field_name)
+        .map(|(_, v)| v)
+        .ok_or_else(|| {
+            let known: Vec<&str> = frame.fields.iter().map(|(n, _)| n.as_str()).collect();
+            IoError::format(
+                path,
+                format!(
+                    "frame has no field {field_name:?} (it has: {})",
+                    known.join(", ")
+                ),
+            )
+        })?;
+    let (lo, hi) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let normalise = move |v: f64| {
+        if hi > lo {
+            (v - lo) / (hi - lo)
+        } else {
+            0.5
+        }
+    };
+    // Specimen box = the frame's own extent.
+    let view = SpecimenView::new(frame, [f64::NAN; 4]);
+    render(path, view.image_size(), |root| {
+        let (chart_area, panel) = view.layout(root, title)?;
+        let mut chart = view.chart(&chart_area)?;
+        view.draw_discs(&mut chart, |p| match values.get(p) {
+            Some(v) if v.is_finite() => (style::viridis(normalise(*v)), None),
+            _ => ((160, 160, 160), None),
+        })?;
+        let ticks: Vec<(f64, String)> = if lo <= hi {
+            [0.0, 0.5, 1.0]
+                .iter()
+                .map(|&t| (t, fmt_tick(lo + t * (hi - lo))))
+                .collect()
+        } else {
+            vec![(0.5, "no finite values".to_string())]
+        };
+        let y = text_lines(&panel, 20, &[colorbar_label], 18)?;
+        colour_bar(&panel, y + 8, "", style::viridis, &ticks)?;
+        Ok(())
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shared drawing machinery
+
+/// Register the embedded font once (plotters looks fonts up by family name).
+fn ensure_font() -> DrawResult {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        )
+        .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err("the embedded DejaVu Sans font could not be loaded".into())
+    }
+}
+
+/// The text style of every figure.
+///
+/// Use sizes 14, 18, 20, 24, 26 or 28: at other small sizes plotters' ab_glyph renderer puts
+/// some glyphs (like the decimal point) a pixel off the baseline.
+fn font(size: u32) -> TextStyle<'static> {
+    ("sans-serif", size).into_font().color(&BLACK)
+}
+
+/// Convert a colour-map colour.
+fn rgb(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// Render a `size` PNG to `path` (atomically) with `draw`.
+fn render<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), IoError>
+where
+    F: FnOnce(&Area<'_>) -> DrawResult,
+{
+    with_temp_path(path, |tmp| {
+        let result = (|| -> DrawResult {
+            ensure_font()?;
+            let root = BitMapBackend::new(tmp, size).into_drawing_area();
+            root.fill(&WHITE)?;
+            draw(&root)?;
+            root.present()?;
+            Ok(())
+        })();
+        result.map_err(|e| IoError::plot(path, e))
+    })
+}
+
+/// Compact tick text: no float noise, scientific notation for very large or small magnitudes.
+fn fmt_tick(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v == 0.0 { "0".into() } else { v.to_string() };
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.2e}");
+        // 1.50e-4 -> 1.5e-4
+        match s.split_once('e') {
+            Some((m, e)) => {
+                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            None => s,
+        }
+    } else {
+        let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    }
+}
+
+/// Ticks 0, 0.5, 1 of a normalised colour bar.
+fn unit_ticks() -> Vec<(f64, String)> {
+    vec![(0.0, "0".into()), (0.5, "0.5".into()), (1.0, "1".into())]
+}
+
+/// Draw lines of text from pixel row `y`; returns the row below the last line.
+fn text_lines(panel: &Area<'_>, mut y: i32, lines: &[&str], size: u32) -> DrawResult<i32> {
+    for line in lines {
+        panel.draw(&Text::new(line.to_string(), (12, y), font(size)))?;
+        y += size as i32 + 6;
+    }
+    Ok(y)
+}
+
+/// A vertical colour bar (value 1 at the top) with tick labels at normalised positions and an
+/// optional title above; returns the pixel row below it.
+fn colour_bar(
+    panel: &Area<'_>,
+    top: i32,
+    title: &str,
+    map: fn(f64) -> Rgb,
+    ticks: &[(f64, String)],
+) -> DrawResult<i32> {
+    const BAR_H: i32 = 220;
+    const BAR_W: i32 = 28;
+    const X0: i32 = 16;
+    let mut y0 = top;
+    if !title.is_empty() {
+        y0 = text_lines(panel, top, &[title], 18)?;
+    }
+    for k in 0..BAR_H {
+        let t = 1.0 - f64::from(k) / f64::from(BAR_H - 1);
+        panel.draw(&Rectangle::new(
+            [(X0, y0 + k), (X0 + BAR_W, y0 + k + 1)],
+            rgb(map(t)).filled(),
+        ))?;
+    }
+    panel.draw(&Rectangle::new(
+        [(X0, y0), (X0 + BAR_W, y0 + BAR_H)],
+        BLACK.stroke_width(1),
+    ))?;
+    let label = font(14).pos(Pos::new(HPos::Left, VPos::Center));
+    for (t, text) in ticks {
+        let y = y0 + ((1.0 - t) * f64::from(BAR_H - 1)).round() as i32;
+        panel.draw(&PathElement::new(
+            vec![(X0 + BAR_W, y), (X0 + BAR_W + 5, y)],
+            BLACK,
+        ))?;
+        panel.draw(&Text::new(text.clone(), (X0 + BAR_W + 9, y), label.clone()))?;
+    }
+    Ok(y0 + BAR_H + 8)
+}
+
+/// The smallest positive radius of a frame (0 for an empty frame).
+fn min_radius(frame: &ParticleFrame) -> f64 {
+    let r = frame
+        .radius
+        .iter()
+        .copied()
+        .filter(|r| *r > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if r.is_finite() {
+        r
+    } else {
+        0.0
+    }
+}
+
+/// Geometry of a to-scale specimen drawing: the region shown (mm) and its pixel scale.
+struct SpecimenView<'f> {
+    frame: &'f ParticleFrame,
+    /// Initial box in mm, if finite.
+    specimen_mm: Option<[f64; 4]>,
+    /// Region shown, mm: `[xmin, ymin, xmax, ymax]`.
+    region: [f64; 4],
+    /// Pixels per millimetre, equal on both axes.
+    px_per_mm: f64,
+}
+
+impl<'f> SpecimenView<'f> {
+    /// The region covering `specimen_box` (m, ignored if not finite) and every disc, padded 3 %.
+    fn new(frame: &'f ParticleFrame, specimen_box: [f64; 4]) -> Self {
+        let specimen_mm = specimen_box
+            .iter()
+            .all(|v| v.is_finite())
+            .then(|| specimen_box.map(|v| v * 1e3))
+            .filter(|b| b[2] > b[0] && b[3] > b[1]);
+        let mut r = specimen_mm.unwrap_or([
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ]);
+        for p in 0..frame.x.len() {
+            let (Some(&x), Some(&y)) = (frame.x.get(p), frame.y.get(p)) else {
+                continue;
+            };
+            let rad = frame.radius.get(p).copied().unwrap_or(0.0);
+            if !(x.is_finite() && y.is_finite() && rad.is_finite()) {
+                continue;
+            }
+            let (x, y, rad) = (x * 1e3, y * 1e3, rad * 1e3);
+            r = [
+                r[0].min(x - rad),
+                r[1].min(y - rad),
+                r[2].max(x + rad),
+                r[3].max(y + rad),
+            ];
+        }
+        if !(r[2] > r[0] && r[3] > r[1]) {
+            r = [0.0, 0.0, 1.0, 1.0];
+        }
+        let pad = 0.03 * (r[2] - r[0]).max(r[3] - r[1]);
+        let region = [r[0] - pad, r[1] - pad, r[2] + pad, r[3] + pad];
+        let (w, h) = (region[2] - region[0], region[3] - region[1]);
+        // Long side SPECIMEN_PX, short side at least 40 % of it (the region widens to fit).
+        let px_per_mm = SPECIMEN_PX / w.max(h);
+        let mut view = Self {
+            frame,
+            specimen_mm,
+            region,
+            px_per_mm,
+        };
+        let min_side = 0.4 * SPECIMEN_PX / px_per_mm;
+        view.widen(min_side.max(w), min_side.max(h));
+        view
+    }
+
+    /// Grow the region symmetrically to `w × h` mm.
+    fn widen(&mut self, w: f64, h: f64) {
+        let r = &mut self.region;
+        let (cx, cy) = ((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0);
+        *r = [cx - w / 2.0, cy - h / 2.0, cx + w / 2.0, cy + h / 2.0];
+    }
+
+    /// Plotting area size in px.
+    fn plot_px(&self) -> (u32, u32) {
+        let w = (self.region[2] - self.region[0]) * self.px_per_mm;
+        let h = (self.region[3] - self.region[1]) * self.px_per_mm;
+        (w.round() as u32, h.round() as u32)
+    }
+
+    /// Whole image size in px.
+    fn image_size(&self) -> (u32, u32) {
+        let (w, h) = self.plot_px();
+        (
+            w + 2 * MARGIN + Y_LABEL_AREA + PANEL_PX,
+            h + 2 * MARGIN + X_LABEL_AREA + CAPTION_PX,
+        )
+    }
+
+    /// Split the image into caption, chart area and side panel.
+    fn layout<'a>(&self, root: &Area<'a>, title: &str) -> DrawResult<(Area<'a>, Area<'a>)> {
+        let (caption, body) = root.split_vertically(CAPTION_PX);
+        let (w, _) = caption.dim_in_pixel();
+        caption.draw(&Text::new(
+            title.to_string(),
+            (w as i32 / 2, CAPTION_PX as i32 / 2 + 4),
+            font(26).pos(Pos::new(HPos::Center, VPos::Center)),
+        ))?;
+        let (plot_w, _) = self.plot_px();
+        Ok(body.split_horizontally(plot_w + 2 * MARGIN + Y_LABEL_AREA))
+    }
+
+    /// The to-scale chart, in mm, with axes and the initial specimen outline.
+    fn chart<'a>(
+        &self,
+        area: &Area<'a>,
+    ) -> DrawResult<ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>>
+    {
+        let r = self.region;
+        let mut chart = ChartBuilder::on(area)
+            .margin(MARGIN)
+            .x_label_area_size(X_LABEL_AREA)
+            .y_label_area_size(Y_LABEL_AREA)
+            .build_cartesian_2d(r[0]..r[2], r[1]..r[3])?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (mm)")
+            .y_desc("y (mm)")
+            .x_label_formatter(&|v| fmt_tick(*v))
+            .y_label_formatter(&|v| fmt_tick(*v))
+            .label_style(font(14))
+            .axis_desc_style(font(18))
+            .draw()?;
+        if let Some(b) = self.specimen_mm {
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(b[0], b[1]), (b[2], b[3])],
+                RGBColor(120, 140, 170).stroke_width(1),
+            )))?;
+        }
+        Ok(chart)
+    }
+
+    /// Every disc to scale, filled with `colour(p).0` and outlined with `colour(p).1`.
+    fn draw_discs<'a, F>(
+        &self,
+        chart: &mut ChartContext<
+            'a,
+            BitMapBackend<'a>,
+            Cartesian2d<RangedCoordf64, RangedCoordf64>,
+        >,
+        colour: F,
+    ) -> DrawResult
+    where
+        F: Fn(usize) -> (Rgb, Option<Rgb>),
+    {
+        let f = self.frame;
+        let n = f.x.len().min(f.y.len()).min(f.radius.len());
+        let discs = (0..n).flat_map(|p| {
+            let centre = (f.x[p] * 1e3, f.y[p] * 1e3);
+            let px = (f.radius[p] * 1e3 * self.px_per_mm).round().max(1.0) as i32;
+            // An outline is a slightly larger disc underneath (a stroked circle leaves gaps).
+            let (fill, outline) = colour(p);
+            let mut shapes = Vec::with_capacity(2);
+            if let Some(o) = outline.filter(|_| px >= 3) {
+                shapes.push(Circle::new(centre, px, rgb(o).filled()));
+                shapes.push(Circle::new(centre, px - 1, rgb(fill).filled()));
+            } else {
+                shapes.push(Circle::new(centre, px, rgb(fill).filled()));
+            }
+            shapes
+        });
+        chart.draw_series(discs)?;
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Line plots
+
+/// Finite samples of a curve, and only positive ones on logarithmic axes.
+fn visible_points(plot: &LinePlot, curve: &Curve) -> Vec<(f64, f64)> {
+    curve
+        .x
+        .iter()
+        .zip(&curve.y)
+        .map(|(&x, &y)| (x, y))
+        .filter(|&(x, y)| {
+            x.is_finite() && y.is_finite() && (!plot.log_x || x > 0.0) && (!plot.log_y || y > 0.0)
+        })
+        .collect()
+}
+
+/// The padded axis range of `values` (linear: ±5 % of the span; log: a factor 1.25).
+fn axis_range(values: impl Iterator<Item = f64>, log: bool) -> std::ops::Range<f64> {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    match (lo.is_finite(), log) {
+        (false, false) => 0.0..1.0,
+        (false, true) => 1.0..10.0,
+        (true, true) => {
+            let (lo, hi) = if hi > lo {
+                (lo, hi)
+            } else {
+                (lo / 2.0, hi * 2.0)
+            };
+            lo / 1.25..hi * 1.25
+        }
+        (true, false) => {
+            let span = hi - lo;
+            let pad = if span > 0.0 {
+                0.05 * span
+            } else {
+                0.1 * lo.abs().max(1e-300).max(if lo == 0.0 { 1.0 } else { 0.0 })
+            };
+            lo - pad..hi + pad
+        }
+    }
+}
+
+/// The legend corner that covers the fewest samples (in normalised plot coordinates).
+fn legend_corner(
+    points: &[(f64, f64)],
+    x: &std::ops::Range<f64>,
+    y: &std::ops::Range<f64>,
+    log_x: bool,
+    log_y: bool,
+) -> SeriesLabelPosition {
+    let norm = |v: f64, r: &std::ops::Range<f64>, log: bool| {
+        if log {
+            (v.ln() - r.start.ln()) / (r.end.ln() - r.start.ln())
+        } else {
+            (v - r.start) / (r.end - r.start)
+        }
+    };
+    let corners = [
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ];
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperLeft);
+    for (pos, right, upper) in corners {
+        let covered = points
+            .iter()
+            .filter(|&&(px, py)| {
+                let (u, v) = (norm(px, x, log_x), norm(py, y, log_y));
+                let in_x = if right { u > 0.6 } else { u < 0.4 };
+                let in_y = if upper { v > 0.65 } else { v < 0.35 };
+                in_x && in_y
+            })
+            .count();
+        if covered < best.0 {
+            best = (covered, pos);
+        }
+    }
+    best.1
+}
+
+/// Formats one tick value of an axis.
+type TickFormatter = Box<dyn Fn(&f64) -> String>;
+
+/// Legend position and tick texts of a line plot.
+struct Layout {
+    corner: SeriesLabelPosition,
+    x_ticks: TickFormatter,
+    y_ticks: TickFormatter,
+}
+
+/// Tick texts of an axis. A logarithmic axis has a tick at every 1–9 × 10ᵏ; only 1, 2 and 5
+/// × 10ᵏ are labelled (only 10ᵏ beyond three decades) so that the labels do not overlap.
+fn tick_formatter(log: bool, range: &std::ops::Range<f64>) -> TickFormatter {
+    if !log {
+        return Box::new(|v| fmt_tick(*v));
+    }
+    let decades = (range.end / range.start).log10();
+    let nice: &'static [f64] = if decades > 3.0 {
+        &[1.0, 10.0]
+    } else {
+        &[1.0, 2.0, 5.0, 10.0]
+    };
+    Box::new(move |v| {
+        let mantissa = v / 10f64.powf(v.log10().floor());
+        if nice.iter().any(|n| (mantissa - n).abs() < 1e-6 * n) {
+            fmt_tick(*v)
+        } else {
+            String::new()
+        }
+    })
+}
+
+/// Dispatch on the four linear/log axis combinations.
+fn draw_line_plot(root: &Area<'_>, plot: &LinePlot) -> DrawResult {
+    let curves: Vec<Vec<(f64, f64)>> = plot
+        .curves
+        .iter()
+        .map(|c| visible_points(plot, c))
+        .collect();
+    let all: Vec<(f64, f64)> = curves.iter().flatten().copied().collect();
+    let xr = axis_range(all.iter().map(|p| p.0), plot.log_x);
+    let yr = axis_range(all.iter().map(|p| p.1), plot.log_y);
+    let layout = Layout {
+        corner: legend_corner(&all, &xr, &yr, plot.log_x, plot.log_y),
+        x_ticks: tick_formatter(plot.log_x, &xr),
+        y_ticks: tick_formatter(plot.log_y, &yr),
+    };
+    match (plot.log_x, plot.log_y) {
+        (false, false) => draw_curves(root, plot, &curves, xr, yr, layout),
+        (true, false) => draw_curves(root, plot, &curves, xr.log_scale(), yr, layout),
+        (false, true) => draw_curves(root, plot, &curves, xr, yr.log_scale(), layout),
+        (true, true) => draw_curves(root, plot, &curves, xr.log_scale(), yr.log_scale(), layout),
+    }
+}
+
+/// Draw the axes, curves and legend on coordinates `x` × `y`.
+fn draw_curves<X, Y>(
+    root: &Area<'_>,
+    plot: &LinePlot,
+    curves: &[Vec<(f64, f64)>],
+    x: X,
+    y: Y,
+    layout: Layout,
+) -> DrawResult
+where
+    X: AsRangedCoord<Value = f64>,
+    Y: AsRangedCoord<Value = f64>,
+    X::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let mut chart = ChartBuilder::on(root)
+        .caption(&plot.title, font(26))
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(85)
+        .build_cartesian_2d(x, y)?;
+    chart
+        .configure_mesh()
+        .x_desc(plot.x_label.as_str())
+        .y_desc(plot.y_label.as_str())
+        .x_label_formatter(&layout.x_ticks)
+        .y_label_formatter(&layout.y_ticks)
+        .label_style(font(18))
+        .axis_desc_style(font(20))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(205, 205, 205))
+        .draw()?;
+    let mut any_label = false;
+    for (k, (curve, pts)) in plot.curves.iter().zip(curves).enumerate() {
+        let colour = rgb(PALETTE[k % PALETTE.len()]);
+        let line =
+            chart.draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))?;
+        if !curve.label.is_empty() {
+            any_label = true;
+            let marker = if plot.points { 4 } else { 0 };
+            line.label(curve.label.as_str()).legend(move |(lx, ly)| {
+                EmptyElement::at((lx, ly))
+                    + PathElement::new(vec![(0, 0), (24, 0)], colour.stroke_width(2))
+                    + Circle::new((12, 0), marker, colour.filled())
+            });
+        }
+        if plot.points {
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+        }
+    }
+    if any_label {
+        chart
+            .configure_series_labels()
+            .position(layout.corner)
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font(font(18))
+            .draw()?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::{sample_cracks, sample_frame, test_dir};
+
+    /// Asserts `path` is a PNG of at least `min_bytes` and returns its pixel size.
+    fn check_png(path: &Path, min_bytes: usize) -> (u32, u32) {
+        let bytes = std::fs::read(path).unwrap();
+        assert_eq!(
+            &bytes[..8],
+            b"\x89PNG\r\n\x1a\n",
+            "{} is not a PNG",
+            path.display()
+        );
+        assert!(
+            bytes.len() >= min_bytes,
+            "{} has only {} bytes",
+            path.display(),
+            bytes.len()
+        );
+        // IHDR: width and height, big endian, at bytes 16..24.
+        let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+        let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+        (w, h)
+    }
+
+    fn stress_strain_family() -> LinePlot {
+        let curves = [25.0, 200.0, 400.0, 600.0]
+            .iter()
+            .map(|&temp| {
+                let peak = 180.0 * (1.0 - temp / 1200.0);
+                let x: Vec<f64> = (0..200).map(|k| k as f64 * 0.002).collect();
+                let y = x
+                    .iter()
+                    .map(|&e| {
+                        let s = e / 0.2;
+                        peak * s * (1.0 - s).exp()
+                    })
+                    .collect();
+                Curve {
+                    label: format!("{temp} °C"),
+                    x,
+                    y,
+                }
+            })
+            .collect();
+        LinePlot {
+            title: "Uniaxial compression after heating".into(),
+            x_label: "axial strain (%)".into(),
+            y_label: "axial stress σ₁ (MPa)".into(),
+            curves,
+            ..LinePlot::default()
+        }
+    }
+
+    #[test]
+    fn line_plots_render_as_pngs() {
+        let dir = test_dir("plot_lines");
+        let p = dir.join("stress_strain.png");
+        line_plot_png(&p, &stress_strain_family()).unwrap();
+        assert_eq!(check_png(&p, 20_000), LINE_PLOT_SIZE);
+
+        let speed = LinePlot {
+            title: "Speed vs error".into(),
+            x_label: "time step (s)".into(),
+            y_label: "relative error".into(),
+            curves: vec![Curve {
+                label: "energy balance".into(),
+                x: vec![1e-9, 3e-9, 1e-8, 3e-8, 0.0],
+                y: vec![1e-4, 4e-4, 2e-3, 9e-3, 1.0],
+            }],
+            log_x: true,
+            log_y: true,
+            points: true,
+        };
+        let p = dir.join("speed.png");
+        line_plot_png(&p, &speed).unwrap();
+        check_png(&p, 10_000);
+
+        // Degenerate inputs still draw (no data, a single point).
+        let p = dir.join("empty.png");
+        line_plot_png(&p, &LinePlot::default()).unwrap();
+        check_png(&p, 2_000);
+        let p = dir.join("single.png");
+        let single = LinePlot {
+            curves: vec![Curve {
+                label: "one".into(),
+                x: vec![2.0],
+                y: vec![2.0],
+            }],
+            points: true,
+            ..LinePlot::default()
+        };
+        line_plot_png(&p, &single).unwrap();
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            4,
+            "temporary files left"
+        );
+    }
+
+    #[test]
+    fn crack_pattern_renders_to_scale() {
+        let dir = test_dir("plot_cracks");
+        let p = dir.join("cracks.png");
+        let frame = sample_frame(1.0, 10);
+        let specimen = [0.0, 0.0, 12.0e-3, 14.0e-3];
+        crack_pattern_png(&p, &frame, &sample_cracks(), specimen, "Crack pattern").unwrap();
+        let (w, h) = check_png(&p, 20_000);
+        let view = SpecimenView::new(&frame, specimen);
+        assert_eq!((w, h), view.image_size());
+        // Equal aspect: the plotting area has the region's proportions.
+        let (pw, ph) = view.plot_px();
+        let r = view.region;
+        let ratio = (r[2] - r[0]) / (r[3] - r[1]);
+        assert!((f64::from(pw) / f64::from(ph) - ratio).abs() < 0.01);
+        // No cracks and no frame geometry still draw.
+        let p = dir.join("empty.png");
+        crack_pattern_png(&p, &ParticleFrame::default(), &[], [f64::NAN; 4], "empty").unwrap();
+        check_png(&p, 2_000);
+    }
+
+    #[test]
+    fn particle_field_renders_and_unknown_field_is_an_error() {
+        let dir = test_dir("plot_field");
+        let p = dir.join("temperature.png");
+        let frame = sample_frame(1.0, 10);
+        particle_field_png(
+            &p,
+            &frame,
+            "temperature_c",
+            "temperature (°C)",
+            "Temperature",
+        )
+        .unwrap();
+        check_png(&p, 20_000);
+        let err = particle_field_png(&dir.join("x.png"), &frame, "nope", "", "").unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("x.png") && text.contains("temperature_c, speed_m_s"),
+            "{text}"
+        );
+        assert!(!dir.join("x.png").exists());
+    }
+
+    #[test]
+    fn tick_text_is_compact() {
+        assert_eq!(fmt_tick(0.0), "0");
+        assert_eq!(fmt_tick(0.1 + 0.2), "0.3");
+        assert_eq!(fmt_tick(150.0), "150");
+        assert_eq!(fmt_tick(2.5e-6), "2.5e-6");
+        assert_eq!(fmt_tick(1.0e9), "1e9");
+        assert_eq!(fmt_tick(-0.0125), "-0.0125");
+        assert_eq!(fmt_tick(12345.0), "12345");
+    }
+
+    #[test]
+    fn axis_ranges_pad_and_survive_degenerate_data() {
+        let r = axis_range([0.0, 10.0].into_iter(), false);
+        assert_eq!((r.start, r.end), (-0.5, 10.5));
+        let r = axis_range([5.0].into_iter(), false);
+        assert!(r.start < 5.0 && r.end > 5.0);
+        let r = axis_range(std::iter::empty(), true);
+        assert_eq!((r.start, r.end), (1.0, 10.0));
+        let r = axis_range([1e-3, 1e1].into_iter(), true);
+        assert!(r.start > 0.0 && r.start < 1e-3 && r.end > 10.0);
+        let r = axis_range([0.0].into_iter(), false);
+        assert!(r.start < 0.0 && r.end > 0.0);
+    }
+
+    #[test]
+    fn log_ticks_label_only_nice_values() {
+        let f = tick_formatter(true, &(1e-9..4e-8));
+        assert_eq!(f(&1e-9), "1e-9");
+        assert_eq!(f(&2e-9), "2e-9");
+        assert_eq!(f(&3e-9), "");
+        assert_eq!(f(&5e-9), "5e-9");
+        assert_eq!(f(&9e-9), "");
+        let f = tick_formatter(true, &(1e-9..1e-3));
+        assert_eq!(f(&2e-9), "");
+        assert_eq!(f(&1e-6), "1e-6");
+        assert_eq!(tick_formatter(false, &(0.0..1.0))(&0.25), "0.25");
+    }
+
+    #[test]
+    fn legend_avoids_the_data() {
+        // A rising line from lower left to upper right leaves the upper-left corner... and the
+        // lower-right one; with an extra point in the upper left, lower right wins.
+        let mut pts: Vec<(f64, f64)> = (0..=10).map(|k| (k as f64, k as f64)).collect();
+        pts.push((0.5, 9.5));
+        let pos = legend_corner(&pts, &(0.0..10.0), &(0.0..10.0), false, false);
+        assert!(matches!(pos, SeriesLabelPosition::LowerRight));
+    }
+}

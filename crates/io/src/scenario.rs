@@ -1,0 +1,178 @@
+//! Scenario files (RON).
+//!
+//! A scenario is a RON file of [`hotfrac_scenario::Scenario`]; enum variants are written in
+//! snake_case and newtype variants may be written with their fields directly
+//! (`random(r_min_m: 4e-4)`; RON's `unwrap_variant_newtypes` extension is on by default).
+//! Errors say the file, line and column, the field, and what is allowed: syntax and unknown
+//! fields come from the RON parser with their position; out-of-range values come from
+//! [`Scenario::validate`] and are placed on the line where the field is written.
+
+use hotfrac_scenario::Scenario;
+use ron::extensions::Extensions;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// One problem in a scenario file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioProblem {
+    /// 1-based line, if known.
+    pub line: Option<usize>,
+    /// 1-based column, if known.
+    pub column: Option<usize>,
+    /// What is wrong, with the field and what is allowed.
+    pub message: String,
+}
+
+/// A scenario file that cannot be used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioError {
+    /// The file.
+    pub path: PathBuf,
+    /// Every problem found.
+    pub problems: Vec<ScenarioProblem>,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, p) in self.problems.iter().enumerate() {
+            if k > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{}", self.path.display())?;
+            if let Some(l) = p.line {
+                write!(f, ":{l}")?;
+                if let Some(c) = p.column {
+                    write!(f, ":{c}")?;
+                }
+            }
+            write!(f, ": {}", p.message)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// Parse scenario text; `path` is only used in messages.
+pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+    let opts = ron::Options::default()
+        .with_default_extension(Extensions::UNWRAP_VARIANT_NEWTYPES | Extensions::IMPLICIT_SOME);
+    let s: Scenario = opts.from_str(text).map_err(|e| ScenarioError {
+        path: path.to_path_buf(),
+        problems: vec![ScenarioProblem {
+            line: Some(e.span.start.line),
+            column: Some(e.span.start.col),
+            message: format!("{}", e.code),
+        }],
+    })?;
+    s.validate().map_err(|errs| ScenarioError {
+        path: path.to_path_buf(),
+        problems: errs
+            .iter()
+            .map(|e| {
+                let (line, column) = locate_field(text, &e.field);
+                ScenarioProblem {
+                    line,
+                    column,
+                    message: e.to_string(),
+                }
+            })
+            .collect(),
+    })?;
+    Ok(s)
+}
+
+/// Read and parse a scenario file.
+pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        path: path.to_path_buf(),
+        problems: vec![ScenarioProblem {
+            line: None,
+            column: None,
+            message: format!("cannot read the scenario file: {e}"),
+        }],
+    })?;
+    parse_scenario(&text, path)
+}
+
+/// Line and column of the last segment of a dotted field path (`a.b.c` → `c:`), searching
+/// after the earlier segments in order; (None, None) if the field is not written (a default).
+fn locate_field(text: &str, dotted: &str) -> (Option<usize>, Option<usize>) {
+    let mut from = 0;
+    let mut found = None;
+    for seg in dotted.split('.') {
+        let mut search = from;
+        let mut hit = None;
+        while let Some(k) = text[search..].find(seg) {
+            let at = search + k;
+            let before_ok = at == 0
+                || !text[..at]
+                    .chars()
+                    .next_back()
+                    .is_some_and(|c| c.is_alphanumeric() || c == '_');
+            let rest = text[at + seg.len()..].trim_start();
+            let after_ok = rest.starts_with(':') || rest.starts_with('(');
+            if before_ok && after_ok {
+                hit = Some(at);
+                break;
+            }
+            search = at + seg.len();
+        }
+        if let Some(at) = hit {
+            from = at + seg.len();
+            found = Some(at);
+        }
+    }
+    match found {
+        Some(at) => {
+            let line = text[..at].matches('\n').count() + 1;
+            let col = at - text[..at].rfind('\n').map_or(0, |p| p + 1) + 1;
+            (Some(line), Some(col))
+        }
+        None => (None, None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_minimal_file_parses_with_defaults() {
+        let s = parse_scenario(
+            "(name: \"t\", test: uniaxial_compression(velocity_m_s: 0.1))",
+            Path::new("t.ron"),
+        )
+        .unwrap();
+        assert_eq!(s.name, "t");
+        match s.test {
+            hotfrac_scenario::LabTest::UniaxialCompression(l) => {
+                assert_eq!(l.velocity_m_s, 0.1);
+                assert_eq!(l.settle_steps, 2000);
+            }
+            _ => panic!(),
+        }
+    }
+
+    #[test]
+    fn unknown_fields_name_file_line_and_column_and_what_is_allowed() {
+        let text = "(\n  name: \"t\",\n  specimen: (widht_m: 0.05),\n)";
+        let e = parse_scenario(text, Path::new("bad.ron")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("bad.ron:3:"), "{msg}");
+        assert!(msg.contains("widht_m"), "{msg}");
+        assert!(msg.contains("width_m"), "{msg}");
+    }
+
+    #[test]
+    fn out_of_range_values_are_placed_on_their_line() {
+        let text = "(\n  name: \"t\",\n  integration: (\n    safety_factor: 1.5,\n  ),\n)";
+        let e = parse_scenario(text, Path::new("bad.ron")).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("bad.ron:4:5: field `integration.safety_factor`"),
+            "{msg}"
+        );
+        assert!(msg.contains("≤ 1"), "{msg}");
+    }
+}

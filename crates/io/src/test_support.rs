@@ -1,0 +1,169 @@
+//! Fixtures shared by the unit tests.
+
+use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary};
+use std::path::{Path, PathBuf};
+
+/// A scratch directory, removed when dropped unless `HOTFRAC_KEEP_TEST_FILES` is set (to look
+/// at the figures the tests draw).
+pub(crate) struct TestDir(PathBuf);
+
+impl std::ops::Deref for TestDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TestDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TestDir {
+    fn drop(&mut self) {
+        if std::env::var_os("HOTFRAC_KEEP_TEST_FILES").is_none() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// A fresh, empty directory under the system temp dir, unique to this process and `name`.
+pub(crate) fn test_dir(name: &str) -> TestDir {
+    let dir = std::env::temp_dir().join(format!("hotfrac-io-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    TestDir(dir)
+}
+
+/// A small summary with every kind of field set.
+pub(crate) fn sample_summary() -> Summary {
+    Summary {
+        scenario: "ucs_25c".into(),
+        seed: 7,
+        test: "uniaxial_compression".into(),
+        particles: 1234,
+        bonds: 3000,
+        steps: 50_000,
+        dt_s: 1.0e-8,
+        dt_stable_s: 1.234_567_890_123_456_7e-8,
+        simulated_time_s: 5.0e-4,
+        wall_seconds: 12.5,
+        particle_steps_per_second: 4.9e6,
+        threads: 2,
+        youngs_modulus_gpa: Some(61.3),
+        poisson_ratio: Some(0.21),
+        peak_stress_mpa: Some(183.4),
+        residual_stress_mpa: None,
+        confining_stress_mpa: None,
+        tensile_strength_mpa: None,
+        peak_strain: Some(0.0031),
+        cracks_tensile: 120,
+        cracks_shear: 33,
+        mean_dn_over_omega_at_peak: Some(0.87),
+        energy_balance_error: 0.004,
+        stop_reason: "post-peak 70 %".into(),
+    }
+}
+
+/// A stress–strain like series with awkward (non-round) numbers.
+pub(crate) fn sample_series() -> ScalarSeries {
+    let mut s = ScalarSeries::new(&[
+        ("time_s", "s"),
+        ("stress_mpa", "MPa (compression positive)"),
+        ("strain", "1"),
+        ("cracks", "count"),
+    ]);
+    for k in 0..50 {
+        let t = k as f64 * 1.0e-5 / 3.0;
+        let strain = t * 7.0;
+        let stress = 180.0 * (strain / 2.3e-4).sin().max(0.0) + 1.0 / 3.0;
+        s.push(vec![t, stress, strain, (k / 5) as f64]);
+    }
+    s
+}
+
+/// A hexagonal packing of 6 × 8 discs of slightly varying radius in a 12 mm × 14 mm box, with a
+/// temperature field and a speed field.
+pub(crate) fn sample_frame(time_s: f64, step: u64) -> ParticleFrame {
+    let mut f = ParticleFrame {
+        time_s,
+        step,
+        ..ParticleFrame::default()
+    };
+    let (mut temp, mut speed) = (Vec::new(), Vec::new());
+    for row in 0..8 {
+        for col in 0..6 {
+            let r = 1.0e-3 * (0.85 + 0.1 * (((row * 7 + col * 3) % 5) as f64) / 4.0);
+            let x = 1.0e-3 + 2.0e-3 * col as f64 + if row % 2 == 1 { 1.0e-3 } else { 0.0 };
+            let y = 1.0e-3 + 1.732e-3 * row as f64;
+            f.x.push(x);
+            f.y.push(y);
+            f.radius.push(r);
+            temp.push(25.0 + 575.0 * x / 12.0e-3);
+            speed.push(1.0e-3 * (row + col) as f64 / 3.0);
+        }
+    }
+    f.fields.push(("temperature_c".into(), temp));
+    f.fields.push(("speed_m_s".into(), speed));
+    f
+}
+
+/// Cracks between neighbours of [`sample_frame`]: mechanical tensile/shear and thermal ones.
+pub(crate) fn sample_cracks() -> Vec<CrackRow> {
+    let frame = sample_frame(0.0, 0);
+    let pairs = [
+        (7u32, 8u32),
+        (13, 14),
+        (14, 20),
+        (25, 26),
+        (31, 32),
+        (8, 14),
+        (33, 39),
+    ];
+    pairs
+        .iter()
+        .enumerate()
+        .map(|(k, &(i, j))| {
+            let (a, b) = (i as usize, j as usize);
+            CrackRow {
+                time_s: 1.0e-4 * k as f64,
+                x: 0.5 * (frame.x[a] + frame.x[b]),
+                y: 0.5 * (frame.y[a] + frame.y[b]),
+                mode: if k % 3 == 2 {
+                    CrackMode::Shear
+                } else {
+                    CrackMode::Tensile
+                },
+                i,
+                j,
+                dn_m: 1.0e-6 * (k + 1) as f64,
+                ds_m: 0.3e-6 * k as f64,
+                width_m: 1.0e-6 * ((k + 1) as f64).hypot(0.3 * k as f64),
+                thermal: k >= 5,
+            }
+        })
+        .collect()
+}
+
+/// A complete run record with three frames.
+pub(crate) fn sample_record() -> RunRecord {
+    let series = sample_series();
+    let t_end = series.rows.last().unwrap()[0];
+    RunRecord {
+        scenario: "ucs_25c".into(),
+        schedule: vec![
+            "stage 1 heating: thermal every 100 steps".into(),
+            "stage 2 loading: wall velocity 0.05 m/s".into(),
+        ],
+        series,
+        frames: vec![
+            sample_frame(0.0, 0),
+            sample_frame(t_end / 2.0, 25),
+            sample_frame(t_end, 50),
+        ],
+        cracks: sample_cracks(),
+        specimen_box: [0.0, 0.0, 12.0e-3, 14.0e-3],
+        summary: sample_summary(),
+    }
+}
