@@ -44,6 +44,7 @@ fn main() {
             "sc" => s.material.bond_tensile_strength_pa = v,
             "tc" => s.material.bond_shear_strength_pa = v,
             "mu" => s.material.friction = v,
+            "mcf" => s.material.bond_moment_factor = v,
             "nd" => s.material.degradation_n_d_per_mpa = v,
             "ds" => s.integration.density_scaling = v,
             "gt" => s.specimen.bond_gap_tolerance = v,

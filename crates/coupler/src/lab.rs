@@ -485,14 +485,15 @@ pub fn run_lab(
         lab.frames.dedup_by(|a, b| a.step == b.step);
     }
 
-    // E and ν from the sensors over 30–60 % of the peak before the peak.
+    // E and ν from the sensors over 10–40 % of the peak before the peak (the linear part,
+    // before crack dilation; docs/calibration.md).
     let rows = &lab.series.rows[..=lab.peak_row.min(lab.series.rows.len().saturating_sub(1))];
     let sign = if lab.tension() { -1.0 } else { 1.0 };
     let sel: Vec<&Vec<Real>> = rows
         .iter()
         .filter(|r| {
             let load = sign * (r[3] - if sign > 0.0 { r[4] } else { 0.0 });
-            load >= 0.3 * lab.peak && load <= 0.6 * lab.peak
+            load >= 0.1 * lab.peak && load <= 0.4 * lab.peak
         })
         .collect();
     let ea: Vec<Real> = sel.iter().map(|r| r[5]).collect();

@@ -6,11 +6,12 @@
 //! the relative rotation accumulate incrementally, du_s = [(v_j − v_i)·t − (L/2)(ω_i + ω_j)] dt,
 //! dθ = (ω_j − ω_i) dt (Eq. 1).
 //!
-//! Damage (Eq. 6): with ε_n = (u_n + |θ| D/2)/L, ε_s = |u_s|/L and the onset strains
+//! Damage (Eq. 6): with ε_n = (u_n + β̄ |θ| D/2)/L (β̄ the moment contribution factor, 1 as
+//! printed in MODEL §3, *calibrated* like PFC's `pb_mcf`), ε_s = |u_s|/L and the onset strains
 //! ε_n^u = σ_c,T/E, ε_s^u = τ_c,T/(0.4 E),
 //! D = 1 − exp(−(x_n + x_s)), x = max(0, (ε − ε^u)/ε^u); this is the four cases of Eq. 6 at once.
 //! Brittle–ductile (Eq. 14–15): D̃ = γ_d D, γ_d = exp(−n_d σ3), never decreasing.
-//! Forces (Eq. 7): stiffnesses × (1 − D̃); the tensile stress σ = F_n/A + |M|(D/2)/I and the shear
+//! Forces (Eq. 7): stiffnesses × (1 − D̃); the tensile stress σ = F_n/A + β̄|M|(D/2)/I and the shear
 //! stress τ = |F_s|/A are capped at σ_c,T(1 − D̃), τ_c,T(1 − D̃); the excess becomes plastic
 //! displacement. The bond is removed when D̃ > 0.999 (MODEL §3.6).
 
@@ -147,6 +148,9 @@ pub struct BondConstants {
     pub n_d: Real,
     /// Fixed σ3 in MPa, or negative to use the local stress.
     pub applied_sigma3_mpa: Real,
+    /// Moment contribution factor β̄ to the bond's tensile stress and normal strain (PFC's
+    /// `pb_mcf`; 1 = MODEL §3 as printed).
+    pub moment_factor: Real,
     /// Brittle law instead of damage.
     pub brittle: bool,
     /// Viscous damping ratio β (0 = none).
@@ -255,7 +259,7 @@ pub fn bond_kernel(
         let fnv = kn0 * (un - s.un_p);
         let mv = kt0 * (s.theta - s.theta_p);
         let fsv = -ks0 * (s.us - s.us_p);
-        let sigma = fnv / area + mv.abs() * 0.5 * dia / inert;
+        let sigma = fnv / area + c.moment_factor * mv.abs() * 0.5 * dia / inert;
         let tau = fsv.abs() / area;
         if sigma >= sig_c || tau >= tau_c {
             s.alive = false;
@@ -278,7 +282,7 @@ pub fn bond_kernel(
         s.m = mv;
     } else {
         // Damage (Eq. 6) with γ_d (Eq. 14–15).
-        let eps_n = (un + s.theta.abs() * 0.5 * dia) / l;
+        let eps_n = (un + c.moment_factor * s.theta.abs() * 0.5 * dia) / l;
         let eps_s = s.us.abs() / l;
         let eu_n = sig_c / c.e;
         let eu_s = tau_c / (c.ratio * c.e);
@@ -321,7 +325,7 @@ pub fn bond_kernel(
         let mut fsv = -ks * (s.us - s.us_p);
         // Tensile cap σ ≤ σ_c,T (1 − D̃) (Eq. 7); compression is not capped.
         let cap_s = sig_c * keep;
-        let bend = mv.abs() * 0.5 * dia / inert;
+        let bend = c.moment_factor * mv.abs() * 0.5 * dia / inert;
         let sigma = fnv / area + bend;
         if sigma > cap_s {
             if fnv > 0.0 {
@@ -329,8 +333,9 @@ pub fn bond_kernel(
                 fnv *= f;
                 mv *= f;
             } else {
-                let mabs = (cap_s - fnv / area).max(0.0) * inert / (0.5 * dia);
-                mv = mv.signum() * mabs;
+                let mabs = (cap_s - fnv / area).max(0.0) * inert
+                    / (0.5 * dia * c.moment_factor.max(1e-12));
+                mv = mv.signum() * mabs.min(mv.abs());
             }
             s.un_p = un - fnv / kn;
             s.theta_p = s.theta - mv / kt;

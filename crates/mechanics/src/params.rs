@@ -23,6 +23,10 @@ pub struct MaterialParameters {
     pub friction: f64,
     /// The bond law. Default `damage` (MODEL §3).
     pub bond_law: BondLaw,
+    /// Moment contribution factor β̄ ∈ [0, 1] of the bond moment to the tensile stress
+    /// σ = F_n/A + β̄|M|(D/2)/I and to the normal strain of Eq. 6 (PFC's `pb_mcf`). Default 1
+    /// (MODEL §3 as printed); the calibrated scenes use a smaller value, docs/calibration.md.
+    pub bond_moment_factor: f64,
     /// Brittle–ductile degradation parameter n_d of Eq. 15, 1/MPa. Default 0.02 (MODEL §3.3,
     /// *calibrated* in docs/calibration.md).
     pub degradation_n_d_per_mpa: f64,
@@ -43,6 +47,7 @@ impl Default for MaterialParameters {
             bond_shear_strength_pa: 110e6,
             friction: 0.25,
             bond_law: BondLaw::Damage,
+            bond_moment_factor: 1.0,
             degradation_n_d_per_mpa: 0.02,
             confinement: ConfinementSource::LocalStress,
             extra_gap_coefficient: 0.0,

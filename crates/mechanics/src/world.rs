@@ -457,6 +457,7 @@ impl MechanicsPipeline {
                 ConfinementSource::LocalStress => -1.0,
                 ConfinementSource::AppliedMpa(s) => s.max(0.0),
             },
+            moment_factor: mat.bond_moment_factor,
             brittle: mat.bond_law == BondLaw::Brittle,
             beta,
             dt,

@@ -389,6 +389,12 @@ impl Scenario {
             "a finite coefficient ≥ 0",
         );
         c.check(
+            (0.0..=1.0).contains(&m.bond_moment_factor),
+            "material.bond_moment_factor",
+            m.bond_moment_factor,
+            "0 ≤ β̄ ≤ 1",
+        );
+        c.check(
             m.degradation_n_d_per_mpa >= 0.0,
             "material.degradation_n_d_per_mpa",
             m.degradation_n_d_per_mpa,

@@ -1,0 +1,448 @@
+//! The checks of `shared/TARGETS.md` that the mechanics foundation can run.
+
+use anyhow::{Context, Result};
+use hotfrac_core::record::{CrackMode, RunRecord};
+use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, Curve, LinePlot};
+use hotfrac_mechanics::DampingModel;
+use hotfrac_scenario::{PackingSource, Scenario};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Confining pressures of Fig. 6 / Table 3, MPa.
+pub const SIGMA3: [f64; 9] = [0.0, 5.0, 15.0, 30.0, 40.0, 60.0, 80.0, 100.0, 150.0];
+/// Table 3 of the paper: mean D_n/ω at peak.
+pub const TABLE3: [f64; 9] = [
+    0.254853094,
+    0.183682238,
+    0.140037239,
+    0.129199771,
+    0.120987523,
+    0.120668218,
+    0.117995309,
+    0.116177384,
+    0.115341004,
+];
+
+struct Suite {
+    quick: bool,
+    root: PathBuf,
+    out: PathBuf,
+    runs: BTreeMap<String, RunRecord>,
+    packings: BTreeMap<String, hotfrac_packing::Packing>,
+    all_ok: bool,
+}
+
+fn report(suite: &mut Suite, id: &str, ok: bool, measured: &str, target: &str) {
+    println!(
+        "{} {id}: measured {measured}; target {target}",
+        if ok { "PASS" } else { "FAIL" }
+    );
+    suite.all_ok &= ok;
+}
+
+/// Spearman-free monotonic trend: fraction of consecutive pairs that rise.
+fn rising_fraction(v: &[f64]) -> f64 {
+    let n = v.len().saturating_sub(1).max(1);
+    v.windows(2).filter(|w| w[1] > w[0]).count() as f64 / n as f64
+}
+
+impl Suite {
+    fn scenario(&self, file: &str) -> Result<Scenario> {
+        let path = self.root.join("scenarios").join(file);
+        let mut s = hotfrac_io::scenario::load_scenario(&path)?;
+        if self.quick {
+            s.specimen.width_m = 0.025;
+            s.specimen.height_m = 0.05;
+            if let PackingSource::Random(r) = &mut s.specimen.packing {
+                r.r_min_m = r.r_min_m.max(5e-4);
+            }
+            s.specimen.save_packing = None;
+        }
+        Ok(s)
+    }
+
+    fn run(&mut self, key: &str, s: &Scenario) -> Result<RunRecord> {
+        if let Some(r) = self.runs.get(key) {
+            return Ok(r.clone());
+        }
+        let pkey = format!(
+            "{:?}|{}|{}|{}|{}|{}",
+            s.specimen.packing,
+            s.specimen.width_m,
+            s.specimen.height_m,
+            s.specimen.bond_gap_tolerance,
+            s.seed,
+            s.material.youngs_modulus_pa
+        );
+        let packing = match self.packings.get(&pkey) {
+            Some(p) => p.clone(),
+            None => {
+                let p = hotfrac_cli::packing_for(s, &self.root.join("scenarios"))?;
+                self.packings.insert(pkey, p.clone());
+                p
+            }
+        };
+        let mut bar = hotfrac_cli::Bar::new(key, std::io::IsTerminal::is_terminal(&std::io::stderr()));
+        let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
+        bar.finish();
+        let rec = rec.with_context(|| format!("scene {key}"))?;
+        hotfrac_io::outputs::write_run_dir(&self.out.join("runs").join(key), &rec)?;
+        let m = &rec.summary;
+        println!(
+            "scene {key}: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s, energy balance error {:.2e} ({})",
+            m.particles, m.steps, m.wall_seconds, m.particle_steps_per_second, m.energy_balance_error, m.stop_reason
+        );
+        if m.energy_balance_error > 0.05 {
+            println!("FAIL balance-{key}: energy balance error {:.3e} > tolerance 0.05", m.energy_balance_error);
+            self.all_ok = false;
+        }
+        self.runs.insert(key.to_string(), rec.clone());
+        Ok(rec)
+    }
+
+    fn scene(&mut self, file: &str) -> Result<RunRecord> {
+        let s = self.scenario(file)?;
+        let key = file.trim_end_matches(".ron").to_string();
+        self.run(&key, &s)
+    }
+
+    fn biaxial(&mut self) -> Result<Vec<RunRecord>> {
+        SIGMA3
+            .iter()
+            .map(|s3| self.scene(&format!("biaxial_{:03}.ron", *s3 as u32)))
+            .collect()
+    }
+}
+
+/// Mean |component| of the unit bond directions of cracks (x: 0, y: 1) at the last frame.
+fn crack_alignment(r: &RunRecord, axis: usize, tensile_only: bool) -> f64 {
+    let Some(f) = r.frames.last() else { return 0.0 };
+    let mut s = 0.0;
+    let mut n = 0;
+    for c in &r.cracks {
+        if tensile_only && c.mode != CrackMode::Tensile {
+            continue;
+        }
+        let (i, j) = (c.i as usize, c.j as usize);
+        let (dx, dy) = (f.x[j] - f.x[i], f.y[j] - f.y[i]);
+        let l = (dx * dx + dy * dy).sqrt();
+        if l > 0.0 {
+            s += if axis == 0 { dx.abs() } else { dy.abs() } / l;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        s / n as f64
+    }
+}
+
+fn tensile_fraction(r: &RunRecord) -> f64 {
+    let n = r.cracks.len().max(1) as f64;
+    r.summary.cracks_tensile as f64 / n
+}
+
+fn table2(suite: &mut Suite) -> Result<()> {
+    let ucs = suite.scene("ucs.ron")?;
+    let ten = suite.scene("tension.ron")?;
+    let e = ucs.summary.youngs_modulus_gpa.unwrap_or(f64::NAN);
+    let nu = ucs.summary.poisson_ratio.unwrap_or(f64::NAN);
+    let q = ucs.summary.peak_stress_mpa.unwrap_or(f64::NAN);
+    let st = ten.summary.tensile_strength_mpa.unwrap_or(f64::NAN);
+    let within = |v: f64, c: f64, d: f64| (v - c).abs() <= d;
+    let parts = [
+        ("E", e, 69.0, 5.8, "GPa"),
+        ("nu", nu, 0.26, 0.04, ""),
+        ("UCS", q, 200.0, 22.0, "MPa"),
+        ("sigma_t", st, 9.1, 1.3, "MPa"),
+    ];
+    let ok = parts.iter().all(|p| within(p.1, p.2, p.3));
+    let measured = parts
+        .iter()
+        .map(|p| format!("{} {:.3} {}{}", p.0, p.1, p.4, if within(p.1, p.2, p.3) { "" } else { " (out)" }))
+        .collect::<Vec<_>>()
+        .join(", ");
+    report(
+        suite,
+        "table2",
+        ok,
+        &measured,
+        "E 69 ± 5.8 GPa, nu 0.26 ± 0.04, UCS 200 ± 22 MPa, sigma_t 9.1 ± 1.3 MPa (Lac du Bonnet)",
+    );
+    Ok(())
+}
+
+fn fig2(suite: &mut Suite) -> Result<()> {
+    let ucs = suite.scene("ucs.ron")?;
+    let ten = suite.scene("tension.ron")?;
+    for (name, r) in [("fig2a_ucs", &ucs), ("fig2b_tension", &ten)] {
+        if let Some(f) = r.frames.last() {
+            hotfrac_io::crack_pattern_png(
+                &suite.out.join(format!("{name}.png")),
+                f,
+                &r.cracks,
+                r.specimen_box,
+                &format!("Fig. 2 {name}: cracks coloured by normalised width"),
+            )?;
+        }
+    }
+    // Axial splitting: tensile cracks whose bonds point sideways (crack planes vertical).
+    let tf = tensile_fraction(&ucs);
+    let ax = crack_alignment(&ucs, 0, true);
+    // One transverse crack: crack midpoints in a narrow band of height.
+    let mut ys: Vec<f64> = ten.cracks.iter().map(|c| c.y).collect();
+    ys.sort_by(f64::total_cmp);
+    let h = ten.specimen_box[3] - ten.specimen_box[1];
+    let band = if ys.len() >= 4 {
+        (ys[ys.len() * 9 / 10] - ys[ys.len() / 10]) / h
+    } else {
+        f64::NAN
+    };
+    let ok = tf > 0.5 && ax > 0.7 && band < 0.25;
+    report(
+        suite,
+        "fig2",
+        ok,
+        &format!(
+            "UCS: tensile share {tf:.2}, mean |cos| of tensile crack bonds to the lateral axis {ax:.2}; tension: 80 % of {} cracks within {:.2} H",
+            ys.len(),
+            band
+        ),
+        "UCS axial splitting (tensile share > 0.5, |cos| > 0.7 where random is 0.64); tension one transverse crack (80 % of cracks within 0.25 H)",
+    );
+    Ok(())
+}
+
+fn fig6(suite: &mut Suite) -> Result<()> {
+    let runs = suite.biaxial()?;
+    let curves: Vec<Curve> = runs
+        .iter()
+        .zip(SIGMA3)
+        .map(|(r, s3)| stress_strain_curve(r, &format!("σ3 = {s3} MPa")))
+        .collect();
+    line_plot_png(
+        &suite.out.join("fig6_biaxial_stress_strain.png"),
+        &LinePlot {
+            title: "Fig. 6: biaxial compression".into(),
+            x_label: "axial strain (%)".into(),
+            y_label: "axial stress σ1 (MPa, compression positive)".into(),
+            curves,
+            log_x: false,
+            log_y: false,
+            points: false,
+        },
+    )?;
+    let peaks: Vec<f64> = runs.iter().map(|r| r.summary.peak_stress_mpa.unwrap_or(0.0)).collect();
+    let drop: Vec<f64> = runs
+        .iter()
+        .map(|r| {
+            let p = r.summary.peak_stress_mpa.unwrap_or(0.0);
+            let res = r.summary.residual_stress_mpa.unwrap_or(0.0);
+            (p - res) / p.max(1e-9)
+        })
+        .collect();
+    let pr = rising_fraction(&peaks);
+    let dr = rising_fraction(&drop);
+    let ok = pr >= 0.875 && peaks[8] > peaks[0] && drop[8] < drop[0];
+    report(
+        suite,
+        "fig6",
+        ok,
+        &format!(
+            "peaks {:?} MPa (rising in {:.0} % of steps); (peak − residual)/peak {:?}",
+            peaks.iter().map(|v| v.round()).collect::<Vec<_>>(),
+            pr * 100.0,
+            drop.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>()
+        ),
+        &format!("peak strength rises with σ3; peak − residual shrinks with σ3 (rising fraction of the drop {:.2})", dr),
+    );
+    Ok(())
+}
+
+fn table3(suite: &mut Suite) -> Result<()> {
+    let runs = suite.biaxial()?;
+    let dn: Vec<f64> = runs
+        .iter()
+        .map(|r| r.summary.mean_dn_over_omega_at_peak.unwrap_or(f64::NAN))
+        .collect();
+    line_plot_png(
+        &suite.out.join("table3_dn_over_omega.png"),
+        &LinePlot {
+            title: "Table 3: mean D_n/ω at peak".into(),
+            x_label: "confining pressure σ3 (MPa)".into(),
+            y_label: "mean D_n/ω".into(),
+            curves: vec![
+                Curve { label: "hotfrac".into(), x: SIGMA3.to_vec(), y: dn.clone() },
+                Curve { label: "paper (Table 3)".into(), x: SIGMA3.to_vec(), y: TABLE3.to_vec() },
+            ],
+            log_x: false,
+            log_y: false,
+            points: true,
+        },
+    )?;
+    let falling = 1.0 - rising_fraction(&dn);
+    let ok = dn.iter().all(|v| v.is_finite()) && falling >= 0.75 && dn[8] < dn[0];
+    report(
+        suite,
+        "table3",
+        ok,
+        &format!(
+            "D_n/ω {:?} (falling in {:.0} % of steps)",
+            dn.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
+            falling * 100.0
+        ),
+        "falls with σ3; paper 0.255, 0.184, 0.140, 0.129, 0.121, 0.121, 0.118, 0.116, 0.115",
+    );
+    Ok(())
+}
+
+fn fig7(suite: &mut Suite) -> Result<()> {
+    let runs = suite.biaxial()?;
+    for (r, s3) in runs.iter().zip(SIGMA3) {
+        if let Some(f) = r.frames.last() {
+            hotfrac_io::crack_pattern_png(
+                &suite.out.join(format!("fig7_biaxial_{:03}.png", s3 as u32)),
+                f,
+                &r.cracks,
+                r.specimen_box,
+                &format!("Fig. 7: biaxial σ3 = {s3} MPa"),
+            )?;
+        }
+    }
+    let tf: Vec<f64> = runs.iter().map(tensile_fraction).collect();
+    let ax: Vec<f64> = runs.iter().map(|r| crack_alignment(r, 0, false)).collect();
+    let ok = tf[0] > tf[8] && ax[0] > ax[8];
+    report(
+        suite,
+        "fig7",
+        ok,
+        &format!(
+            "tensile share {:?}; lateral alignment of crack bonds {:?}",
+            tf.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
+            ax.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>()
+        ),
+        "splitting at 0 MPa → distributed shear at high σ3 (tensile share and lateral alignment fall from 0 to 150 MPa)",
+    );
+    Ok(())
+}
+
+fn speed_error(suite: &mut Suite) -> Result<()> {
+    let base = suite.scenario("ucs.ron")?;
+    struct Variant {
+        name: String,
+        s: Scenario,
+    }
+    let mut v = Vec::new();
+    let mut push = |name: &str, f: &dyn Fn(&mut Scenario)| {
+        let mut s = base.clone();
+        f(&mut s);
+        v.push(Variant { name: name.to_string(), s });
+    };
+    push("reference: safety 0.25, local 0.7", &|s| s.integration.safety_factor = 0.25);
+    push("safety 0.5", &|s| s.integration.safety_factor = 0.5);
+    push("safety 0.8 (default)", &|_| {});
+    push("safety 1.0", &|s| s.integration.safety_factor = 1.0);
+    push("viscous beta 1 (paper)", &|s| s.integration.damping = DampingModel::Viscous { ratio: 1.0 });
+    push("density scaling 10", &|s| s.integration.density_scaling = 10.0);
+    push("density scaling 100", &|s| s.integration.density_scaling = 100.0);
+    if let PackingSource::Random(r) = &base.specimen.packing {
+        let r0 = r.r_min_m;
+        push(&format!("R_min {:.2} mm", 1.5 * r0 * 1e3), &|s| {
+            if let PackingSource::Random(r) = &mut s.specimen.packing {
+                r.r_min_m = 1.5 * r0;
+            }
+        });
+    }
+    let mut rows = Vec::new();
+    for (k, var) in v.iter().enumerate() {
+        let t = Instant::now();
+        let rec = suite.run(&format!("speed_error_{k}"), &var.s)?;
+        let secs = t.elapsed().as_secs_f64();
+        let m = &rec.summary;
+        rows.push((
+            var.name.clone(),
+            secs,
+            m.youngs_modulus_gpa.unwrap_or(f64::NAN),
+            m.poisson_ratio.unwrap_or(f64::NAN),
+            m.peak_stress_mpa.unwrap_or(f64::NAN),
+        ));
+    }
+    let r0 = rows[0].clone();
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    println!("speed-error-ucs table (errors relative to the reference, run time of the whole scene):");
+    println!("  {:<34} {:>8} {:>8} {:>8} {:>8}", "setting", "time s", "err E", "err nu", "err UCS");
+    let mut pts = Vec::new();
+    for r in &rows {
+        let err = [rel(r.2, r0.2), rel(r.3, r0.3), rel(r.4, r0.4)];
+        println!("  {:<34} {:>8.2} {:>8.3} {:>8.3} {:>8.3}", r.0, r.1, err[0], err[1], err[2]);
+        pts.push((r.1, err[0].max(err[1]).max(err[2]), r.0.clone()));
+    }
+    let curves = pts
+        .iter()
+        .map(|p| Curve { label: p.2.clone(), x: vec![p.0], y: vec![p.1.max(1e-4)] })
+        .collect();
+    line_plot_png(
+        &suite.out.join("speed_error_ucs.png"),
+        &LinePlot {
+            title: "UCS scene: run time against the largest relative error of E, ν, UCS".into(),
+            x_label: "run time (s)".into(),
+            y_label: "max relative error vs reference (floored at 1e-4)".into(),
+            curves,
+            log_x: true,
+            log_y: true,
+            points: true,
+        },
+    )?;
+    let ok = rows.iter().all(|r| r.2.is_finite() && r.4.is_finite());
+    report(
+        suite,
+        "speed-error-ucs",
+        ok,
+        &format!("{} settings swept (table above, results/speed_error_ucs.png)", rows.len()),
+        "the other scenes use safety 0.8 with local damping 0.7 and no density scaling: the table shows its error against the reference",
+    );
+    Ok(())
+}
+
+/// Run the suite; returns whether every check passed.
+pub fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    std::fs::create_dir_all(out)?;
+    let mut suite = Suite {
+        quick,
+        root,
+        out: out.to_path_buf(),
+        runs: BTreeMap::new(),
+        packings: BTreeMap::new(),
+        all_ok: true,
+    };
+    type Check = fn(&mut Suite) -> Result<()>;
+    let checks: [(&str, Check); 6] = [
+        ("table2", table2),
+        ("fig2", fig2),
+        ("fig6", fig6),
+        ("table3", table3),
+        ("fig7", fig7),
+        ("speed-error-ucs", speed_error),
+    ];
+    let t = Instant::now();
+    for (id, f) in checks {
+        if !only.is_empty() && !only.iter().any(|o| o == id) {
+            continue;
+        }
+        if let Err(e) = f(&mut suite) {
+            println!("FAIL {id}: error {e:#}");
+            suite.all_ok = false;
+        }
+    }
+    println!(
+        "suite {} in {:.1} s ({} mode); figures in {}",
+        if suite.all_ok { "passed" } else { "had failures" },
+        t.elapsed().as_secs_f64(),
+        if quick { "quick" } else { "full" },
+        out.display()
+    );
+    Ok(suite.all_ok)
+}
