@@ -83,7 +83,8 @@ impl Suite {
                 p
             }
         };
-        let mut bar = hotfrac_cli::Bar::new(key, std::io::IsTerminal::is_terminal(&std::io::stderr()));
+        let mut bar =
+            hotfrac_cli::Bar::new(key, std::io::IsTerminal::is_terminal(&std::io::stderr()));
         let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
         bar.finish();
         let rec = rec.with_context(|| format!("scene {key}"))?;
@@ -94,7 +95,10 @@ impl Suite {
             m.particles, m.steps, m.wall_seconds, m.particle_steps_per_second, m.energy_balance_error, m.stop_reason
         );
         if m.energy_balance_error > 0.05 {
-            println!("FAIL balance-{key}: energy balance error {:.3e} > tolerance 0.05", m.energy_balance_error);
+            println!(
+                "FAIL balance-{key}: energy balance error {:.3e} > tolerance 0.05",
+                m.energy_balance_error
+            );
             self.all_ok = false;
         }
         self.runs.insert(key.to_string(), rec.clone());
@@ -161,7 +165,15 @@ fn table2(suite: &mut Suite) -> Result<()> {
     let ok = parts.iter().all(|p| within(p.1, p.2, p.3));
     let measured = parts
         .iter()
-        .map(|p| format!("{} {:.3} {}{}", p.0, p.1, p.4, if within(p.1, p.2, p.3) { "" } else { " (out)" }))
+        .map(|p| {
+            format!(
+                "{} {:.3} {}{}",
+                p.0,
+                p.1,
+                p.4,
+                if within(p.1, p.2, p.3) { "" } else { " (out)" }
+            )
+        })
         .collect::<Vec<_>>()
         .join(", ");
     report(
@@ -234,7 +246,10 @@ fn fig6(suite: &mut Suite) -> Result<()> {
             points: false,
         },
     )?;
-    let peaks: Vec<f64> = runs.iter().map(|r| r.summary.peak_stress_mpa.unwrap_or(0.0)).collect();
+    let peaks: Vec<f64> = runs
+        .iter()
+        .map(|r| r.summary.peak_stress_mpa.unwrap_or(0.0))
+        .collect();
     let drop: Vec<f64> = runs
         .iter()
         .map(|r| {
@@ -274,8 +289,16 @@ fn table3(suite: &mut Suite) -> Result<()> {
             x_label: "confining pressure σ3 (MPa)".into(),
             y_label: "mean D_n/ω".into(),
             curves: vec![
-                Curve { label: "hotfrac".into(), x: SIGMA3.to_vec(), y: dn.clone() },
-                Curve { label: "paper (Table 3)".into(), x: SIGMA3.to_vec(), y: TABLE3.to_vec() },
+                Curve {
+                    label: "hotfrac".into(),
+                    x: SIGMA3.to_vec(),
+                    y: dn.clone(),
+                },
+                Curve {
+                    label: "paper (Table 3)".into(),
+                    x: SIGMA3.to_vec(),
+                    y: TABLE3.to_vec(),
+                },
             ],
             log_x: false,
             log_y: false,
@@ -290,7 +313,9 @@ fn table3(suite: &mut Suite) -> Result<()> {
         ok,
         &format!(
             "D_n/ω {:?} (falling in {:.0} % of steps)",
-            dn.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
+            dn.iter()
+                .map(|v| (v * 1000.0).round() / 1000.0)
+                .collect::<Vec<_>>(),
             falling * 100.0
         ),
         "falls with σ3; paper 0.255, 0.184, 0.140, 0.129, 0.121, 0.121, 0.118, 0.116, 0.115",
@@ -338,15 +363,26 @@ fn speed_error(suite: &mut Suite) -> Result<()> {
     let mut push = |name: &str, f: &dyn Fn(&mut Scenario)| {
         let mut s = base.clone();
         f(&mut s);
-        v.push(Variant { name: name.to_string(), s });
+        v.push(Variant {
+            name: name.to_string(),
+            s,
+        });
     };
-    push("reference: safety 0.25, local 0.7", &|s| s.integration.safety_factor = 0.25);
+    push("reference: safety 0.25, local 0.7", &|s| {
+        s.integration.safety_factor = 0.25
+    });
     push("safety 0.5", &|s| s.integration.safety_factor = 0.5);
     push("safety 0.8 (default)", &|_| {});
     push("safety 1.0", &|s| s.integration.safety_factor = 1.0);
-    push("viscous beta 1 (paper)", &|s| s.integration.damping = DampingModel::Viscous { ratio: 1.0 });
-    push("density scaling 10", &|s| s.integration.density_scaling = 10.0);
-    push("density scaling 100", &|s| s.integration.density_scaling = 100.0);
+    push("viscous beta 1 (paper)", &|s| {
+        s.integration.damping = DampingModel::Viscous { ratio: 1.0 }
+    });
+    push("density scaling 10", &|s| {
+        s.integration.density_scaling = 10.0
+    });
+    push("density scaling 100", &|s| {
+        s.integration.density_scaling = 100.0
+    });
     if let PackingSource::Random(r) = &base.specimen.packing {
         let r0 = r.r_min_m;
         push(&format!("R_min {:.2} mm", 1.5 * r0 * 1e3), &|s| {
@@ -371,17 +407,29 @@ fn speed_error(suite: &mut Suite) -> Result<()> {
     }
     let r0 = rows[0].clone();
     let rel = |a: f64, b: f64| ((a - b) / b).abs();
-    println!("speed-error-ucs table (errors relative to the reference, run time of the whole scene):");
-    println!("  {:<34} {:>8} {:>8} {:>8} {:>8}", "setting", "time s", "err E", "err nu", "err UCS");
+    println!(
+        "speed-error-ucs table (errors relative to the reference, run time of the whole scene):"
+    );
+    println!(
+        "  {:<34} {:>8} {:>8} {:>8} {:>8}",
+        "setting", "time s", "err E", "err nu", "err UCS"
+    );
     let mut pts = Vec::new();
     for r in &rows {
         let err = [rel(r.2, r0.2), rel(r.3, r0.3), rel(r.4, r0.4)];
-        println!("  {:<34} {:>8.2} {:>8.3} {:>8.3} {:>8.3}", r.0, r.1, err[0], err[1], err[2]);
+        println!(
+            "  {:<34} {:>8.2} {:>8.3} {:>8.3} {:>8.3}",
+            r.0, r.1, err[0], err[1], err[2]
+        );
         pts.push((r.1, err[0].max(err[1]).max(err[2]), r.0.clone()));
     }
     let curves = pts
         .iter()
-        .map(|p| Curve { label: p.2.clone(), x: vec![p.0], y: vec![p.1.max(1e-4)] })
+        .map(|p| Curve {
+            label: p.2.clone(),
+            x: vec![p.0],
+            y: vec![p.1.max(1e-4)],
+        })
         .collect();
     line_plot_png(
         &suite.out.join("speed_error_ucs.png"),
@@ -439,7 +487,11 @@ pub fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
     }
     println!(
         "suite {} in {:.1} s ({} mode); figures in {}",
-        if suite.all_ok { "passed" } else { "had failures" },
+        if suite.all_ok {
+            "passed"
+        } else {
+            "had failures"
+        },
         t.elapsed().as_secs_f64(),
         if quick { "quick" } else { "full" },
         out.display()

@@ -481,7 +481,7 @@ pub fn run_lab(
     lab.frames.push(frame_of(&lab.world));
     if let Some(pf) = lab.peak_frame.take() {
         lab.frames.push(pf);
-        lab.frames.sort_by(|a, b| a.step.cmp(&b.step));
+        lab.frames.sort_by_key(|f| f.step);
         lab.frames.dedup_by(|a, b| a.step == b.step);
     }
 

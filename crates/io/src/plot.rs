@@ -129,7 +129,7 @@ pub fn crack_pattern_png(
                 count(&|c| c.mode == CrackMode::Shear)
             ),
             format!("thermal {thermal}"),
-            format!("ω_max = {} µm", fmt_tick(max_width * 1e6)),
+            format!("ω_max (95th pct) = {} µm", fmt_tick(max_width * 1e6)),
         ];
         let lines: Vec<&str> = lines.iter().map(String::as_str).collect();
         text_lines(&panel, y + 16, &lines, 18)?;

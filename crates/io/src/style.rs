@@ -65,11 +65,18 @@ pub(crate) fn crack_colour(crack: &CrackRow, max_width: f64) -> Rgb {
 
 /// The largest crack width (0 for no cracks).
 pub(crate) fn max_width(cracks: &[CrackRow]) -> f64 {
-    cracks
+    // The 95th percentile, not the maximum: one fragment flying off after failure would
+    // otherwise make every other crack look closed. Wider cracks saturate the colour map.
+    let mut w: Vec<f64> = cracks
         .iter()
         .map(|c| c.width_m)
         .filter(|w| w.is_finite())
-        .fold(0.0, f64::max)
+        .collect();
+    if w.is_empty() {
+        return 0.0;
+    }
+    w.sort_by(f64::total_cmp);
+    w[(w.len() - 1) * 95 / 100]
 }
 
 /// The segment drawn for `crack`: centred at the crack midpoint, perpendicular to the line

@@ -434,9 +434,7 @@ impl MechanicsPipeline {
 
     /// Advance the world by one step.
     pub fn step(&mut self, w: &mut MechanicsWorld) -> Result<(), MechanicsError> {
-        if w.dt <= 0.0 {
-            self.update_time_step(w);
-        } else if w.step > 0 && w.step % w.integration.dt_update_interval.max(1) == 0 {
+        if w.dt <= 0.0 || (w.step > 0 && w.step % w.integration.dt_update_interval.max(1) == 0) {
             self.update_time_step(w);
         }
         let dt = w.dt;
