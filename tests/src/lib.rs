@@ -41,12 +41,16 @@ pub fn small_random(test: LabTest, max_steps: u64, every_steps: u64) -> Scenario
     s
 }
 
-/// A small hexagonal-lattice specimen (10 × 20 mm, radius 0.5 mm) otherwise like
-/// [`small_random`].
+/// A small hexagonal-lattice specimen of radius 0.5 mm otherwise like [`small_random`], in a
+/// box that the lattice fills exactly (about 10 × 20 mm: 10 discs a row, 23 rows), so the
+/// walls touch the outer discs.
 pub fn small_hex(test: LabTest, max_steps: u64, every_steps: u64) -> Scenario {
+    let r = R_MIN_M;
     let mut s = small_random(test, max_steps, every_steps);
     s.name = "small_hex".into();
-    s.specimen.packing = PackingSource::Hexagonal(HexagonalPacking { radius_m: R_MIN_M });
+    s.specimen.width_m = 2.0 * r * 10.0 + r;
+    s.specimen.height_m = 2.0 * r + 22.0 * 3f64.sqrt() * r;
+    s.specimen.packing = PackingSource::Hexagonal(HexagonalPacking { radius_m: r });
     s
 }
 
@@ -96,7 +100,8 @@ pub fn quick_tension(max_steps: u64) -> Scenario {
 /// Pack and run a scenario in memory (no files), panicking with the error on failure.
 pub fn run(s: &Scenario) -> (Packing, RunRecord) {
     let p = pack(s).unwrap_or_else(|e| panic!("packing `{}` failed: {e}", s.name));
-    let rec = run_lab(s, &p, &mut Silent).unwrap_or_else(|e| panic!("run `{}` failed: {e}", s.name));
+    let rec =
+        run_lab(s, &p, &mut Silent).unwrap_or_else(|e| panic!("run `{}` failed: {e}", s.name));
     (p, rec)
 }
 
@@ -143,7 +148,10 @@ pub fn summary_bits(s: &Summary) -> Vec<(&'static str, Option<u64>)> {
         ("peak_strain", o(s.peak_strain)),
         ("cracks_tensile", Some(s.cracks_tensile as u64)),
         ("cracks_shear", Some(s.cracks_shear as u64)),
-        ("mean_dn_over_omega_at_peak", o(s.mean_dn_over_omega_at_peak)),
+        (
+            "mean_dn_over_omega_at_peak",
+            o(s.mean_dn_over_omega_at_peak),
+        ),
         ("energy_balance_error", f(s.energy_balance_error)),
     ]
 }

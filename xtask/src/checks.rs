@@ -111,11 +111,19 @@ impl Suite {
         self.run(&key, &s)
     }
 
+    /// The nine biaxial scenes. In quick mode they use density scaling 10 (quasi-static lab
+    /// tests only, MODEL §2): dt grows √10 ×, the loading stays 0.05 m/s.
     fn biaxial(&mut self) -> Result<Vec<RunRecord>> {
-        SIGMA3
-            .iter()
-            .map(|s3| self.scene(&format!("biaxial_{:03}.ron", *s3 as u32)))
-            .collect()
+        let mut out = Vec::new();
+        for s3 in SIGMA3 {
+            let file = format!("biaxial_{:03}.ron", s3 as u32);
+            let mut s = self.scenario(&file)?;
+            if self.quick {
+                s.integration.density_scaling = 10.0;
+            }
+            out.push(self.run(file.trim_end_matches(".ron"), &s)?);
+        }
+        Ok(out)
     }
 }
 
@@ -354,7 +362,12 @@ fn fig7(suite: &mut Suite) -> Result<()> {
 }
 
 fn speed_error(suite: &mut Suite) -> Result<()> {
-    let base = suite.scenario("ucs.ron")?;
+    let mut base = suite.scenario("ucs.ron")?;
+    if suite.quick {
+        // A 15 × 30 mm specimen keeps the eight runs of the sweep within the quick budget.
+        base.specimen.width_m = 0.015;
+        base.specimen.height_m = 0.03;
+    }
     struct Variant {
         name: String,
         s: Scenario,

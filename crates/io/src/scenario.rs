@@ -57,13 +57,21 @@ impl std::error::Error for ScenarioError {}
 pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
     let opts = ron::Options::default()
         .with_default_extension(Extensions::UNWRAP_VARIANT_NEWTYPES | Extensions::IMPLICIT_SOME);
-    let s: Scenario = opts.from_str(text).map_err(|e| ScenarioError {
-        path: path.to_path_buf(),
-        problems: vec![ScenarioProblem {
-            line: Some(e.span.start.line),
-            column: Some(e.span.start.col),
-            message: format!("{}", e.code),
-        }],
+    let s: Scenario = opts.from_str(text).map_err(|e| {
+        let message = match field_before(text, e.span.start.line, e.span.start.col) {
+            Some(f) if !matches!(e.code, ron::Error::NoSuchStructField { .. }) => {
+                format!("field `{f}`: {}", e.code)
+            }
+            _ => format!("{}", e.code),
+        };
+        ScenarioError {
+            path: path.to_path_buf(),
+            problems: vec![ScenarioProblem {
+                line: Some(e.span.start.line),
+                column: Some(e.span.start.col),
+                message,
+            }],
+        }
     })?;
     s.validate().map_err(|errs| ScenarioError {
         path: path.to_path_buf(),
@@ -93,6 +101,33 @@ pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
         }],
     })?;
     parse_scenario(&text, path)
+}
+
+/// The field whose value starts at (line, col): the identifier before the nearest `:` behind
+/// that position, if the value follows one.
+fn field_before(text: &str, line: usize, col: usize) -> Option<String> {
+    let start = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum::<usize>();
+    let line_text = text[start..].lines().next().unwrap_or("");
+    let offset = start
+        + line_text
+            .char_indices()
+            .nth(col.saturating_sub(1))
+            .map_or(line_text.len(), |(b, _)| b);
+    let before = text.get(..offset)?.trim_end();
+    let before = before.strip_suffix(':')?.trim_end();
+    let ident: String = before
+        .chars()
+        .rev()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    (!ident.is_empty()).then_some(ident)
 }
 
 /// Line and column of the last segment of a dotted field path (`a.b.c` → `c:`), searching

@@ -23,7 +23,7 @@ use crate::params::{
     BondLaw, ConfinementSource, DampingModel, IntegrationParameters, MaterialParameters,
 };
 use crate::particles::{Motion, ParticleSet};
-use crate::timestep::{stable_step, StepEstimator};
+use crate::timestep::StepEstimator;
 use crate::walls::{WallControl, WallSet};
 use hotfrac_core::record::CrackMode;
 use hotfrac_core::{Real, Vec2, THICKNESS};
@@ -341,27 +341,15 @@ impl MechanicsPipeline {
     /// on the first call). Returns the stable step.
     pub fn update_time_step(&mut self, w: &mut MechanicsWorld) -> Real {
         self.refresh_neighbors(w, false);
-        let om = self.estimator.omega_max(
+        let st = self.estimator.stable_step(
             &w.particles,
             &w.bonds,
             &w.contacts,
             &w.walls,
             w.material.youngs_modulus_pa,
             w.material.stiffness_ratio,
+            w.integration.damping.viscous_ratio(),
         );
-        // A particle with no spring yet still meets others: bound ω below by one contact of
-        // stiffness E t on the lightest particle, so the step is always finite.
-        let m_min = w
-            .particles
-            .mass
-            .iter()
-            .fold(Real::INFINITY, |a, &b| a.min(b));
-        let om = if m_min.is_finite() {
-            om.max((2.0 * w.material.youngs_modulus_pa * THICKNESS / m_min).sqrt())
-        } else {
-            om
-        };
-        let st = stable_step(om, w.integration.damping.viscous_ratio());
         w.dt_stable = st;
         let dt = w.integration.safety_factor * st;
         w.dt = if w.dt > 0.0 { w.dt.min(dt) } else { dt };

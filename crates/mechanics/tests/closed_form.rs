@@ -328,3 +328,38 @@ fn the_computed_step_is_stable_and_a_much_larger_one_diverges() {
         "3× the computed step did not diverge: {e_bad} vs {e_ok}"
     );
 }
+
+fn damped_lattice_energy(damping: DampingModel, steps: usize) -> (f64, f64) {
+    let r = 1e-3;
+    let (pos, rad, bonds) = hex(8, 8, r);
+    let mut w = world(
+        pos,
+        rad,
+        &bonds,
+        damping,
+        MaterialParameters::default(),
+        no_walls(),
+    );
+    for i in 0..w.particles.len() {
+        w.particles.vel[i] =
+            Vec2::new(((i * 31) % 7) as f64 - 3.0, ((i * 17) % 5) as f64 - 2.0) * 1e-3;
+    }
+    let mut pipe = MechanicsPipeline::new(&w);
+    pipe.step(&mut w).unwrap();
+    let e0 = w.energy.kinetic + w.energy.strain;
+    for _ in 0..steps {
+        pipe.step(&mut w).unwrap();
+    }
+    (e0, w.energy.kinetic + w.energy.strain)
+}
+
+#[test]
+fn viscous_and_local_damping_dissipate_without_blowing_up() {
+    for d in [
+        DampingModel::Viscous { ratio: 1.0 },
+        DampingModel::Local { coefficient: 0.7 },
+    ] {
+        let (e0, e1) = damped_lattice_energy(d, 5000);
+        assert!(e1.is_finite() && e1 < 0.05 * e0, "{d:?}: {e0} → {e1}");
+    }
+}

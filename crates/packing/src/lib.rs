@@ -156,7 +156,11 @@ pub fn hex_lattice(width: f64, height: f64, radius: f64, gap_tolerance: f64) -> 
     }
     let radii = vec![radius; pos.len()];
     let (bonds, bond_gap) = install_bonds(&pos, &radii, gap_tolerance);
-    let bounds = [0.0, 0.0, width, height];
+    // The box is the lattice's own extent (walls touch the outer discs), not the requested
+    // size, so a loading wall starts in contact.
+    let xmax = pos.iter().fold(0.0f64, |a, p| a.max(p.x)) + radius;
+    let ymax = pos.iter().fold(0.0f64, |a, p| a.max(p.y)) + radius;
+    let bounds = [0.0, 0.0, xmax.max(2.0 * radius), ymax.max(2.0 * radius)];
     Packing {
         porosity: box_porosity(&radii, bounds),
         pos,
