@@ -41,10 +41,42 @@ fn report(suite: &mut Suite, id: &str, ok: bool, measured: &str, target: &str) {
     suite.all_ok &= ok;
 }
 
-/// Spearman-free monotonic trend: fraction of consecutive pairs that rise.
-fn rising_fraction(v: &[f64]) -> f64 {
-    let n = v.len().saturating_sub(1).max(1);
-    v.windows(2).filter(|w| w[1] > w[0]).count() as f64 / n as f64
+/// Spearman's rank correlation of `v` with its index (σ3 is listed in rising order): +1 for a
+/// strictly rising sequence, −1 for a strictly falling one. A trend "rises with σ3" here means
+/// ρ ≥ 0.7, "falls" ρ ≤ −0.7: a strong monotone trend that tolerates the scatter of single runs.
+fn spearman(v: &[f64]) -> f64 {
+    let n = v.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut rank = vec![0.0; n];
+    let mut k = 0;
+    while k < n {
+        let mut e = k;
+        while e + 1 < n && v[idx[e + 1]] == v[idx[k]] {
+            e += 1;
+        }
+        let r = 0.5 * (k + e) as f64;
+        for &i in &idx[k..=e] {
+            rank[i] = r;
+        }
+        k = e + 1;
+    }
+    let mean = (n - 1) as f64 / 2.0;
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (i, r) in rank.iter().enumerate() {
+        let (x, y) = (i as f64 - mean, r - mean);
+        sxy += x * y;
+        sxx += x * x;
+        syy += y * y;
+    }
+    if sxx == 0.0 || syy == 0.0 {
+        0.0
+    } else {
+        sxy / (sxx * syy).sqrt()
+    }
 }
 
 impl Suite {
@@ -62,10 +94,7 @@ impl Suite {
         Ok(s)
     }
 
-    fn run(&mut self, key: &str, s: &Scenario) -> Result<RunRecord> {
-        if let Some(r) = self.runs.get(key) {
-            return Ok(r.clone());
-        }
+    fn packing(&mut self, s: &Scenario) -> Result<hotfrac_packing::Packing> {
         let pkey = format!(
             "{:?}|{}|{}|{}|{}|{}",
             s.specimen.packing,
@@ -75,19 +104,16 @@ impl Suite {
             s.seed,
             s.material.youngs_modulus_pa
         );
-        let packing = match self.packings.get(&pkey) {
-            Some(p) => p.clone(),
-            None => {
-                let p = hotfrac_cli::packing_for(s, &self.root.join("scenarios"))?;
-                self.packings.insert(pkey, p.clone());
-                p
-            }
-        };
-        let mut bar =
-            hotfrac_cli::Bar::new(key, std::io::IsTerminal::is_terminal(&std::io::stderr()));
-        let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
-        bar.finish();
-        let rec = rec.with_context(|| format!("scene {key}"))?;
+        if let Some(p) = self.packings.get(&pkey) {
+            return Ok(p.clone());
+        }
+        let p = hotfrac_cli::packing_for(s, &self.root.join("scenarios"))?;
+        self.packings.insert(pkey, p.clone());
+        Ok(p)
+    }
+
+    /// Write a finished scene's outputs and print its line.
+    fn finish(&mut self, key: &str, rec: RunRecord) -> Result<RunRecord> {
         hotfrac_io::outputs::write_run_dir(&self.out.join("runs").join(key), &rec)?;
         let m = &rec.summary;
         println!(
@@ -105,25 +131,57 @@ impl Suite {
         Ok(rec)
     }
 
-    fn scene(&mut self, file: &str) -> Result<RunRecord> {
-        let s = self.scenario(file)?;
-        let key = file.trim_end_matches(".ron").to_string();
-        self.run(&key, &s)
+    fn run(&mut self, key: &str, s: &Scenario) -> Result<RunRecord> {
+        if let Some(r) = self.runs.get(key) {
+            return Ok(r.clone());
+        }
+        let packing = self.packing(s)?;
+        let mut bar =
+            hotfrac_cli::Bar::new(key, std::io::IsTerminal::is_terminal(&std::io::stderr()));
+        let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
+        bar.finish();
+        let rec = rec.with_context(|| format!("scene {key}"))?;
+        self.finish(key, rec)
+    }
+
+    /// Run several scenes at once (scene-level parallelism for small specimens, whose step
+    /// loops are too short to split); each run is itself deterministic, so the results are the
+    /// same as one after the other.
+    fn run_many(&mut self, items: Vec<(String, Scenario)>) -> Result<Vec<RunRecord>> {
+        let mut todo = Vec::new();
+        for (k, s) in &items {
+            if !self.runs.contains_key(k) {
+                todo.push((k.clone(), s.clone(), self.packing(s)?));
+            }
+        }
+        use rayon::prelude::*;
+        let done: Vec<(String, Result<RunRecord>)> = todo
+            .par_iter()
+            .map(|(k, s, p)| {
+                let r = hotfrac_coupler::run_lab(s, p, &mut hotfrac_coupler::Silent)
+                    .with_context(|| format!("scene {k}"));
+                (k.clone(), r)
+            })
+            .collect();
+        for (k, r) in done {
+            self.finish(&k, r?)?;
+        }
+        Ok(items.iter().map(|(k, _)| self.runs[k].clone()).collect())
     }
 
     /// The nine biaxial scenes. In quick mode they use density scaling 10 (quasi-static lab
     /// tests only, MODEL §2): dt grows √10 ×, the loading stays 0.05 m/s.
     fn biaxial(&mut self) -> Result<Vec<RunRecord>> {
-        let mut out = Vec::new();
+        let mut items = Vec::new();
         for s3 in SIGMA3 {
             let file = format!("biaxial_{:03}.ron", s3 as u32);
             let mut s = self.scenario(&file)?;
             if self.quick {
                 s.integration.density_scaling = 10.0;
             }
-            out.push(self.run(file.trim_end_matches(".ron"), &s)?);
+            items.push((file.trim_end_matches(".ron").to_string(), s));
         }
-        Ok(out)
+        self.run_many(items)
     }
 }
 
@@ -156,9 +214,19 @@ fn tensile_fraction(r: &RunRecord) -> f64 {
     r.summary.cracks_tensile as f64 / n
 }
 
+fn lab_pair(suite: &mut Suite) -> Result<(RunRecord, RunRecord)> {
+    let items = vec![
+        ("ucs".to_string(), suite.scenario("ucs.ron")?),
+        ("tension".to_string(), suite.scenario("tension.ron")?),
+    ];
+    let mut r = suite.run_many(items)?;
+    let ten = r.pop().expect("two runs");
+    let ucs = r.pop().expect("two runs");
+    Ok((ucs, ten))
+}
+
 fn table2(suite: &mut Suite) -> Result<()> {
-    let ucs = suite.scene("ucs.ron")?;
-    let ten = suite.scene("tension.ron")?;
+    let (ucs, ten) = lab_pair(suite)?;
     let e = ucs.summary.youngs_modulus_gpa.unwrap_or(f64::NAN);
     let nu = ucs.summary.poisson_ratio.unwrap_or(f64::NAN);
     let q = ucs.summary.peak_stress_mpa.unwrap_or(f64::NAN);
@@ -195,8 +263,7 @@ fn table2(suite: &mut Suite) -> Result<()> {
 }
 
 fn fig2(suite: &mut Suite) -> Result<()> {
-    let ucs = suite.scene("ucs.ron")?;
-    let ten = suite.scene("tension.ron")?;
+    let (ucs, ten) = lab_pair(suite)?;
     for (name, r) in [("fig2a_ucs", &ucs), ("fig2b_tension", &ten)] {
         if let Some(f) = r.frames.last() {
             hotfrac_io::crack_pattern_png(
@@ -266,20 +333,21 @@ fn fig6(suite: &mut Suite) -> Result<()> {
             (p - res) / p.max(1e-9)
         })
         .collect();
-    let pr = rising_fraction(&peaks);
-    let dr = rising_fraction(&drop);
-    let ok = pr >= 0.875 && peaks[8] > peaks[0] && drop[8] < drop[0];
+    let pr = spearman(&peaks);
+    let dr = spearman(&drop);
+    let ok = pr >= 0.7 && dr <= -0.7;
     report(
         suite,
         "fig6",
         ok,
         &format!(
-            "peaks {:?} MPa (rising in {:.0} % of steps); (peak − residual)/peak {:?}",
+            "peaks {:?} MPa (Spearman ρ {pr:.2}); (peak − residual)/peak {:?} (ρ {dr:.2})",
             peaks.iter().map(|v| v.round()).collect::<Vec<_>>(),
-            pr * 100.0,
-            drop.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>()
+            drop.iter()
+                .map(|v| (v * 100.0).round() / 100.0)
+                .collect::<Vec<_>>()
         ),
-        &format!("peak strength rises with σ3; peak − residual shrinks with σ3 (rising fraction of the drop {:.2})", dr),
+        "peak strength rises with σ3 (ρ ≥ 0.7); peak − residual shrinks with σ3 (ρ ≤ −0.7)",
     );
     Ok(())
 }
@@ -313,20 +381,19 @@ fn table3(suite: &mut Suite) -> Result<()> {
             points: true,
         },
     )?;
-    let falling = 1.0 - rising_fraction(&dn);
-    let ok = dn.iter().all(|v| v.is_finite()) && falling >= 0.75 && dn[8] < dn[0];
+    let rho = spearman(&dn);
+    let ok = dn.iter().all(|v| v.is_finite()) && rho <= -0.7;
     report(
         suite,
         "table3",
         ok,
         &format!(
-            "D_n/ω {:?} (falling in {:.0} % of steps)",
+            "D_n/ω {:?} (Spearman ρ {rho:.2})",
             dn.iter()
                 .map(|v| (v * 1000.0).round() / 1000.0)
-                .collect::<Vec<_>>(),
-            falling * 100.0
+                .collect::<Vec<_>>()
         ),
-        "falls with σ3; paper 0.255, 0.184, 0.140, 0.129, 0.121, 0.121, 0.118, 0.116, 0.115",
+        "falls with σ3 (ρ ≤ −0.7); paper 0.255, 0.184, 0.140, 0.129, 0.121, 0.121, 0.118, 0.116, 0.115",
     );
     Ok(())
 }
@@ -344,19 +411,32 @@ fn fig7(suite: &mut Suite) -> Result<()> {
             )?;
         }
     }
-    let tf: Vec<f64> = runs.iter().map(tensile_fraction).collect();
+    // The paper measures the proportion of tensile failure by D_n/ω (§4, Table 3): a crack is
+    // shear-dominated when its tangential offset exceeds its opening, D_s > D_n.
+    let tf: Vec<f64> = runs
+        .iter()
+        .map(|r| {
+            let n = r.cracks.iter().filter(|c| c.width_m > 0.0).count().max(1) as f64;
+            r.cracks
+                .iter()
+                .filter(|c| c.width_m > 0.0 && c.dn_m >= c.ds_m)
+                .count() as f64
+                / n
+        })
+        .collect();
     let ax: Vec<f64> = runs.iter().map(|r| crack_alignment(r, 0, false)).collect();
-    let ok = tf[0] > tf[8] && ax[0] > ax[8];
+    let (rt, ra) = (spearman(&tf), spearman(&ax));
+    let ok = rt <= -0.7 && ra <= -0.7;
     report(
         suite,
         "fig7",
         ok,
         &format!(
-            "tensile share {:?}; lateral alignment of crack bonds {:?}",
+            "opening-dominated share (D_n ≥ D_s) {:?} (ρ {rt:.2}); lateral alignment of crack bonds {:?} (ρ {ra:.2})",
             tf.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
             ax.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>()
         ),
-        "splitting at 0 MPa → distributed shear at high σ3 (tensile share and lateral alignment fall from 0 to 150 MPa)",
+        "splitting at 0 MPa → distributed shear at high σ3: the opening-dominated share and the lateral alignment (splitting cracks have sideways bonds) fall with σ3 (ρ ≤ −0.7)",
     );
     Ok(())
 }
@@ -467,6 +547,69 @@ fn speed_error(suite: &mut Suite) -> Result<()> {
     Ok(())
 }
 
+/// Resolution study: UCS and direct tension at three particle sizes on the scenario's specimen.
+fn resolution(suite: &mut Suite) -> Result<()> {
+    let ucs = suite.scenario("ucs.ron")?;
+    let ten = suite.scenario("tension.ron")?;
+    let r0 = match &ucs.specimen.packing {
+        PackingSource::Random(r) => r.r_min_m,
+        _ => anyhow::bail!("the resolution study needs a random packing in ucs.ron"),
+    };
+    println!(
+        "resolution study (specimen {} × {} mm):",
+        ucs.specimen.width_m * 1e3,
+        ucs.specimen.height_m * 1e3
+    );
+    println!(
+        "  {:>8} {:>9} {:>8} {:>7} {:>9} {:>9} {:>9}",
+        "R_min mm", "particles", "E GPa", "nu", "UCS MPa", "s_t MPa", "time s"
+    );
+    let mut ok = true;
+    for f in [1.4, 1.0, 0.7] {
+        let set = |mut s: Scenario| {
+            if let PackingSource::Random(r) = &mut s.specimen.packing {
+                r.r_min_m = r0 * f;
+            }
+            s
+        };
+        let t = Instant::now();
+        let a = suite.run(
+            &format!("resolution_ucs_{:.2}", r0 * f * 1e3),
+            &set(ucs.clone()),
+        )?;
+        let b = suite.run(
+            &format!("resolution_tension_{:.2}", r0 * f * 1e3),
+            &set(ten.clone()),
+        )?;
+        let secs = t.elapsed().as_secs_f64();
+        let (e, nu, q, st) = (
+            a.summary.youngs_modulus_gpa.unwrap_or(f64::NAN),
+            a.summary.poisson_ratio.unwrap_or(f64::NAN),
+            a.summary.peak_stress_mpa.unwrap_or(f64::NAN),
+            b.summary.tensile_strength_mpa.unwrap_or(f64::NAN),
+        );
+        ok &= e.is_finite() && q.is_finite() && st.is_finite();
+        println!(
+            "  {:>8.3} {:>9} {:>8.2} {:>7.3} {:>9.1} {:>9.2} {:>9.1}",
+            r0 * f * 1e3,
+            a.summary.particles,
+            e,
+            nu,
+            q,
+            st,
+            secs
+        );
+    }
+    report(
+        suite,
+        "resolution",
+        ok,
+        "table above",
+        "E, UCS and σ_t measured at three particle sizes (docs/calibration.md)",
+    );
+    Ok(())
+}
+
 /// Run the suite; returns whether every check passed.
 pub fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -480,17 +623,22 @@ pub fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
         all_ok: true,
     };
     type Check = fn(&mut Suite) -> Result<()>;
-    let checks: [(&str, Check); 6] = [
+    let checks: [(&str, Check); 7] = [
         ("table2", table2),
         ("fig2", fig2),
         ("fig6", fig6),
         ("table3", table3),
         ("fig7", fig7),
         ("speed-error-ucs", speed_error),
+        ("resolution", resolution),
     ];
     let t = Instant::now();
     for (id, f) in checks {
         if !only.is_empty() && !only.iter().any(|o| o == id) {
+            continue;
+        }
+        // The resolution study is long: it runs in the full suite or when asked for.
+        if id == "resolution" && quick && only.is_empty() {
             continue;
         }
         if let Err(e) = f(&mut suite) {
@@ -510,4 +658,17 @@ pub fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
         out.display()
     );
     Ok(suite.all_ok)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spearman;
+
+    #[test]
+    fn spearman_sees_monotone_trends() {
+        assert!((spearman(&[1.0, 2.0, 3.0, 4.0]) - 1.0).abs() < 1e-12);
+        assert!((spearman(&[4.0, 3.0, 2.0, 1.0]) + 1.0).abs() < 1e-12);
+        assert!(spearman(&[1.0, 3.0, 2.0, 4.0]) > 0.7);
+        assert_eq!(spearman(&[1.0, 1.0, 1.0]), 0.0);
+    }
 }

@@ -210,14 +210,15 @@ pub struct BondEvent {
     pub broke: bool,
 }
 
-/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15). `sigma3_pa` is the local minor principal
-/// compressive stress (used unless `c.applied_sigma3_mpa ≥ 0`), `strength` the Eq. 9 factor.
+/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15). `sigma3_pa` gives the local minor principal
+/// compressive stress on demand (used unless `c.applied_sigma3_mpa ≥ 0`; it is asked for only
+/// when the bond is past its damage onset), `strength` is the Eq. 9 factor.
 #[inline]
 pub fn bond_kernel(
     s: &mut BondState,
     p: &PairInput,
     c: &BondConstants,
-    sigma3_pa: Real,
+    sigma3_pa: impl FnOnce() -> Real,
     strength: Real,
     out: &mut PairOut,
 ) -> BondEvent {
@@ -293,7 +294,7 @@ pub fn bond_kernel(
             let s3 = if c.applied_sigma3_mpa >= 0.0 {
                 c.applied_sigma3_mpa
             } else {
-                (sigma3_pa * 1e-6).max(0.0)
+                (sigma3_pa() * 1e-6).max(0.0)
             };
             let dt_ = dmg * (-c.n_d * s3).exp();
             if dt_ > s.damage {

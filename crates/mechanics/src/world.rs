@@ -489,17 +489,21 @@ impl MechanicsPipeline {
                     let base = ci * CHUNK;
                     for k in 0..st.len() {
                         let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
-                        let s3 = if need_s3 {
-                            let a = p.stress[i];
-                            let b = p.stress[j];
-                            crate::particles::principal([
-                                0.5 * (a[0] + b[0]),
-                                0.5 * (a[1] + b[1]),
-                                0.5 * (a[2] + b[2]),
-                            ])
-                            .1
-                        } else {
-                            0.0
+                        // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
+                        // computed only for bonds past their damage onset.
+                        let s3 = || {
+                            if need_s3 {
+                                let a = p.stress[i];
+                                let b = p.stress[j];
+                                crate::particles::principal([
+                                    0.5 * (a[0] + b[0]),
+                                    0.5 * (a[1] + b[1]),
+                                    0.5 * (a[2] + b[2]),
+                                ])
+                                .1
+                            } else {
+                                0.0
+                            }
                         };
                         let strength = 0.5 * (p.strength_factor[i] + p.strength_factor[j]);
                         let ev =
