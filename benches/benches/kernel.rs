@@ -17,9 +17,7 @@
 //! Run: `cargo bench -p hotfrac-benches --bench kernel -- --warm-up-time 2 --measurement-time 5`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use hotfrac_benches::{
-    granite_specimen, jittered_hex_specimen, loaded_world, pair_count, pool, PairBench,
-};
+use hotfrac_benches::{granite_specimen, jittered_hex_specimen, loaded_world, pair_count, pool};
 use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld};
 use std::hint::black_box;
 use std::time::Instant;
@@ -95,15 +93,14 @@ fn bench_kernel(c: &mut Criterion) {
             if !per_particle {
                 for threads in THREADS {
                     let id = BenchmarkId::new("pairs", format!("{label}/{threads}t"));
-                    let (mut w, _) = fresh(base);
-                    let mut pairs = PairBench::new(&w);
+                    let (mut w, mut pipe) = fresh(base);
                     let pool = pool(threads);
                     group.bench_function(id, |b| {
                         b.iter_custom(|iters| {
                             pool.install(|| {
                                 let t0 = Instant::now();
                                 for _ in 0..iters {
-                                    black_box(pairs.run(black_box(&mut w)));
+                                    pipe.pair_kernels(black_box(&mut w));
                                 }
                                 t0.elapsed()
                             })

@@ -11,20 +11,15 @@
 //! * [`loaded_world`] — the mechanical world of a packing (Table 1 material, default
 //!   integration, four fixed walls), given a small random velocity field and warmed up;
 //! * [`pool`] — a rayon pool of `n` threads;
-//! * [`PairBench`] — the bond and contact kernels alone, run over a world's pairs exactly as the
-//!   pipeline runs them (fixed chunks, one output slot per pair), without the particle pass.
+//! * the bond and contact kernels alone are timed through `MechanicsPipeline::pair_kernels`
+//!   (the pipeline's own pair stage, without the particle pass).
 
 use hotfrac_core::{rng::Stream, Vec2};
 use hotfrac_coupler::world_from_packing;
-use hotfrac_mechanics::bonds::{bond_kernel, BondConstants, PairInput, PairOut};
-use hotfrac_mechanics::contacts::{contact_kernel, ContactConstants};
-use hotfrac_mechanics::world::CHUNK;
 use hotfrac_mechanics::{
-    BondLaw, ConfinementSource, IntegrationParameters, MaterialParameters, MechanicsPipeline,
-    MechanicsWorld, WallControl,
+    IntegrationParameters, MaterialParameters, MechanicsPipeline, MechanicsWorld, WallControl,
 };
 use hotfrac_packing::{from_discs, random_dense, Packing, RandomPackingParams};
-use rayon::prelude::*;
 
 /// The reference granite specimen: [`random_dense`] with its defaults, i.e. 50 mm × 100 mm,
 /// R_min = 0.25 mm, ratio 1.66, porosity 0.16, relaxed to 1 MPa, gap tolerance 1e-3, seed 1
@@ -130,125 +125,4 @@ pub fn pool(threads: usize) -> rayon::ThreadPool {
         .num_threads(threads)
         .build()
         .expect("a thread pool")
-}
-
-/// The bond and contact kernels alone, over the pairs of a world, in the pipeline's fixed
-/// chunks of [`CHUNK`] pairs with one [`PairOut`] slot per pair (the same loop as
-/// `MechanicsPipeline::step`'s pair stage, without energy partial sums, crack recording or the
-/// particle pass).
-///
-/// The kernels are called with `dt = 0`, so the incremental shear displacement and rotation do
-/// not grow from call to call and every call does the same arithmetic on the same loaded state
-/// (the work per pair does not depend on dt); the state of the world is not changed otherwise.
-pub struct PairBench {
-    bc: BondConstants,
-    cc: ContactConstants,
-    out: Vec<PairOut>,
-}
-
-impl PairBench {
-    /// Constants from the world's material (as the pipeline builds them) with dt = 0.
-    pub fn new(w: &MechanicsWorld) -> Self {
-        let mat = &w.material;
-        let beta = w.integration.damping.viscous_ratio();
-        let bc = BondConstants {
-            e: mat.youngs_modulus_pa,
-            ratio: mat.stiffness_ratio,
-            sigma_c: mat.bond_tensile_strength_pa,
-            tau_c: mat.bond_shear_strength_pa,
-            n_d: mat.degradation_n_d_per_mpa,
-            applied_sigma3_mpa: match mat.confinement {
-                ConfinementSource::LocalStress => -1.0,
-                ConfinementSource::AppliedMpa(s) => s.max(0.0),
-            },
-            moment_factor: mat.bond_moment_factor,
-            brittle: mat.bond_law == BondLaw::Brittle,
-            beta,
-            dt: 0.0,
-        };
-        let cc = ContactConstants {
-            e: mat.youngs_modulus_pa,
-            ratio: mat.stiffness_ratio,
-            friction: mat.friction,
-            beta,
-            dt: 0.0,
-        };
-        Self {
-            bc,
-            cc,
-            out: vec![PairOut::default(); pair_count(w)],
-        }
-    }
-
-    /// Evaluate every bond and contact once (in parallel on the current rayon pool). Returns the
-    /// summed stored energy so the work cannot be optimised away.
-    pub fn run(&mut self, w: &mut MechanicsWorld) -> f64 {
-        let nb = w.bonds.len();
-        let (out_b, out_c) = self.out.split_at_mut(nb);
-        let p = &w.particles;
-        let input = |i: usize, j: usize| PairInput {
-            xi: p.pos[i],
-            xj: p.pos[j],
-            vi: p.vel[i],
-            vj: p.vel[j],
-            wi: p.ang_vel[i],
-            wj: p.ang_vel[j],
-            ri: p.radius[i],
-            rj: p.radius[j],
-            mc: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
-            ic: p.inertia[i] * p.inertia[j] / (p.inertia[i] + p.inertia[j]),
-        };
-        let bc = &self.bc;
-        let cc = &self.cc;
-        let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
-        let (bi, bj) = (&w.bonds.i, &w.bonds.j);
-        let e_bonds: f64 = w
-            .bonds
-            .state
-            .par_chunks_mut(CHUNK)
-            .zip(out_b.par_chunks_mut(CHUNK))
-            .enumerate()
-            .map(|(ci, (st, out))| {
-                let base = ci * CHUNK;
-                let mut e = 0.0;
-                for k in 0..st.len() {
-                    let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
-                    let s3 = if need_s3 {
-                        let (a, b) = (p.stress[i], p.stress[j]);
-                        hotfrac_mechanics::particles::principal([
-                            0.5 * (a[0] + b[0]),
-                            0.5 * (a[1] + b[1]),
-                            0.5 * (a[2] + b[2]),
-                        ])
-                        .1
-                    } else {
-                        0.0
-                    };
-                    let strength = 0.5 * (p.strength_factor[i] + p.strength_factor[j]);
-                    e +=
-                        bond_kernel(&mut st[k], &input(i, j), bc, s3, strength, &mut out[k]).stored;
-                }
-                e
-            })
-            .sum();
-        let (ci_, cj_) = (&w.contacts.i, &w.contacts.j);
-        let e_contacts: f64 = w
-            .contacts
-            .state
-            .par_chunks_mut(CHUNK)
-            .zip(out_c.par_chunks_mut(CHUNK))
-            .enumerate()
-            .map(|(ci, (st, out))| {
-                let base = ci * CHUNK;
-                let mut e = 0.0;
-                for k in 0..st.len() {
-                    let (i, j) = (ci_[base + k] as usize, cj_[base + k] as usize);
-                    let sf = 0.5 * (p.stiffness_factor[i] + p.stiffness_factor[j]);
-                    e += contact_kernel(&mut st[k], &input(i, j), cc, sf, &mut out[k]).stored;
-                }
-                e
-            })
-            .sum();
-        e_bonds + e_contacts
-    }
 }

@@ -169,16 +169,13 @@ impl Suite {
         Ok(items.iter().map(|(k, _)| self.runs[k].clone()).collect())
     }
 
-    /// The nine biaxial scenes. In quick mode they use density scaling 10 (quasi-static lab
-    /// tests only, MODEL §2): dt grows √10 ×, the loading stays 0.05 m/s.
+    /// The nine biaxial scenes (their files set density scaling 10: quasi-static lab tests,
+    /// MODEL §2; dt grows √10 ×, the loading stays 0.05 m/s).
     fn biaxial(&mut self) -> Result<Vec<RunRecord>> {
         let mut items = Vec::new();
         for s3 in SIGMA3 {
             let file = format!("biaxial_{:03}.ron", s3 as u32);
-            let mut s = self.scenario(&file)?;
-            if self.quick {
-                s.integration.density_scaling = 10.0;
-            }
+            let s = self.scenario(&file)?;
             items.push((file.trim_end_matches(".ron").to_string(), s));
         }
         self.run_many(items)
@@ -443,11 +440,15 @@ fn fig7(suite: &mut Suite) -> Result<()> {
 
 fn speed_error(suite: &mut Suite) -> Result<()> {
     let mut base = suite.scenario("ucs.ron")?;
-    if suite.quick {
-        // A 15 × 30 mm specimen keeps the eight runs of the sweep within the quick budget.
-        base.specimen.width_m = 0.015;
-        base.specimen.height_m = 0.03;
-    }
+    // The sweep runs eight UCS tests, one of them with the paper's dashpots (≈ 14× slower): a
+    // 15 × 30 mm specimen in quick mode, 25 × 50 mm in the full suite.
+    let (w, h) = if suite.quick {
+        (0.015, 0.03)
+    } else {
+        (0.025, 0.05)
+    };
+    base.specimen.width_m = w;
+    base.specimen.height_m = h;
     struct Variant {
         name: String,
         s: Scenario,
@@ -542,7 +543,7 @@ fn speed_error(suite: &mut Suite) -> Result<()> {
         "speed-error-ucs",
         ok,
         &format!("{} settings swept (table above, results/speed_error_ucs.png)", rows.len()),
-        "the other scenes use safety 0.8 with local damping 0.7 and no density scaling: the table shows its error against the reference",
+        "the scenes use safety 0.8 with local damping 0.7 (error ≤ 1 % here at a third of the reference's time); UCS and tension run without density scaling, the biaxial series with 10 (error ≈ 3 % on UCS, 2–3× faster)",
     );
     Ok(())
 }

@@ -148,6 +148,10 @@ pub struct BondConstants {
     pub n_d: Real,
     /// Fixed σ3 in MPa, or negative to use the local stress.
     pub applied_sigma3_mpa: Real,
+    /// 1/σ_c, 1/Pa.
+    pub inv_sigma_c: Real,
+    /// 1/τ_c, 1/Pa.
+    pub inv_tau_c: Real,
     /// Moment contribution factor β̄ to the bond's tensile stress and normal strain (PFC's
     /// `pb_mcf`; 1 = MODEL §3 as printed).
     pub moment_factor: Real,
@@ -157,6 +161,15 @@ pub struct BondConstants {
     pub beta: Real,
     /// Time step, s.
     pub dt: Real,
+}
+
+impl BondConstants {
+    /// The reciprocals the kernel multiplies by (NOTE PERF: divisions were a quarter of the
+    /// kernel's time): 1/E, 1/(k_s/k_n).
+    #[inline]
+    fn inverses(&self) -> (Real, Real) {
+        (1.0 / self.e, 1.0 / self.ratio)
+    }
 }
 
 /// Per-particle inputs of one bond or contact evaluation.
@@ -227,17 +240,29 @@ pub fn bond_kernel(
         *out = PairOut::default();
         return ev;
     }
+    // NOTE PERF: five reciprocals per bond replace the divisions of the textbook form.
     let d = p.xj - p.xi;
     let dist = d.length();
-    let n = d / dist;
+    let inv_dist = 1.0 / dist;
+    let n = d * inv_dist;
     let t = Vec2::new(-n.y, n.x);
     let l = p.ri + p.rj;
-    let dia = 4.0 * p.ri * p.rj / l;
+    let inv_l = 1.0 / l;
+    let rr = p.ri * p.rj;
+    let dia = 4.0 * rr * inv_l;
+    let inv_dia = 0.25 * l / rr;
     let area = dia * THICKNESS;
     let inert = dia * dia * dia * THICKNESS / 12.0;
-    let kn0 = c.e * area / l;
+    let kn0 = c.e * area * inv_l;
     let ks0 = c.ratio * kn0;
-    let kt0 = c.e * inert / l;
+    let kt0 = c.e * inert * inv_l;
+    let (inv_e, inv_ratio) = c.inverses();
+    // 1/k of the undamaged springs, and the bending stress per unit moment (D/2)/I = 6/D².
+    let inv_kn0 = l * inv_dia * inv_e / THICKNESS;
+    let inv_ks0 = inv_kn0 * inv_ratio;
+    let inv_kt0 = 12.0 * l * inv_dia * inv_dia * inv_dia * inv_e / THICKNESS;
+    let bend_per_m = 6.0 * inv_dia * inv_dia / THICKNESS;
+    let inv_area = inv_dia / THICKNESS;
 
     // Kinematics (Eq. 1).
     let dv = p.vj - p.vi;
@@ -260,8 +285,8 @@ pub fn bond_kernel(
         let fnv = kn0 * (un - s.un_p);
         let mv = kt0 * (s.theta - s.theta_p);
         let fsv = -ks0 * (s.us - s.us_p);
-        let sigma = fnv / area + c.moment_factor * mv.abs() * 0.5 * dia / inert;
-        let tau = fsv.abs() / area;
+        let sigma = fnv * inv_area + c.moment_factor * mv.abs() * bend_per_m;
+        let tau = fsv.abs() * inv_area;
         if sigma >= sig_c || tau >= tau_c {
             s.alive = false;
             s.damage = 1.0;
@@ -283,12 +308,12 @@ pub fn bond_kernel(
         s.m = mv;
     } else {
         // Damage (Eq. 6) with γ_d (Eq. 14–15).
-        let eps_n = (un + c.moment_factor * s.theta.abs() * 0.5 * dia) / l;
-        let eps_s = s.us.abs() / l;
-        let eu_n = sig_c / c.e;
-        let eu_s = tau_c / (c.ratio * c.e);
-        let xn = ((eps_n - eu_n) / eu_n).max(0.0);
-        let xs = ((eps_s - eu_s) / eu_s).max(0.0);
+        let eps_n = (un + c.moment_factor * s.theta.abs() * 0.5 * dia) * inv_l;
+        let eps_s = s.us.abs() * inv_l;
+        // x = (ε − ε^u)/ε^u = ε/ε^u − 1 with ε_n^u = σ_c,T/E, ε_s^u = τ_c,T/(0.4 E).
+        let inv_strength = 1.0 / strength;
+        let xn = (eps_n * c.e * c.inv_sigma_c * inv_strength - 1.0).max(0.0);
+        let xs = (eps_s * c.ratio * c.e * c.inv_tau_c * inv_strength - 1.0).max(0.0);
         if xn + xs > 0.0 {
             let dmg = 1.0 - (-(xn + xs)).exp();
             let s3 = if c.applied_sigma3_mpa >= 0.0 {
@@ -326,25 +351,26 @@ pub fn bond_kernel(
         let mut fsv = -ks * (s.us - s.us_p);
         // Tensile cap σ ≤ σ_c,T (1 − D̃) (Eq. 7); compression is not capped.
         let cap_s = sig_c * keep;
-        let bend = c.moment_factor * mv.abs() * 0.5 * dia / inert;
-        let sigma = fnv / area + bend;
+        let bend = c.moment_factor * mv.abs() * bend_per_m;
+        let sigma = fnv * inv_area + bend;
         if sigma > cap_s {
             if fnv > 0.0 {
                 let f = cap_s / sigma;
                 fnv *= f;
                 mv *= f;
             } else {
-                let mabs = (cap_s - fnv / area).max(0.0) * inert
-                    / (0.5 * dia * c.moment_factor.max(1e-12));
+                let mabs =
+                    (cap_s - fnv * inv_area).max(0.0) / (bend_per_m * c.moment_factor.max(1e-12));
                 mv = mv.signum() * mabs.min(mv.abs());
             }
-            s.un_p = un - fnv / kn;
-            s.theta_p = s.theta - mv / kt;
+            let inv_keep = 1.0 / keep;
+            s.un_p = un - fnv * inv_kn0 * inv_keep;
+            s.theta_p = s.theta - mv * inv_kt0 * inv_keep;
         }
         let cap_t = tau_c * keep * area;
         if fsv.abs() > cap_t {
             fsv = fsv.signum() * cap_t;
-            s.us_p = s.us + fsv / ks;
+            s.us_p = s.us + fsv * inv_ks0 / keep;
         }
         s.fn_ = fnv;
         s.fs = fsv;
@@ -354,9 +380,8 @@ pub fn bond_kernel(
     // Energy account: work done on the bond by the particles (midpoint rule) minus the change
     // of stored energy is what plasticity and damage dissipated.
     let keep = 1.0 - s.damage;
-    let stored = 0.5 * s.fn_ * s.fn_ / (kn0 * keep)
-        + 0.5 * s.fs * s.fs / (ks0 * keep)
-        + 0.5 * s.m * s.m / (kt0 * keep);
+    let stored =
+        0.5 * (s.fn_ * s.fn_ * inv_kn0 + s.fs * s.fs * inv_ks0 + s.m * s.m * inv_kt0) / keep;
     let work =
         0.5 * (fn_old + s.fn_) * dun - 0.5 * (fs_old + s.fs) * dus + 0.5 * (m_old + s.m) * dth;
     ev.dissipated = work - (stored - s.energy);

@@ -139,6 +139,25 @@ pub struct ContactEvent {
     pub active: bool,
 }
 
+/// A candidate that does not touch: the shear history is lost and any stored energy is
+/// released (it is zero at separation for the normal part; the shear part is counted as
+/// friction).
+#[inline]
+pub fn release(s: &mut ContactState, ev: &mut ContactEvent) {
+    ev.friction = s.energy;
+    *s = ContactState {
+        gap: s.gap,
+        ..Default::default()
+    };
+}
+
+/// Whether a candidate pair touches: |x_j − x_i| < r_i + r_j − g.
+#[inline(always)]
+pub fn touching(s: &ContactState, xi: Vec2, xj: Vec2, ri: Real, rj: Real) -> bool {
+    let reach = ri + rj - s.gap;
+    (xj - xi).length_squared() < reach * reach
+}
+
 /// Evaluate one contact (Eq. 3–5). `stiffness` is the Eq. 10 factor of the pair.
 #[inline]
 pub fn contact_kernel(
@@ -154,22 +173,17 @@ pub fn contact_kernel(
     let d2 = d.length_squared();
     let mut ev = ContactEvent::default();
     if d2 >= reach * reach {
-        // Not touching: the shear history is lost, any stored energy is released to nothing
-        // (it is zero at separation for the normal part; the shear part is counted as friction).
-        ev.friction = s.energy;
-        *s = ContactState {
-            gap: s.gap,
-            ..Default::default()
-        };
+        release(s, &mut ev);
         *out = PairOut::default();
         return ev;
     }
+    // NOTE PERF: two reciprocals replace the divisions of the textbook form.
     let dist = d2.sqrt();
-    let n = d / dist;
+    let n = d * (1.0 / dist);
     let t = Vec2::new(-n.y, n.x);
     let overlap = reach - dist;
-    let dia = 4.0 * p.ri * p.rj / l;
-    let kn = c.e * dia * THICKNESS / l * stiffness;
+    let rr = p.ri * p.rj;
+    let kn = c.e * 4.0 * rr * THICKNESS / (l * l) * stiffness;
     let ks = c.ratio * kn;
     let dv = p.vj - p.vi;
     let vn = dv.dot(n);
@@ -181,7 +195,7 @@ pub fn contact_kernel(
     if fs.abs() > cap {
         fs = fs.signum() * cap;
     }
-    let stored = 0.5 * fn_ * fn_ / kn + 0.5 * fs * fs / ks;
+    let stored = 0.5 * (kn * overlap * overlap + fs * fs / ks);
     // Work done on the contact springs (midpoint rule) minus the change of stored energy.
     let dov = if s.fn_ > 0.0 {
         overlap - s.overlap

@@ -270,7 +270,6 @@ struct ParticlePartial {
     prescribed_work: Real,
     external_work: Real,
     nonfinite: u32,
-    max_speed: Real,
 }
 
 /// Always-on counters of the pipeline.
@@ -429,114 +428,8 @@ impl MechanicsPipeline {
         w.walls.control(dt);
         self.refresh_neighbors(w, false);
 
-        // Pair kernels.
-        let t0 = Instant::now();
-        let mat = &w.material;
-        let beta = w.integration.damping.viscous_ratio();
-        let bc = BondConstants {
-            e: mat.youngs_modulus_pa,
-            ratio: mat.stiffness_ratio,
-            sigma_c: mat.bond_tensile_strength_pa,
-            tau_c: mat.bond_shear_strength_pa,
-            n_d: mat.degradation_n_d_per_mpa,
-            applied_sigma3_mpa: match mat.confinement {
-                ConfinementSource::LocalStress => -1.0,
-                ConfinementSource::AppliedMpa(s) => s.max(0.0),
-            },
-            moment_factor: mat.bond_moment_factor,
-            brittle: mat.bond_law == BondLaw::Brittle,
-            beta,
-            dt,
-        };
-        let cc = ContactConstants {
-            e: mat.youngs_modulus_pa,
-            ratio: mat.stiffness_ratio,
-            friction: mat.friction,
-            beta,
-            dt,
-        };
-        let nb = w.bonds.len();
-        let nbc = nb.div_ceil(CHUNK);
-        let ncc = w.contacts.len().div_ceil(CHUNK);
-        self.pair_partials.clear();
-        self.pair_partials.resize(nbc + ncc, PairPartial::default());
-        let (out_b, out_c) = self.out.split_at_mut(nb);
-        let (pp_b, pp_c) = self.pair_partials.split_at_mut(nbc);
-        let p = &w.particles;
-        let input = |i: usize, j: usize| PairInput {
-            xi: p.pos[i],
-            xj: p.pos[j],
-            vi: p.vel[i],
-            vj: p.vel[j],
-            wi: p.ang_vel[i],
-            wj: p.ang_vel[j],
-            ri: p.radius[i],
-            rj: p.radius[j],
-            mc: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
-            ic: p.inertia[i] * p.inertia[j] / (p.inertia[i] + p.inertia[j]),
-        };
-        let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
-        {
-            let bi = &w.bonds.i;
-            let bj = &w.bonds.j;
-            w.bonds
-                .state
-                .par_chunks_mut(CHUNK)
-                .zip(out_b.par_chunks_mut(CHUNK))
-                .zip(pp_b.par_iter_mut())
-                .enumerate()
-                .for_each(|(ci, ((st, out), part))| {
-                    let base = ci * CHUNK;
-                    for k in 0..st.len() {
-                        let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
-                        // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
-                        // computed only for bonds past their damage onset.
-                        let s3 = || {
-                            if need_s3 {
-                                let a = p.stress[i];
-                                let b = p.stress[j];
-                                crate::particles::principal([
-                                    0.5 * (a[0] + b[0]),
-                                    0.5 * (a[1] + b[1]),
-                                    0.5 * (a[2] + b[2]),
-                                ])
-                                .1
-                            } else {
-                                0.0
-                            }
-                        };
-                        let strength = 0.5 * (p.strength_factor[i] + p.strength_factor[j]);
-                        let ev =
-                            bond_kernel(&mut st[k], &input(i, j), &bc, s3, strength, &mut out[k]);
-                        part.stored += ev.stored;
-                        part.bond += ev.dissipated;
-                        part.damping += ev.damping;
-                        part.broke += ev.broke as u32;
-                    }
-                });
-        }
-        {
-            let ci_ = &w.contacts.i;
-            let cj_ = &w.contacts.j;
-            w.contacts
-                .state
-                .par_chunks_mut(CHUNK)
-                .zip(out_c.par_chunks_mut(CHUNK))
-                .zip(pp_c.par_iter_mut())
-                .enumerate()
-                .for_each(|(ci, ((st, out), part))| {
-                    let base = ci * CHUNK;
-                    for k in 0..st.len() {
-                        let (i, j) = (ci_[base + k] as usize, cj_[base + k] as usize);
-                        let sf = 0.5 * (p.stiffness_factor[i] + p.stiffness_factor[j]);
-                        let ev = contact_kernel(&mut st[k], &input(i, j), &cc, sf, &mut out[k]);
-                        part.stored += ev.stored;
-                        part.friction += ev.friction;
-                        part.damping += ev.damping;
-                    }
-                });
-        }
-        self.counters.pair_seconds += t0.elapsed().as_secs_f64();
+        self.pair_kernels(w);
+        let nbc = w.bonds.len().div_ceil(CHUNK);
 
         // Record cracks (rare; sequential in bond order).
         let broke: u32 = self.pair_partials[..nbc].iter().map(|q| q.broke).sum();
@@ -590,13 +483,10 @@ impl MechanicsPipeline {
                         let mut s = [0.0; 3];
                         for &it in &items[offs[i] as usize..offs[i + 1] as usize] {
                             let o = &out[(it >> 1) as usize];
-                            if it & 1 == 0 {
-                                f -= o.f;
-                                t += o.ti;
-                            } else {
-                                f += o.f;
-                                t += o.tj;
-                            }
+                            // NOTE PERF: branch-free: side 0 is i (−f, t_i), side 1 is j.
+                            let j_side = it & 1 == 1;
+                            f += o.f * if j_side { 1.0 } else { -1.0 };
+                            t += if j_side { o.tj } else { o.ti };
                             s[0] += o.n.x * o.f.x;
                             s[1] += o.n.y * o.f.y;
                             s[2] += 0.5 * (o.n.x * o.f.y + o.n.y * o.f.x);
@@ -676,7 +566,6 @@ impl MechanicsPipeline {
                             part.nonfinite += 1;
                         }
                         part.kinetic += ke;
-                        part.max_speed = part.max_speed.max(vel[k].length());
                     }
                 },
             );
@@ -734,6 +623,156 @@ impl MechanicsPipeline {
             });
         }
         Ok(())
+    }
+
+    /// Run the bond and contact kernels once at the current state (Eq. 1–7, 14–15): every
+    /// pair's force, torques and energy terms land in the pipeline's output slots. `step` calls
+    /// this; it is public so that benchmarks can time the kernels alone. The neighbour lists
+    /// must be current (call after at least one `step`).
+    pub fn pair_kernels(&mut self, w: &mut MechanicsWorld) {
+        let dt = w.dt;
+        let t0 = Instant::now();
+        let mat = &w.material;
+        let beta = w.integration.damping.viscous_ratio();
+        let bc = BondConstants {
+            e: mat.youngs_modulus_pa,
+            ratio: mat.stiffness_ratio,
+            sigma_c: mat.bond_tensile_strength_pa,
+            tau_c: mat.bond_shear_strength_pa,
+            inv_sigma_c: 1.0 / mat.bond_tensile_strength_pa,
+            inv_tau_c: 1.0 / mat.bond_shear_strength_pa,
+            n_d: mat.degradation_n_d_per_mpa,
+            applied_sigma3_mpa: match mat.confinement {
+                ConfinementSource::LocalStress => -1.0,
+                ConfinementSource::AppliedMpa(s) => s.max(0.0),
+            },
+            moment_factor: mat.bond_moment_factor,
+            brittle: mat.bond_law == BondLaw::Brittle,
+            beta,
+            dt,
+        };
+        let cc = ContactConstants {
+            e: mat.youngs_modulus_pa,
+            ratio: mat.stiffness_ratio,
+            friction: mat.friction,
+            beta,
+            dt,
+        };
+        let nb = w.bonds.len();
+        let nbc = nb.div_ceil(CHUNK);
+        let ncc = w.contacts.len().div_ceil(CHUNK);
+        self.pair_partials.clear();
+        self.pair_partials.resize(nbc + ncc, PairPartial::default());
+        let (out_b, out_c) = self.out.split_at_mut(nb);
+        let (pp_b, pp_c) = self.pair_partials.split_at_mut(nbc);
+        let p = &w.particles;
+        // NOTE PERF: the contact mass and inertia cost two divisions per pair and are used by
+        // the dashpots only.
+        let viscous = beta > 0.0;
+        let input = |i: usize, j: usize| PairInput {
+            xi: p.pos[i],
+            xj: p.pos[j],
+            vi: p.vel[i],
+            vj: p.vel[j],
+            wi: p.ang_vel[i],
+            wj: p.ang_vel[j],
+            ri: p.radius[i],
+            rj: p.radius[j],
+            mc: if viscous {
+                p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j])
+            } else {
+                0.0
+            },
+            ic: if viscous {
+                p.inertia[i] * p.inertia[j] / (p.inertia[i] + p.inertia[j])
+            } else {
+                0.0
+            },
+        };
+        let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
+        // Bonds and contacts run as two parallel loops joined, one fork–join per step.
+        let bond_state = &mut w.bonds.state;
+        let contact_state = &mut w.contacts.state;
+        let (bi, bj) = (&w.bonds.i, &w.bonds.j);
+        let (ci_, cj_) = (&w.contacts.i, &w.contacts.j);
+        rayon::join(
+            || {
+                bond_state
+                    .par_chunks_mut(CHUNK)
+                    .zip(out_b.par_chunks_mut(CHUNK))
+                    .zip(pp_b.par_iter_mut())
+                    .enumerate()
+                    .for_each(|(ci, ((st, out), part))| {
+                        let base = ci * CHUNK;
+                        for k in 0..st.len() {
+                            let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
+                            // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
+                            // computed only for bonds past their damage onset.
+                            let s3 = || {
+                                if need_s3 {
+                                    let a = p.stress[i];
+                                    let b = p.stress[j];
+                                    crate::particles::principal([
+                                        0.5 * (a[0] + b[0]),
+                                        0.5 * (a[1] + b[1]),
+                                        0.5 * (a[2] + b[2]),
+                                    ])
+                                    .1
+                                } else {
+                                    0.0
+                                }
+                            };
+                            let strength = 0.5 * (p.strength_factor[i] + p.strength_factor[j]);
+                            let ev = bond_kernel(
+                                &mut st[k],
+                                &input(i, j),
+                                &bc,
+                                s3,
+                                strength,
+                                &mut out[k],
+                            );
+                            part.stored += ev.stored;
+                            part.bond += ev.dissipated;
+                            part.damping += ev.damping;
+                            part.broke += ev.broke as u32;
+                        }
+                    });
+            },
+            || {
+                contact_state
+                    .par_chunks_mut(CHUNK)
+                    .zip(out_c.par_chunks_mut(CHUNK))
+                    .zip(pp_c.par_iter_mut())
+                    .enumerate()
+                    .for_each(|(ci, ((st, out), part))| {
+                        let base = ci * CHUNK;
+                        for k in 0..st.len() {
+                            let (i, j) = (ci_[base + k] as usize, cj_[base + k] as usize);
+                            // NOTE PERF: about a quarter of the candidates do not touch; they skip
+                            // gathering their inputs.
+                            if !crate::contacts::touching(
+                                &st[k],
+                                p.pos[i],
+                                p.pos[j],
+                                p.radius[i],
+                                p.radius[j],
+                            ) {
+                                let mut ev = crate::contacts::ContactEvent::default();
+                                crate::contacts::release(&mut st[k], &mut ev);
+                                out[k] = PairOut::default();
+                                part.friction += ev.friction;
+                                continue;
+                            }
+                            let sf = 0.5 * (p.stiffness_factor[i] + p.stiffness_factor[j]);
+                            let ev = contact_kernel(&mut st[k], &input(i, j), &cc, sf, &mut out[k]);
+                            part.stored += ev.stored;
+                            part.friction += ev.friction;
+                            part.damping += ev.damping;
+                        }
+                    });
+            },
+        );
+        self.counters.pair_seconds += t0.elapsed().as_secs_f64();
     }
 
     fn record_cracks(&mut self, w: &mut MechanicsWorld, nbc: usize) {
