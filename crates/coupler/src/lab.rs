@@ -37,8 +37,8 @@ pub struct Progress {
     pub cracks: usize,
 }
 
-/// Receives progress reports.
-pub trait Observer {
+/// Receives progress reports (from a worker thread of the rayon pool).
+pub trait Observer: Send {
     /// Called at every measurement.
     fn progress(&mut self, _p: &Progress) {}
 }
@@ -363,7 +363,19 @@ pub fn slope(x: &[Real], y: &[Real]) -> Option<Real> {
 }
 
 /// Run a lab test on a packing.
+///
+/// The run executes on a worker thread of the current rayon pool, so the step loop's parallel
+/// loops of a small scene (a single chunk) run inline instead of waking another thread at every
+/// step (NOTE PERF: that wake-up cost ~50 µs per step on 2 cores).
 pub fn run_lab(
+    s: &Scenario,
+    packing: &Packing,
+    obs: &mut dyn Observer,
+) -> Result<RunRecord, CouplerError> {
+    rayon::scope(|_| run_lab_here(s, packing, obs))
+}
+
+fn run_lab_here(
     s: &Scenario,
     packing: &Packing,
     obs: &mut dyn Observer,

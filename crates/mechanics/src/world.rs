@@ -691,87 +691,87 @@ impl MechanicsPipeline {
         };
         let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
         // Bonds and contacts run as two parallel loops joined, one fork–join per step.
+        let many_pairs = nb + w.contacts.len() > 8 * CHUNK;
         let bond_state = &mut w.bonds.state;
         let contact_state = &mut w.contacts.state;
         let (bi, bj) = (&w.bonds.i, &w.bonds.j);
         let (ci_, cj_) = (&w.contacts.i, &w.contacts.j);
-        rayon::join(
-            || {
-                bond_state
-                    .par_chunks_mut(CHUNK)
-                    .zip(out_b.par_chunks_mut(CHUNK))
-                    .zip(pp_b.par_iter_mut())
-                    .enumerate()
-                    .for_each(|(ci, ((st, out), part))| {
-                        let base = ci * CHUNK;
-                        for k in 0..st.len() {
-                            let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
-                            // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
-                            // computed only for bonds past their damage onset.
-                            let s3 = || {
-                                if need_s3 {
-                                    let a = p.stress[i];
-                                    let b = p.stress[j];
-                                    crate::particles::principal([
-                                        0.5 * (a[0] + b[0]),
-                                        0.5 * (a[1] + b[1]),
-                                        0.5 * (a[2] + b[2]),
-                                    ])
-                                    .1
-                                } else {
-                                    0.0
-                                }
-                            };
-                            let strength = 0.5 * (p.strength_factor[i] + p.strength_factor[j]);
-                            let ev = bond_kernel(
-                                &mut st[k],
-                                &input(i, j),
-                                &bc,
-                                s3,
-                                strength,
-                                &mut out[k],
-                            );
-                            part.stored += ev.stored;
-                            part.bond += ev.dissipated;
-                            part.damping += ev.damping;
-                            part.broke += ev.broke as u32;
-                        }
-                    });
-            },
-            || {
-                contact_state
-                    .par_chunks_mut(CHUNK)
-                    .zip(out_c.par_chunks_mut(CHUNK))
-                    .zip(pp_c.par_iter_mut())
-                    .enumerate()
-                    .for_each(|(ci, ((st, out), part))| {
-                        let base = ci * CHUNK;
-                        for k in 0..st.len() {
-                            let (i, j) = (ci_[base + k] as usize, cj_[base + k] as usize);
-                            // NOTE PERF: about a quarter of the candidates do not touch; they skip
-                            // gathering their inputs.
-                            if !crate::contacts::touching(
-                                &st[k],
-                                p.pos[i],
-                                p.pos[j],
-                                p.radius[i],
-                                p.radius[j],
-                            ) {
-                                let mut ev = crate::contacts::ContactEvent::default();
-                                crate::contacts::release(&mut st[k], &mut ev);
-                                out[k] = PairOut::default();
-                                part.friction += ev.friction;
-                                continue;
+        let mut run_bonds = || {
+            bond_state
+                .par_chunks_mut(CHUNK)
+                .zip(out_b.par_chunks_mut(CHUNK))
+                .zip(pp_b.par_iter_mut())
+                .enumerate()
+                .for_each(|(ci, ((st, out), part))| {
+                    let base = ci * CHUNK;
+                    for k in 0..st.len() {
+                        let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
+                        // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
+                        // computed only for bonds past their damage onset.
+                        let s3 = || {
+                            if need_s3 {
+                                let a = p.stress[i];
+                                let b = p.stress[j];
+                                crate::particles::principal([
+                                    0.5 * (a[0] + b[0]),
+                                    0.5 * (a[1] + b[1]),
+                                    0.5 * (a[2] + b[2]),
+                                ])
+                                .1
+                            } else {
+                                0.0
                             }
-                            let sf = 0.5 * (p.stiffness_factor[i] + p.stiffness_factor[j]);
-                            let ev = contact_kernel(&mut st[k], &input(i, j), &cc, sf, &mut out[k]);
-                            part.stored += ev.stored;
+                        };
+                        let strength = 0.5 * (p.strength_factor[i] + p.strength_factor[j]);
+                        let ev =
+                            bond_kernel(&mut st[k], &input(i, j), &bc, s3, strength, &mut out[k]);
+                        part.stored += ev.stored;
+                        part.bond += ev.dissipated;
+                        part.damping += ev.damping;
+                        part.broke += ev.broke as u32;
+                    }
+                });
+        };
+        let mut run_contacts = || {
+            contact_state
+                .par_chunks_mut(CHUNK)
+                .zip(out_c.par_chunks_mut(CHUNK))
+                .zip(pp_c.par_iter_mut())
+                .enumerate()
+                .for_each(|(ci, ((st, out), part))| {
+                    let base = ci * CHUNK;
+                    for k in 0..st.len() {
+                        let (i, j) = (ci_[base + k] as usize, cj_[base + k] as usize);
+                        // NOTE PERF: about a quarter of the candidates do not touch; they skip
+                        // gathering their inputs.
+                        if !crate::contacts::touching(
+                            &st[k],
+                            p.pos[i],
+                            p.pos[j],
+                            p.radius[i],
+                            p.radius[j],
+                        ) {
+                            let mut ev = crate::contacts::ContactEvent::default();
+                            crate::contacts::release(&mut st[k], &mut ev);
+                            out[k] = PairOut::default();
                             part.friction += ev.friction;
-                            part.damping += ev.damping;
+                            continue;
                         }
-                    });
-            },
-        );
+                        let sf = 0.5 * (p.stiffness_factor[i] + p.stiffness_factor[j]);
+                        let ev = contact_kernel(&mut st[k], &input(i, j), &cc, sf, &mut out[k]);
+                        part.stored += ev.stored;
+                        part.friction += ev.friction;
+                        part.damping += ev.damping;
+                    }
+                });
+        };
+        // NOTE PERF: a fork–join costs microseconds; small scenes run both loops in turn.
+        if many_pairs {
+            rayon::join(run_bonds, run_contacts);
+        } else {
+            run_bonds();
+            run_contacts();
+        }
         self.counters.pair_seconds += t0.elapsed().as_secs_f64();
     }
 
