@@ -149,6 +149,7 @@ const COLUMNS: &[(&str, &str)] = &[
     ("cracks_tensile", "1"),
     ("cracks_shear", "1"),
     ("energy_balance_error", "1 (relative)"),
+    ("loading", "1 during the loading phase, 0 before"),
 ];
 
 struct Lab<'a> {
@@ -256,6 +257,7 @@ impl<'a> Lab<'a> {
             nt as Real,
             ns as Real,
             e.balance_error(),
+            if phase == "load" { 1.0 } else { 0.0 },
         ]);
         if phase == "load" {
             let load = if self.tension() { -axial } else { axial };

@@ -9,17 +9,22 @@ use crate::{Curve, LinePlot};
 use hotfrac_core::record::RunRecord;
 use std::path::Path;
 
-/// The stress–strain curve of a run (axial strain in %, axial stress in MPa) from its series.
+/// The stress–strain curve of a run's loading phase (axial strain in %, axial stress in MPa)
+/// from its series.
 pub fn stress_strain_curve(run: &RunRecord, label: &str) -> Curve {
     let s = &run.series;
     let e = s.column("axial_strain").unwrap_or_default();
     let st = s.column("axial_stress_mpa").unwrap_or_default();
+    let loading = s
+        .column("loading")
+        .unwrap_or_else(|| vec![1.0; e.len()]);
     let tension = run.summary.test == "direct_tension";
     let sign = if tension { -1.0 } else { 1.0 };
+    let rows = || (0..e.len()).filter(|&k| loading[k] > 0.5);
     Curve {
         label: label.to_string(),
-        x: e.iter().map(|v| sign * v * 100.0).collect(),
-        y: st.iter().map(|v| sign * v).collect(),
+        x: rows().map(|k| sign * e[k] * 100.0).collect(),
+        y: rows().map(|k| sign * st[k]).collect(),
     }
 }
 
