@@ -9,7 +9,9 @@ fn root() -> PathBuf {
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(rd) = std::fs::read_dir(dir) else { return };
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
     for e in rd.flatten() {
         let p = e.path();
         if p.is_dir() {
@@ -35,7 +37,10 @@ fn every_source_file_has_a_module_doc() {
         })
         .map(|f| f.display().to_string())
         .collect();
-    assert!(missing.is_empty(), "files without a `//!` doc: {missing:#?}");
+    assert!(
+        missing.is_empty(),
+        "files without a `//!` doc: {missing:#?}"
+    );
 }
 
 #[test]
@@ -55,7 +60,15 @@ fn every_scenario_file_is_valid() {
 #[test]
 fn library_crates_print_nothing() {
     let mut files = Vec::new();
-    for c in ["core", "neighbors", "mechanics", "packing", "scenario", "coupler", "io"] {
+    for c in [
+        "core",
+        "neighbors",
+        "mechanics",
+        "packing",
+        "scenario",
+        "coupler",
+        "io",
+    ] {
         rust_files(&root().join("crates").join(c).join("src"), &mut files);
     }
     let mut bad = Vec::new();

@@ -15,9 +15,7 @@ pub fn stress_strain_curve(run: &RunRecord, label: &str) -> Curve {
     let s = &run.series;
     let e = s.column("axial_strain").unwrap_or_default();
     let st = s.column("axial_stress_mpa").unwrap_or_default();
-    let loading = s
-        .column("loading")
-        .unwrap_or_else(|| vec![1.0; e.len()]);
+    let loading = s.column("loading").unwrap_or_else(|| vec![1.0; e.len()]);
     let tension = run.summary.test == "direct_tension";
     let sign = if tension { -1.0 } else { 1.0 };
     let rows = || (0..e.len()).filter(|&k| loading[k] > 0.5);

@@ -223,6 +223,27 @@ pub struct BondEvent {
     pub broke: bool,
 }
 
+/// Remove a bond (MODEL §3.6): its stored energy is released as fracture energy and it carries
+/// no force from now on.
+#[inline]
+fn remove(s: &mut BondState, n: Vec2, out: &mut PairOut) -> BondEvent {
+    let ev = BondEvent {
+        broke: true,
+        dissipated: s.energy,
+        ..Default::default()
+    };
+    s.alive = false;
+    s.energy = 0.0;
+    s.fn_ = 0.0;
+    s.fs = 0.0;
+    s.m = 0.0;
+    *out = PairOut {
+        n,
+        ..Default::default()
+    };
+    ev
+}
+
 /// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15). `sigma3_pa` gives the local minor principal
 /// compressive stress on demand (used unless `c.applied_sigma3_mpa ≥ 0`; it is asked for only
 /// when the bond is past its damage onset), `strength` is the Eq. 9 factor.
@@ -288,20 +309,9 @@ pub fn bond_kernel(
         let sigma = fnv * inv_area + c.moment_factor * mv.abs() * bend_per_m;
         let tau = fsv.abs() * inv_area;
         if sigma >= sig_c || tau >= tau_c {
-            s.alive = false;
             s.damage = 1.0;
             s.normal_dominated = sigma / sig_c >= tau / tau_c;
-            ev.broke = true;
-            ev.dissipated = s.energy;
-            s.energy = 0.0;
-            s.fn_ = 0.0;
-            s.fs = 0.0;
-            s.m = 0.0;
-            *out = PairOut {
-                n,
-                ..Default::default()
-            };
-            return ev;
+            return remove(s, n, out);
         }
         s.fn_ = fnv;
         s.fs = fsv;
@@ -328,18 +338,7 @@ pub fn bond_kernel(
             }
         }
         if s.damage > DAMAGE_REMOVAL {
-            s.alive = false;
-            ev.broke = true;
-            ev.dissipated = s.energy;
-            s.energy = 0.0;
-            s.fn_ = 0.0;
-            s.fs = 0.0;
-            s.m = 0.0;
-            *out = PairOut {
-                n,
-                ..Default::default()
-            };
-            return ev;
+            return remove(s, n, out);
         }
         let keep = 1.0 - s.damage;
         let kn = kn0 * keep;

@@ -269,33 +269,16 @@ impl Dem {
                 y0 - (x.y - r),
                 (x.y + r) - y1,
             ];
-            if ov[0] > 0.0 {
-                let w = self.et * ov[0];
-                f.x += w;
-                wall[0] += w;
-                sum_fc += w;
-                ncontacts += 1;
-            }
-            if ov[1] > 0.0 {
-                let w = self.et * ov[1];
-                f.x -= w;
-                wall[1] += w;
-                sum_fc += w;
-                ncontacts += 1;
-            }
-            if ov[2] > 0.0 {
-                let w = self.et * ov[2];
-                f.y += w;
-                wall[2] += w;
-                sum_fc += w;
-                ncontacts += 1;
-            }
-            if ov[3] > 0.0 {
-                let w = self.et * ov[3];
-                f.y -= w;
-                wall[3] += w;
-                sum_fc += w;
-                ncontacts += 1;
+            // Inward normals of the left, right, bottom and top walls.
+            const INWARD: [Vec2; 4] = [Vec2::X, Vec2::NEG_X, Vec2::Y, Vec2::NEG_Y];
+            for k in 0..4 {
+                if ov[k] > 0.0 {
+                    let w = self.et * ov[k];
+                    f += INWARD[k] * w;
+                    wall[k] += w;
+                    sum_fc += w;
+                    ncontacts += 1;
+                }
             }
             self.force[i] = f;
         }
