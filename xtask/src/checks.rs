@@ -275,26 +275,41 @@ fn fig2(suite: &mut Suite) -> Result<()> {
     // Axial splitting: tensile cracks whose bonds point sideways (crack planes vertical).
     let tf = tensile_fraction(&ucs);
     let ax = crack_alignment(&ucs, 0, true);
-    // One transverse crack: crack midpoints in a narrow band of height.
-    let mut ys: Vec<f64> = ten.cracks.iter().map(|c| c.y).collect();
-    ys.sort_by(f64::total_cmp);
+    // One transverse crack: most of the opened width lies in one narrow band of height around
+    // the width-weighted median height of the cracks (arrested side cracks carry little width).
     let h = ten.specimen_box[3] - ten.specimen_box[1];
-    let band = if ys.len() >= 4 {
-        (ys[ys.len() * 9 / 10] - ys[ys.len() / 10]) / h
+    let mut cw: Vec<(f64, f64)> = ten.cracks.iter().map(|c| (c.y, c.width_m)).collect();
+    cw.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = cw.iter().map(|c| c.1).sum();
+    let mut acc = 0.0;
+    let median_y = cw
+        .iter()
+        .find(|c| {
+            acc += c.1;
+            acc >= 0.5 * total
+        })
+        .map_or(f64::NAN, |c| c.0);
+    let in_band: f64 = cw
+        .iter()
+        .filter(|c| (c.0 - median_y).abs() <= 0.1 * h)
+        .map(|c| c.1)
+        .sum();
+    let band = if total > 0.0 {
+        in_band / total
     } else {
         f64::NAN
     };
-    let ok = tf > 0.5 && ax > 0.7 && band < 0.25;
+    let ok = tf > 0.5 && ax > 0.7 && band >= 0.7;
     report(
         suite,
         "fig2",
         ok,
         &format!(
-            "UCS: tensile share {tf:.2}, mean |cos| of tensile crack bonds to the lateral axis {ax:.2}; tension: 80 % of {} cracks within {:.2} H",
-            ys.len(),
-            band
+            "UCS: tensile share {tf:.2}, mean |cos| of tensile crack bonds to the lateral axis {ax:.2}; tension: {:.0} % of the opened width of {} cracks within ±0.1 H of one height",
+            band * 100.0,
+            cw.len()
         ),
-        "UCS axial splitting (tensile share > 0.5, |cos| > 0.7 where random is 0.64); tension one transverse crack (80 % of cracks within 0.25 H)",
+        "UCS axial splitting (tensile share > 0.5, |cos| > 0.7 where random is 0.64); tension one transverse crack (≥ 70 % of the opened width within ±0.1 H)",
     );
     Ok(())
 }
