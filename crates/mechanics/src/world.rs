@@ -272,6 +272,20 @@ struct ParticlePartial {
     nonfinite: u32,
 }
 
+/// The per-particle values a pair kernel reads, packed into one 64-byte record.
+///
+/// NOTE PERF: a pair reads two of these (two cache lines) instead of six scattered arrays per
+/// particle; the records are refreshed from the particle set at the start of every pair stage.
+#[derive(Clone, Copy, Debug, Default)]
+struct Kin {
+    x: Vec2,
+    v: Vec2,
+    w: Real,
+    r: Real,
+    stiffness: Real,
+    strength: Real,
+}
+
 /// Always-on counters of the pipeline.
 #[derive(Clone, Debug, Default)]
 pub struct Counters {
@@ -292,6 +306,7 @@ pub struct MechanicsPipeline {
     broad: Box<dyn BroadPhase>,
     verlet: VerletList,
     out: Vec<PairOut>,
+    kin: Vec<Kin>,
     pair_partials: Vec<PairPartial>,
     particle_partials: Vec<ParticlePartial>,
     csr_offsets: Vec<u32>,
@@ -320,6 +335,7 @@ impl MechanicsPipeline {
             broad: world.integration.broad_phase.build(),
             verlet: VerletList::new(skin),
             out: Vec::new(),
+            kin: Vec::new(),
             pair_partials: Vec::new(),
             particle_partials: Vec::new(),
             csr_offsets: Vec::new(),
@@ -666,18 +682,28 @@ impl MechanicsPipeline {
         let (out_b, out_c) = self.out.split_at_mut(nb);
         let (pp_b, pp_c) = self.pair_partials.split_at_mut(nbc);
         let p = &w.particles;
+        self.kin.clear();
+        self.kin.extend((0..p.len()).map(|i| Kin {
+            x: p.pos[i],
+            v: p.vel[i],
+            w: p.ang_vel[i],
+            r: p.radius[i],
+            stiffness: p.stiffness_factor[i],
+            strength: p.strength_factor[i],
+        }));
+        let kin = &self.kin;
         // NOTE PERF: the contact mass and inertia cost two divisions per pair and are used by
         // the dashpots only.
         let viscous = beta > 0.0;
         let input = |i: usize, j: usize| PairInput {
-            xi: p.pos[i],
-            xj: p.pos[j],
-            vi: p.vel[i],
-            vj: p.vel[j],
-            wi: p.ang_vel[i],
-            wj: p.ang_vel[j],
-            ri: p.radius[i],
-            rj: p.radius[j],
+            xi: kin[i].x,
+            xj: kin[j].x,
+            vi: kin[i].v,
+            vj: kin[j].v,
+            wi: kin[i].w,
+            wj: kin[j].w,
+            ri: kin[i].r,
+            rj: kin[j].r,
             mc: if viscous {
                 p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j])
             } else {
@@ -722,7 +748,7 @@ impl MechanicsPipeline {
                                 0.0
                             }
                         };
-                        let strength = 0.5 * (p.strength_factor[i] + p.strength_factor[j]);
+                        let strength = 0.5 * (kin[i].strength + kin[j].strength);
                         let ev =
                             bond_kernel(&mut st[k], &input(i, j), &bc, s3, strength, &mut out[k]);
                         part.stored += ev.stored;
@@ -745,11 +771,7 @@ impl MechanicsPipeline {
                         // NOTE PERF: about a quarter of the candidates do not touch; they skip
                         // gathering their inputs.
                         if !crate::contacts::touching(
-                            &st[k],
-                            p.pos[i],
-                            p.pos[j],
-                            p.radius[i],
-                            p.radius[j],
+                            &st[k], kin[i].x, kin[j].x, kin[i].r, kin[j].r,
                         ) {
                             let mut ev = crate::contacts::ContactEvent::default();
                             crate::contacts::release(&mut st[k], &mut ev);
@@ -757,7 +779,7 @@ impl MechanicsPipeline {
                             part.friction += ev.friction;
                             continue;
                         }
-                        let sf = 0.5 * (p.stiffness_factor[i] + p.stiffness_factor[j]);
+                        let sf = 0.5 * (kin[i].stiffness + kin[j].stiffness);
                         let ev = contact_kernel(&mut st[k], &input(i, j), &cc, sf, &mut out[k]);
                         part.stored += ev.stored;
                         part.friction += ev.friction;
