@@ -148,6 +148,11 @@ pub struct BondConstants {
     pub n_d: Real,
     /// Fixed σ3 in MPa, or negative to use the local stress.
     pub applied_sigma3_mpa: Real,
+    /// 1/E, 1/Pa (NOTE PERF: the kernel multiplies by reciprocals; divisions were a quarter of
+    /// its time).
+    pub inv_e: Real,
+    /// 1/(k_s/k_n).
+    pub inv_ratio: Real,
     /// 1/σ_c, 1/Pa.
     pub inv_sigma_c: Real,
     /// 1/τ_c, 1/Pa.
@@ -161,15 +166,6 @@ pub struct BondConstants {
     pub beta: Real,
     /// Time step, s.
     pub dt: Real,
-}
-
-impl BondConstants {
-    /// The reciprocals the kernel multiplies by (NOTE PERF: divisions were a quarter of the
-    /// kernel's time): 1/E, 1/(k_s/k_n).
-    #[inline]
-    fn inverses(&self) -> (Real, Real) {
-        (1.0 / self.e, 1.0 / self.ratio)
-    }
 }
 
 /// Per-particle inputs of one bond or contact evaluation.
@@ -277,7 +273,7 @@ pub fn bond_kernel(
     let kn0 = c.e * area * inv_l;
     let ks0 = c.ratio * kn0;
     let kt0 = c.e * inert * inv_l;
-    let (inv_e, inv_ratio) = c.inverses();
+    let (inv_e, inv_ratio) = (c.inv_e, c.inv_ratio);
     // 1/k of the undamaged springs, and the bending stress per unit moment (D/2)/I = 6/D².
     let inv_kn0 = l * inv_dia * inv_e / THICKNESS;
     let inv_ks0 = inv_kn0 * inv_ratio;

@@ -655,6 +655,8 @@ impl MechanicsPipeline {
             ratio: mat.stiffness_ratio,
             sigma_c: mat.bond_tensile_strength_pa,
             tau_c: mat.bond_shear_strength_pa,
+            inv_e: 1.0 / mat.youngs_modulus_pa,
+            inv_ratio: 1.0 / mat.stiffness_ratio,
             inv_sigma_c: 1.0 / mat.bond_tensile_strength_pa,
             inv_tau_c: 1.0 / mat.bond_shear_strength_pa,
             n_d: mat.degradation_n_d_per_mpa,
