@@ -54,6 +54,9 @@ pub struct BondState {
     pub normal_dominated: bool,
     /// False once removed.
     pub alive: bool,
+    /// True once the removal is recorded as a crack (the bond stays stored until the next
+    /// compaction).
+    pub recorded: bool,
 }
 
 /// The bonds: pair indices, creation geometry for crack widths, and hot state.

@@ -91,9 +91,9 @@ pub struct Wall {
 pub struct WallSet {
     /// Walls indexed by [`Side::index`].
     pub walls: [Wall; 4],
-    /// Servo relaxation factor α of PFC's servo. Default 0.5.
+    /// Servo relaxation factor α of PFC's servo, dimensionless. Default 0.5.
     pub servo_alpha: Real,
-    /// Maximum servo speed, m/s.
+    /// Maximum servo speed, m/s. Default 1 (20× the loading speed of the lab scenes).
     pub servo_max_speed: Real,
 }
 

@@ -807,7 +807,7 @@ impl MechanicsPipeline {
             let end = ((c + 1) * CHUNK).min(w.bonds.len());
             for b in c * CHUNK..end {
                 let s = &mut w.bonds.state[b];
-                if s.alive || s.gap0.is_nan() {
+                if s.alive || s.recorded {
                     continue;
                 }
                 let (i, j) = (w.bonds.i[b], w.bonds.j[b]);
@@ -828,8 +828,7 @@ impl MechanicsPipeline {
                     angle_j: w.bonds.angle_j[b],
                     thermal: w.thermal_phase,
                 });
-                // Mark as recorded.
-                s.gap0 = Real::NAN;
+                s.recorded = true;
                 let g = w.material.extra_gap_coefficient
                     * (p.radius0[i as usize] + p.radius0[j as usize]);
                 if g > 0.0 {
