@@ -1,0 +1,631 @@
+//! The explicit conduction solver (Eq. 23) with its stable-step bound.
+//!
+//! One step, dt, from t to t + dt:
+//! 1. (only when the links or the state's capacities/boundaries changed) the particle→link
+//!    incidence (CSR) and the Gershgorin bound of the stable step are rebuilt;
+//! 2. every link's heat flow into its first particle, Q_k = G_k (T_j − T_i), is written to its
+//!    own slot of the flux buffer (parallel over fixed chunks of links);
+//! 3. every particle gathers its links' flows in a fixed order (CSR, in link order) and is updated
+//!    by forward Euler, T_i += dt Σ Q / C_i (compensated for rounding, see [`HeatState`]), or,
+//!    if prescribed, takes its boundary temperature at t + dt (parallel over fixed chunks of
+//!    particles);
+//! 4. the total heat and the boundary input are reduced from per-chunk partial sums in chunk
+//!    order and booked in the [`HeatAccount`].
+//!
+//! Because every sum has a fixed order and chunks have a fixed size, results are bit-identical
+//! at any thread count.
+
+use crate::links::ConductionLinks;
+use crate::params::ThermalParameters;
+use crate::state::{HeatAccount, HeatState};
+use hotfrac_core::Real;
+use rayon::prelude::*;
+
+/// Fixed chunk length of the parallel loops (results do not depend on the thread count).
+pub const CHUNK: usize = 1024;
+
+/// Below this many particles (and links) the passes run on the calling thread.
+///
+/// NOTE PERF: a rayon fork–join costs microseconds, more than a whole step of a small chain; the
+/// sequential path runs the same per-chunk code, so the bits do not change.
+const PARALLEL_MIN: usize = 4 * CHUNK;
+
+/// Errors of stepping the heat solver.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HeatError {
+    /// The requested step exceeds the stable explicit step.
+    #[error("dt = {dt:e} s exceeds the stable explicit step {stable:e} s (2/λ_max bound)")]
+    StepAboveStable {
+        /// Requested step, s.
+        dt: Real,
+        /// Stable step (Gershgorin bound), s.
+        stable: Real,
+    },
+    /// Some temperatures became non-finite (the step was completed and the state is left as is).
+    #[error("{count} particle temperatures are non-finite at t = {time:e} s")]
+    NonFinite {
+        /// Thermal time after the step, s.
+        time: Real,
+        /// Number of particles with a non-finite temperature.
+        count: usize,
+    },
+    /// A parameter is out of range.
+    #[error("{field} = {value} is not allowed: {allowed}")]
+    BadParameter {
+        /// Field name.
+        field: &'static str,
+        /// Given value.
+        value: Real,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+    /// The links and the state do not fit together (lengths, indices).
+    #[error("inconsistent heat input: {what}")]
+    Inconsistent {
+        /// What does not fit.
+        what: String,
+    },
+}
+
+/// What [`HeatSolver::advance`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepReport {
+    /// Number of equal sub-steps taken.
+    pub steps: u64,
+    /// Length of each sub-step, s (0 when no step was taken).
+    pub dt: Real,
+}
+
+/// Cache key of the prepared CSR and bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Key {
+    topology: u64,
+    values: u64,
+    revision: u64,
+    particles: usize,
+    links: usize,
+}
+
+/// Per-chunk partial sums of the particle pass.
+#[derive(Clone, Copy, Debug, Default)]
+struct Partial {
+    heat: Real,
+    boundary_in: Real,
+    nonfinite: u32,
+}
+
+/// Scratch buffers of the explicit conduction step: CSR incidence of the links, flux buffer,
+/// per-chunk partials and the cached stable step. It holds no simulation state and can always be
+/// rebuilt.
+///
+/// **Rebuild rule.** The CSR is rebuilt when the links' topology generation, the link count or the
+/// particle count differs from the cached one; the stable-step bound is recomputed when, in
+/// addition, the links' values generation or the state's revision changed (see
+/// [`ConductionLinks`] and [`HeatState`]). Buffers are reused, so nothing is allocated once they
+/// have grown to the problem size.
+#[derive(Clone, Debug, Default)]
+pub struct HeatSolver {
+    offsets: Vec<u32>,
+    items: Vec<u32>,
+    fill: Vec<u32>,
+    flux: Vec<Real>,
+    partials: Vec<Partial>,
+    maxima: Vec<Real>,
+    key: Option<Key>,
+    csr_key: Option<(u64, usize, usize)>,
+    bound: Real,
+    stable: Real,
+    rebuilds: u64,
+}
+
+impl HeatSolver {
+    /// A solver with empty scratch.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Forget the cached CSR and bound (forces a rebuild at the next call).
+    pub fn invalidate(&mut self) {
+        self.key = None;
+        self.csr_key = None;
+    }
+
+    /// Number of CSR rebuilds so far.
+    pub fn csr_rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// The stable explicit step, s: 2/λ̂ where λ̂ is the Gershgorin bound of the largest
+    /// eigenvalue of C⁻¹L (L the conductance-weighted graph Laplacian) on the conducting particles,
+    /// computed on the symmetric similar matrix C^{-1/2} L C^{-1/2}:
+    ///
+    /// λ_max ≤ λ̂ = max_i [ Σ_j G_ij / C_i + Σ_{j conducting} G_ij / √(C_i C_j) ], i conducting.
+    ///
+    /// Prescribed particles are Dirichlet nodes: their rows and columns drop out, but their links
+    /// still count in the diagonal of their neighbours. Forward Euler is stable for dt ≤ 2/λ_max,
+    /// so dt ≤ 2/λ̂ is stable. For a uniform chain λ̂ = 4G/C, the limit of λ_max for a long chain.
+    /// Infinite when no conducting particle has a link; 0 when the input is invalid (then
+    /// [`try_stable_step`](Self::try_stable_step) or [`step`](Self::step) says why).
+    pub fn stable_step(&mut self, state: &HeatState, links: &ConductionLinks) -> Real {
+        self.try_stable_step(state, links).unwrap_or(0.0)
+    }
+
+    /// [`stable_step`](Self::stable_step), reporting invalid input.
+    pub fn try_stable_step(
+        &mut self,
+        state: &HeatState,
+        links: &ConductionLinks,
+    ) -> Result<Real, HeatError> {
+        self.prepare(state, links)?;
+        Ok(self.stable)
+    }
+
+    /// One explicit (forward Euler) conduction step of length `dt` (s) from `state.time`
+    /// (Eq. 23): T_i(t+dt) = T_i + dt Σ_j G_ij (T_j − T_i) / C_i for conducting particles;
+    /// prescribed particles take their boundary temperature at t + dt. Books the step in
+    /// `account` (starting it first if needed).
+    ///
+    /// Refuses `dt` above [`stable_step`](Self::stable_step) with
+    /// [`HeatError::StepAboveStable`] (the state is then untouched).
+    pub fn step(
+        &mut self,
+        state: &mut HeatState,
+        links: &ConductionLinks,
+        dt: Real,
+        account: &mut HeatAccount,
+    ) -> Result<(), HeatError> {
+        let t_new = state.time + dt;
+        self.step_to(state, links, dt, t_new, account, true)
+    }
+
+    /// Advance by `duration` (s) in as many equal sub-steps dt ≤ safety × stable step as needed,
+    /// ending exactly at t + duration (sub-step k ends at t + (k+1)·dt, the last at
+    /// t + duration). `params.safety_factor` must be in (0, 1].
+    pub fn advance(
+        &mut self,
+        state: &mut HeatState,
+        links: &ConductionLinks,
+        duration: Real,
+        params: &ThermalParameters,
+        account: &mut HeatAccount,
+    ) -> Result<StepReport, HeatError> {
+        let sf = params.safety_factor;
+        if !(sf > 0.0 && sf <= 1.0) {
+            return Err(HeatError::BadParameter {
+                field: "safety_factor",
+                value: sf,
+                allowed: "0 < safety_factor ≤ 1",
+            });
+        }
+        if !(duration >= 0.0 && duration.is_finite()) {
+            return Err(HeatError::BadParameter {
+                field: "duration",
+                value: duration,
+                allowed: "a finite duration ≥ 0 s",
+            });
+        }
+        if duration == 0.0 {
+            return Ok(StepReport::default());
+        }
+        let stable = self.try_stable_step(state, links)?;
+        let h = sf * stable;
+        let mut n = if h.is_finite() {
+            (duration / h).ceil().max(1.0)
+        } else {
+            1.0
+        };
+        while duration / n > h {
+            n += 1.0;
+        }
+        let dt = duration / n;
+        let steps = n as u64;
+        let t0 = state.time;
+        for k in 0..steps {
+            let t_new = if k + 1 == steps {
+                t0 + duration
+            } else {
+                t0 + (k + 1) as Real * dt
+            };
+            self.step_to(state, links, dt, t_new, account, true)?;
+        }
+        Ok(StepReport { steps, dt })
+    }
+
+    /// Build the CSR (if the topology changed) and the bound (if anything changed).
+    fn prepare(&mut self, state: &HeatState, links: &ConductionLinks) -> Result<(), HeatError> {
+        let n = state.len();
+        let m = links.len();
+        let key = Key {
+            topology: links.topology_generation(),
+            values: links.values_generation(),
+            revision: state.revision(),
+            particles: n,
+            links: m,
+        };
+        if self.key == Some(key) {
+            return Ok(());
+        }
+        self.key = None;
+        if state.capacity.len() != n || state.boundary.len() != n {
+            return Err(HeatError::Inconsistent {
+                what: format!(
+                    "{} temperatures, {} capacities, {} boundaries",
+                    n,
+                    state.capacity.len(),
+                    state.boundary.len()
+                ),
+            });
+        }
+        if links.j.len() != m || links.conductance.len() != m {
+            return Err(HeatError::Inconsistent {
+                what: format!(
+                    "links have {} i, {} j, {} conductances",
+                    m,
+                    links.j.len(),
+                    links.conductance.len()
+                ),
+            });
+        }
+        if n > u32::MAX as usize || m > (u32::MAX >> 1) as usize {
+            return Err(HeatError::Inconsistent {
+                what: "too many particles or links for u32 indices".into(),
+            });
+        }
+        for &g in &links.conductance {
+            if !(g >= 0.0 && g.is_finite()) {
+                return Err(HeatError::BadParameter {
+                    field: "conductance",
+                    value: g,
+                    allowed: "a finite conductance ≥ 0 W/K",
+                });
+            }
+        }
+        for (&c, b) in state.capacity.iter().zip(&state.boundary) {
+            let ok = if b.is_prescribed() {
+                c >= 0.0 && c.is_finite()
+            } else {
+                c > 0.0 && c.is_finite()
+            };
+            if !ok {
+                return Err(HeatError::BadParameter {
+                    field: "capacity",
+                    value: c,
+                    allowed: "finite, > 0 J/K for conducting particles, ≥ 0 for prescribed ones",
+                });
+            }
+        }
+        let csr_key = (key.topology, n, m);
+        if self.csr_key != Some(csr_key) {
+            self.build_csr(links, n)?;
+            self.csr_key = Some(csr_key);
+        }
+        self.compute_bound(state, links);
+        self.key = Some(key);
+        Ok(())
+    }
+
+    /// Counting sort of the link ends by particle; each particle's items are in link order.
+    /// Item = link << 1 | side (side 0: the particle is the link's i, 1: its j).
+    fn build_csr(&mut self, links: &ConductionLinks, n: usize) -> Result<(), HeatError> {
+        for k in 0..links.len() {
+            let (i, j) = (links.i[k], links.j[k]);
+            if i as usize >= n || j as usize >= n || i == j {
+                self.csr_key = None;
+                return Err(HeatError::Inconsistent {
+                    what: format!("link {k} joins {i} and {j} among {n} particles"),
+                });
+            }
+        }
+        self.offsets.clear();
+        self.offsets.resize(n + 1, 0);
+        for k in 0..links.len() {
+            self.offsets[links.i[k] as usize + 1] += 1;
+            self.offsets[links.j[k] as usize + 1] += 1;
+        }
+        for p in 0..n {
+            self.offsets[p + 1] += self.offsets[p];
+        }
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.offsets[..n]);
+        self.items.clear();
+        self.items.resize(2 * links.len(), 0);
+        for k in 0..links.len() {
+            let (i, j) = (links.i[k] as usize, links.j[k] as usize);
+            self.items[self.fill[i] as usize] = (k as u32) << 1;
+            self.fill[i] += 1;
+            self.items[self.fill[j] as usize] = ((k as u32) << 1) | 1;
+            self.fill[j] += 1;
+        }
+        self.rebuilds += 1;
+        Ok(())
+    }
+
+    /// Gershgorin bound of λ_max(C⁻¹L) over the conducting particles, and 2/bound.
+    fn compute_bound(&mut self, state: &HeatState, links: &ConductionLinks) {
+        let n = state.len();
+        let (offs, items) = (&self.offsets, &self.items);
+        let (cap, bnd) = (&state.capacity, &state.boundary);
+        let (li, lj, g) = (&links.i, &links.j, &links.conductance);
+        let row_max = |ci: usize| -> Real {
+            let end = ((ci + 1) * CHUNK).min(n);
+            let mut mx: Real = 0.0;
+            for p in ci * CHUNK..end {
+                if bnd[p].is_prescribed() {
+                    continue;
+                }
+                let cp = cap[p];
+                let mut diag = 0.0;
+                let mut off = 0.0;
+                for &it in &items[offs[p] as usize..offs[p + 1] as usize] {
+                    let k = (it >> 1) as usize;
+                    let q = if it & 1 == 0 { lj[k] } else { li[k] } as usize;
+                    diag += g[k];
+                    if !bnd[q].is_prescribed() {
+                        off += g[k] / (cp * cap[q]).sqrt();
+                    }
+                }
+                mx = mx.max(diag / cp + off);
+            }
+            mx
+        };
+        let chunks = n.div_ceil(CHUNK);
+        self.maxima.clear();
+        self.maxima.resize(chunks, 0.0);
+        if n + links.len() >= PARALLEL_MIN {
+            self.maxima
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(ci, m)| *m = row_max(ci));
+        } else {
+            for (ci, m) in self.maxima.iter_mut().enumerate() {
+                *m = row_max(ci);
+            }
+        }
+        // Max is exact and order-independent.
+        self.bound = self.maxima.iter().fold(0.0, |a: Real, &b| a.max(b));
+        self.stable = if self.bound > 0.0 {
+            2.0 / self.bound
+        } else {
+            Real::INFINITY
+        };
+    }
+
+    /// The step proper; `check` = false skips the stability check (tests of divergence only).
+    pub(crate) fn step_to(
+        &mut self,
+        state: &mut HeatState,
+        links: &ConductionLinks,
+        dt: Real,
+        t_new: Real,
+        account: &mut HeatAccount,
+        check: bool,
+    ) -> Result<(), HeatError> {
+        self.prepare(state, links)?;
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(HeatError::BadParameter {
+                field: "dt",
+                value: dt,
+                allowed: "a finite step > 0 s",
+            });
+        }
+        if check && dt > self.stable {
+            return Err(HeatError::StepAboveStable {
+                dt,
+                stable: self.stable,
+            });
+        }
+        account.start_if_needed(state);
+        let n = state.len();
+        let m = links.len();
+        let parallel = n + m >= PARALLEL_MIN;
+
+        // Link pass: Q_k = G_k (T_j − T_i), the flow into i.
+        self.flux.clear();
+        self.flux.resize(m, 0.0);
+        {
+            let temp = &state.temperature;
+            let (li, lj, g) = (&links.i, &links.j, &links.conductance);
+            let link_kernel = |ci: usize, out: &mut [Real]| {
+                let base = ci * CHUNK;
+                for (k, q) in out.iter_mut().enumerate() {
+                    let l = base + k;
+                    *q = g[l] * (temp[lj[l] as usize] - temp[li[l] as usize]);
+                }
+            };
+            if parallel {
+                self.flux
+                    .par_chunks_mut(CHUNK)
+                    .enumerate()
+                    .for_each(|(ci, out)| link_kernel(ci, out));
+            } else {
+                for (ci, out) in self.flux.chunks_mut(CHUNK).enumerate() {
+                    link_kernel(ci, out);
+                }
+            }
+        }
+
+        // Particle pass.
+        self.partials.clear();
+        self.partials.resize(n.div_ceil(CHUNK), Partial::default());
+        if state.carry.len() != n {
+            state.carry.resize(n, 0.0);
+        }
+        {
+            let (offs, items, flux) = (&self.offsets, &self.items, &self.flux);
+            let (cap, bnd) = (&state.capacity, &state.boundary);
+            let particle_kernel =
+                |ci: usize, temp: &mut [Real], carry: &mut [Real], part: &mut Partial| {
+                    let base = ci * CHUNK;
+                    let mut p = Partial::default();
+                    for (k, (tk, ck)) in temp.iter_mut().zip(carry.iter_mut()).enumerate() {
+                        let i = base + k;
+                        let mut s = 0.0;
+                        for &it in &items[offs[i] as usize..offs[i + 1] as usize] {
+                            let q = flux[(it >> 1) as usize];
+                            // NOTE PERF: branch-free select: side 0 is i (+Q), side 1 is j (−Q).
+                            s += if it & 1 == 0 { q } else { -q };
+                        }
+                        let c = cap[i];
+                        let t_next = match bnd[i].temperature_at(t_new) {
+                            None => {
+                                // Compensated update (TwoSum): the rounding error of T + δ is
+                                // carried to the next step instead of being lost.
+                                // NOTE PERF: five extra flops and one more stream per particle; the
+                                // pass is bound by the CSR gather.
+                                let inc = dt * s / c + *ck;
+                                let sum = *tk + inc;
+                                let bp = sum - *tk;
+                                *ck = (*tk - (sum - bp)) + (inc - bp);
+                                sum
+                            }
+                            Some(tb) => {
+                                // Reservoir supplies the particle's own change plus what it gave.
+                                p.boundary_in += c * (tb - *tk) - dt * s;
+                                *ck = 0.0;
+                                tb
+                            }
+                        };
+                        if !t_next.is_finite() {
+                            p.nonfinite += 1;
+                        }
+                        *tk = t_next;
+                        p.heat += c * t_next;
+                    }
+                    *part = p;
+                };
+            if parallel {
+                state
+                    .temperature
+                    .par_chunks_mut(CHUNK)
+                    .zip(state.carry.par_chunks_mut(CHUNK))
+                    .zip(self.partials.par_iter_mut())
+                    .enumerate()
+                    .for_each(|(ci, ((temp, carry), part))| particle_kernel(ci, temp, carry, part));
+            } else {
+                for (ci, ((temp, carry), part)) in state
+                    .temperature
+                    .chunks_mut(CHUNK)
+                    .zip(state.carry.chunks_mut(CHUNK))
+                    .zip(self.partials.iter_mut())
+                    .enumerate()
+                {
+                    particle_kernel(ci, temp, carry, part);
+                }
+            }
+        }
+
+        // Reductions in chunk order.
+        let mut heat = 0.0;
+        let mut boundary_in = 0.0;
+        let mut nonfinite = 0usize;
+        for q in &self.partials {
+            heat += q.heat;
+            boundary_in += q.boundary_in;
+            nonfinite += q.nonfinite as usize;
+        }
+        state.time = t_new;
+        account.book(boundary_in, heat);
+        if nonfinite > 0 {
+            return Err(HeatError::NonFinite {
+                time: t_new,
+                count: nonfinite,
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::Boundary;
+
+    /// Free–free uniform chain of `n` particles, capacity c, conductance g, and a rough start
+    /// that contains the highest mode.
+    fn chain(n: usize, c: Real, g: Real) -> (HeatState, ConductionLinks) {
+        let temps = (0..n)
+            .map(|i| 25.0 + if i % 2 == 0 { 1.0 } else { -1.0 } + 0.1 * (i as Real).sin())
+            .collect();
+        let state = HeatState::new(temps, vec![c; n]);
+        let mut links = ConductionLinks::new();
+        for i in 0..n as u32 - 1 {
+            links.push(i, i + 1, g);
+        }
+        (state, links)
+    }
+
+    fn deviation(s: &HeatState) -> Real {
+        let mean = s.temperature.iter().sum::<Real>() / s.len() as Real;
+        s.temperature
+            .iter()
+            .fold(0.0, |a: Real, &t| a.max((t - mean).abs()))
+    }
+
+    /// dt = 1.05 × the true limit 2/λ_max diverges, 0.95 × it stays bounded (the public `step`
+    /// refuses the former, so this runs the unchecked kernel).
+    #[test]
+    fn explicit_limit_is_where_divergence_starts() {
+        let (n, c, g) = (50, 7.6, 3.0);
+        // λ_max of C⁻¹L for the free–free path: (2G/C)(1 + cos(π/n)).
+        let lambda = 2.0 * g / c * (1.0 + (std::f64::consts::PI / n as Real).cos());
+        let limit = 2.0 / lambda;
+        for (factor, diverges) in [(1.05, true), (0.95, false)] {
+            let (mut s, links) = chain(n, c, g);
+            let mut solver = HeatSolver::new();
+            let mut acc = HeatAccount::default();
+            let d0 = deviation(&s);
+            let dt = factor * limit;
+            let mut growth = 0.0;
+            for _ in 0..2000 {
+                let t_new = s.time + dt;
+                if solver
+                    .step_to(&mut s, &links, dt, t_new, &mut acc, false)
+                    .is_err()
+                {
+                    growth = Real::INFINITY;
+                    break;
+                }
+                growth = deviation(&s) / d0;
+            }
+            eprintln!("dt = {factor} × limit: deviation grew by {growth:e}");
+            if diverges {
+                assert!(growth > 1e30, "should diverge, grew {growth:e}");
+            } else {
+                assert!(growth <= 1.0, "should stay bounded, grew {growth:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn gershgorin_is_tight_for_uniform_chain() {
+        let (c, g) = (7.6, 3.0);
+        for n in [10usize, 100, 1000] {
+            let (s, links) = chain(n, c, g);
+            let mut solver = HeatSolver::new();
+            let st = solver.stable_step(&s, &links);
+            // Gershgorin bound 4G/C exactly.
+            assert!((st - c / (2.0 * g)).abs() < 1e-15 * st);
+            let lambda = 2.0 * g / c * (1.0 + (std::f64::consts::PI / n as Real).cos());
+            let ratio = st / (2.0 / lambda);
+            eprintln!("n = {n}: stable_step / true limit = {ratio}");
+            assert!(ratio <= 1.0);
+            assert!(ratio > 1.0 - 5.0 / (n * n) as Real);
+        }
+    }
+
+    #[test]
+    fn prescribed_neighbours_count_in_the_diagonal_only() {
+        // Particle 1 conducting between two Fixed particles: row = 2G/C, no off-diagonal.
+        let mut s = HeatState::new(vec![0.0; 3], vec![2.0; 3]);
+        s.set_boundary(0, Boundary::Fixed(0.0));
+        s.set_boundary(2, Boundary::Fixed(0.0));
+        let mut l = ConductionLinks::new();
+        l.push(0, 1, 1.0);
+        l.push(1, 2, 1.0);
+        let mut solver = HeatSolver::new();
+        assert_eq!(solver.stable_step(&s, &l), 2.0 / (2.0 * 1.0 / 2.0));
+        // All prescribed: nothing to limit the step.
+        s.set_boundary(1, Boundary::Fixed(0.0));
+        assert_eq!(solver.stable_step(&s, &l), Real::INFINITY);
+    }
+}

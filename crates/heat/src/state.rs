@@ -1,0 +1,280 @@
+//! Thermal state of the particles, boundary conditions and the heat account.
+
+use crate::links::fresh_generation;
+use crate::solver::CHUNK;
+use hotfrac_core::Real;
+use serde::{Deserialize, Serialize};
+
+/// Thermal boundary condition of one particle.
+///
+/// There are no edge conditions: every particle edge is insulated, and heat moves only along
+/// [`ConductionLinks`](crate::ConductionLinks). A *prescribed* particle (`Fixed` or `Ramp`) is a
+/// Dirichlet node: it takes its boundary temperature at the end of every step, whatever heat its
+/// links carry; the heat it exchanges is booked as boundary input in the
+/// [`HeatAccount`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum Boundary {
+    /// Temperature evolves by conduction (Eq. 23). The default.
+    #[default]
+    Conducting,
+    /// Held at this temperature, °C.
+    Fixed(Real),
+    /// Follows T(t) = from + rate·(t − start) for t ≥ start (°C, with t in s), T = from before
+    /// `start`, and clamped to the interval between `from` and `to` (so it stops at `to`; a
+    /// rate of the wrong sign for reaching `to` holds `from`). A negative rate cools.
+    Ramp {
+        /// Temperature at and before `start_s`, °C.
+        from: Real,
+        /// Final temperature, °C.
+        to: Real,
+        /// Rate, °C/s (negative for cooling).
+        rate_c_per_s: Real,
+        /// Start time of the ramp, s.
+        start_s: Real,
+    },
+}
+
+impl Boundary {
+    /// The prescribed temperature at time `t` (s), °C, or `None` for a conducting particle.
+    #[inline]
+    pub fn temperature_at(&self, t: Real) -> Option<Real> {
+        match *self {
+            Boundary::Conducting => None,
+            Boundary::Fixed(v) => Some(v),
+            Boundary::Ramp {
+                from,
+                to,
+                rate_c_per_s,
+                start_s,
+            } => {
+                let v = from + rate_c_per_s * (t - start_s).max(0.0);
+                Some(v.clamp(from.min(to), from.max(to)))
+            }
+        }
+    }
+
+    /// Whether the particle's temperature is prescribed (Fixed or Ramp).
+    #[inline]
+    pub fn is_prescribed(&self) -> bool {
+        !matches!(self, Boundary::Conducting)
+    }
+}
+
+/// Thermal state of the particles (structure of arrays, indexed like the particles).
+///
+/// The [`HeatSolver`](crate::HeatSolver) caches its stable-step bound, which depends on
+/// `capacity` and on which particles are prescribed. [`set_boundary`](Self::set_boundary) marks
+/// the state changed; after editing `capacity` or `boundary` directly, call
+/// [`touch`](Self::touch).
+#[derive(Clone, Debug)]
+pub struct HeatState {
+    /// Temperature of each particle, °C.
+    pub temperature: Vec<Real>,
+    /// Heat capacity C_i = m_i c_g of each particle, J/K per metre of thickness (> 0 for
+    /// conducting particles, ≥ 0 for prescribed ones).
+    pub capacity: Vec<Real>,
+    /// Boundary condition of each particle (default [`Boundary::Conducting`]).
+    pub boundary: Vec<Boundary>,
+    /// Thermal clock, s.
+    pub time: Real,
+    revision: u64,
+    /// Per particle, the part of the last conduction increments that rounding left out of
+    /// `temperature` (compensated update, |carry| ≤ ½ ulp of T), °C.
+    pub(crate) carry: Vec<Real>,
+}
+
+impl HeatState {
+    /// A state at time 0 with every particle conducting.
+    ///
+    /// # Panics
+    /// If `temperature` and `capacity` differ in length.
+    pub fn new(temperature: Vec<Real>, capacity: Vec<Real>) -> Self {
+        assert_eq!(
+            temperature.len(),
+            capacity.len(),
+            "one temperature and one capacity per particle"
+        );
+        let n = temperature.len();
+        Self {
+            temperature,
+            capacity,
+            boundary: vec![Boundary::Conducting; n],
+            time: 0.0,
+            revision: fresh_generation(),
+            carry: vec![0.0; n],
+        }
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.temperature.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.temperature.is_empty()
+    }
+
+    /// Set the boundary condition of particle `i`. A newly prescribed particle keeps its
+    /// temperature until the end of the next step (which books the jump as boundary input); call
+    /// [`apply_boundaries`](Self::apply_boundaries) before starting a [`HeatAccount`] to set it
+    /// at once.
+    pub fn set_boundary(&mut self, i: usize, b: Boundary) {
+        self.boundary[i] = b;
+        self.touch();
+    }
+
+    /// Set every prescribed particle to its boundary temperature at the current time. This heat
+    /// is not booked anywhere: call it before the account starts.
+    pub fn apply_boundaries(&mut self) {
+        let t = self.time;
+        for (temp, b) in self.temperature.iter_mut().zip(&self.boundary) {
+            if let Some(v) = b.temperature_at(t) {
+                *temp = v;
+            }
+        }
+    }
+
+    /// Mark capacities or boundaries changed after a direct edit.
+    pub fn touch(&mut self) {
+        self.revision = fresh_generation();
+    }
+
+    /// Revision stamp (changes with [`touch`](Self::touch) and [`set_boundary`](Self::set_boundary)).
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Total heat Σ C_i T_i over all particles, J per metre of thickness, relative to 0 °C.
+    ///
+    /// Summed over fixed chunks of [`CHUNK`] particles in order, exactly as
+    /// [`HeatSolver::step`](crate::HeatSolver::step) sums it, so both give the same bits.
+    pub fn total_heat(&self) -> Real {
+        chunked_heat(&self.temperature, &self.capacity)
+    }
+}
+
+pub(crate) fn chunked_heat(temperature: &[Real], capacity: &[Real]) -> Real {
+    let mut total = 0.0;
+    for (t, c) in temperature.chunks(CHUNK).zip(capacity.chunks(CHUNK)) {
+        let mut part = 0.0;
+        for k in 0..t.len() {
+            part += c[k] * t[k];
+        }
+        total += part;
+    }
+    total
+}
+
+/// The heat account (MODEL §8 heat balance), J per metre of thickness.
+///
+/// **Definition.** E = Σ C_i T_i over *all* particles (conducting and prescribed), relative to
+/// 0 °C ([`HeatState::total_heat`]). The boundary input Q_in is the heat a reservoir behind the
+/// prescribed particles supplies: in each step, for every prescribed particle p,
+/// C_p (T_p(t+dt) − T_p(t)) − dt Σ_links Q_into_p, i.e. its own change of stored heat plus what
+/// it gave to its neighbours. Conduction between two particles moves heat without creating it, so
+/// E_now = E_0 + Q_in up to round-off, whatever boundaries are switched on or off between steps.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HeatAccount {
+    /// E_0: total heat when the account started, J/m.
+    pub initial: Real,
+    /// Q_in: cumulative heat supplied through prescribed (Fixed/Ramp) particles, J/m
+    /// (negative when they drew heat out).
+    pub boundary_in: Real,
+    /// E_now: total heat after the last step, J/m.
+    pub current: Real,
+    /// Steps booked.
+    pub steps: u64,
+    started: bool,
+}
+
+impl HeatAccount {
+    /// An account starting from `state` now. (A [`Default`] account starts at its first step.)
+    pub fn new(state: &HeatState) -> Self {
+        let e = state.total_heat();
+        Self {
+            initial: e,
+            boundary_in: 0.0,
+            current: e,
+            steps: 0,
+            started: true,
+        }
+    }
+
+    /// Whether the account has started.
+    pub fn started(&self) -> bool {
+        self.started
+    }
+
+    pub(crate) fn start_if_needed(&mut self, state: &HeatState) {
+        if !self.started {
+            *self = Self::new(state);
+        }
+    }
+
+    pub(crate) fn book(&mut self, boundary_in: Real, current: Real) {
+        self.boundary_in += boundary_in;
+        self.current = current;
+        self.steps += 1;
+    }
+
+    /// Absolute imbalance E_now − E_0 − Q_in, J/m.
+    pub fn balance(&self) -> Real {
+        self.current - self.initial - self.boundary_in
+    }
+
+    /// Relative imbalance |E_now − E_0 − Q_in| / max(|E_0|, |Q_in|, tiny) (0 before any step
+    /// that changed anything).
+    pub fn balance_error(&self) -> Real {
+        let scale = self
+            .initial
+            .abs()
+            .max(self.boundary_in.abs())
+            .max(Real::MIN_POSITIVE);
+        self.balance().abs() / scale
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ramp_follows_rate_and_clamps() {
+        let b = Boundary::Ramp {
+            from: 25.0,
+            to: 100.0,
+            rate_c_per_s: 0.5,
+            start_s: 10.0,
+        };
+        assert_eq!(b.temperature_at(0.0), Some(25.0));
+        assert_eq!(b.temperature_at(10.0), Some(25.0));
+        assert_eq!(b.temperature_at(20.0), Some(30.0));
+        assert_eq!(b.temperature_at(1e6), Some(100.0));
+        let c = Boundary::Ramp {
+            from: 100.0,
+            to: 25.0,
+            rate_c_per_s: -1.0,
+            start_s: 0.0,
+        };
+        assert_eq!(c.temperature_at(50.0), Some(50.0));
+        assert_eq!(c.temperature_at(500.0), Some(25.0));
+        assert_eq!(Boundary::Fixed(7.0).temperature_at(3.0), Some(7.0));
+        assert_eq!(Boundary::Conducting.temperature_at(3.0), None);
+        assert!(!Boundary::default().is_prescribed());
+    }
+
+    #[test]
+    fn total_heat_and_revision() {
+        let mut s = HeatState::new(vec![10.0, 20.0], vec![2.0, 3.0]);
+        assert_eq!(s.total_heat(), 80.0);
+        let r = s.revision();
+        s.set_boundary(1, Boundary::Fixed(30.0));
+        assert_ne!(s.revision(), r);
+        s.apply_boundaries();
+        assert_eq!(s.temperature, vec![10.0, 30.0]);
+        let a = HeatAccount::new(&s);
+        assert_eq!(a.initial, 110.0);
+        assert_eq!(a.balance_error(), 0.0);
+    }
+}
