@@ -152,6 +152,56 @@ pub struct Summary {
     pub energy_balance_error: f64,
     /// Why the run stopped.
     pub stop_reason: String,
+    /// Cracks formed during the thermal treatment, before any loading (issue 3).
+    #[serde(default)]
+    pub thermal_cracks: usize,
+    /// Conductivity of the particle model measured by Eq. 30, W/(m·K) (conductivity scenes).
+    #[serde(default)]
+    pub conductivity_w_mk: Option<f64>,
+    /// Relative heat balance error |E − E₀ − Q_in| / max(|E₀|, |Q_in|) of the heat account.
+    #[serde(default)]
+    pub heat_balance_error: Option<f64>,
+    /// Target temperature of the thermal treatment, °C.
+    #[serde(default)]
+    pub treatment_temperature_c: Option<f64>,
+    /// Heating (and cooling) rate of the thermal treatment, °C/min.
+    #[serde(default)]
+    pub treatment_rate_c_per_min: Option<f64>,
+}
+
+/// One stage of a thermal treatment (heat, soak, cool) as reported (MODEL §6).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct TreatmentStageReport {
+    /// `"heat"`, `"soak"` or `"cool"`.
+    pub name: String,
+    /// Real (thermal-clock) duration of the stage, s.
+    pub duration_s: f64,
+    /// Fourier number κ t / L² of the stage (κ = k_t/(ρ c), L = half the smaller side).
+    pub fourier_number: f64,
+    /// Temperature increments (each followed by a mechanical relaxation).
+    pub increments: u64,
+    /// Mechanical steps of all relaxations of the stage.
+    pub mechanical_steps: u64,
+    /// Most mechanical steps one increment needed.
+    pub max_steps_per_increment: u64,
+    /// Increments whose relaxation hit the step limit before the tolerance.
+    pub unconverged_increments: u64,
+    /// Cracks formed during the stage.
+    pub cracks: usize,
+    /// Explicit heat steps of the stage.
+    pub heat_steps: u64,
+}
+
+/// What a thermal treatment or a heat-only scene recorded.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct ThermalRecord {
+    /// One row per temperature increment (furnace, mean/min/max particle temperature, cracks,
+    /// relaxation steps, unbalanced-force ratio, heat balance).
+    pub series: ScalarSeries,
+    /// The stages of the treatment.
+    pub stages: Vec<TreatmentStageReport>,
+    /// Particle snapshots with a `temperature_c` field (start, hottest state, end).
+    pub frames: Vec<ParticleFrame>,
 }
 
 /// Everything a run produced, in memory.
@@ -171,4 +221,7 @@ pub struct RunRecord {
     pub specimen_box: [f64; 4],
     /// The summary.
     pub summary: Summary,
+    /// The thermal treatment or heat-only record, if the scene has heat.
+    #[serde(default)]
+    pub thermal: Option<ThermalRecord>,
 }

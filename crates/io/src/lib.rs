@@ -7,7 +7,10 @@
 //! * [`csv`]: the scalar time series as CSV ([`write_series_csv`], [`read_series_csv`]);
 //! * [`mod@mcap`]: the whole run as one MCAP file that opens in Foxglove Studio
 //!   ([`write_run_mcap`], [`read_run_mcap`], [`describe_mcap`]);
-//! * [`plot`]: PNG figures ([`line_plot_png`], [`crack_pattern_png`], [`particle_field_png`]).
+//! * [`plot`]: PNG figures ([`line_plot_png`], [`crack_pattern_png`], [`particle_field_png`],
+//!   [`particle_field_scaled_png`], [`temperature_map_png`]);
+//! * [`outputs`]: the output directory of a run ([`write_run_dir`]), including the thermal
+//!   treatment's files ([`temperature_snapshots`], [`temperature_range`]).
 //!
 //! Every write is atomic ([`atomic`]): an interrupted run never leaves a truncated file. Every
 //! failure is an [`IoError`] naming the file and what was wrong; bad files never panic.
@@ -49,4 +52,8 @@ pub use crate::csv::{read_series_csv, write_series_csv};
 pub use crate::error::IoError;
 pub use crate::json::{read_summary, write_summary};
 pub use crate::mcap::{describe_mcap, read_run_mcap, write_run_mcap};
-pub use crate::plot::{crack_pattern_png, line_plot_png, particle_field_png, Curve, LinePlot};
+pub use crate::outputs::{temperature_range, temperature_snapshots, write_run_dir};
+pub use crate::plot::{
+    crack_pattern_png, line_plot_png, particle_field_png, particle_field_scaled_png,
+    temperature_map_png, ColourMap, Curve, LinePlot,
+};

@@ -6,17 +6,27 @@
 //! | `/particles` | `foxglove.PointCloud` (jsonschema) | one per [`ParticleFrame`]: fields `x, y, z` (z = 0), `radius` and every extra field, all FLOAT64, base64 data; extra keys `time_s`, `step` keep the frame exact |
 //! | `/cracks` | `hotfrac.Cracks` (jsonschema) | one `{"cracks": [CrackRow, ..]}` at the end of the run |
 //! | `/cracks_scene` | `foxglove.SceneUpdate` (jsonschema) | one at the end: a line per crack, perpendicular to its bond, coloured by normalised width (viridis; thermal cracks yellow–red); only when the run has a frame |
+//! | `/thermal` | `hotfrac.Thermal` (jsonschema) | only with a [`ThermalRecord`]: one JSON object per row of its series (one per temperature increment), like `/scalars` |
+//! | `/thermal_particles` | `foxglove.PointCloud` (jsonschema) | only with a [`ThermalRecord`]: one per thermal frame, laid out like `/particles` (with its `temperature_c` field) |
 //!
-//! Every message uses the `json` encoding; log times are `round(time_s · 1e9)` ns. The `/scalars`
-//! channel metadata holds the column names and units (`columns`, `units`, JSON arrays) so that
-//! the series reads back in its original column order. A metadata record named `hotfrac` holds
-//! `scenario`, `schedule` (lines joined by `\n`), `summary` (JSON) and `specimen_box` (JSON
-//! array `[xmin, ymin, xmax, ymax]`, m).
+//! Every message uses the `json` encoding; log times are `round(time_s · 1e9)` ns. The thermal
+//! topics are on the thermal clock (real treatment time, hours), the others on the mechanical
+//! clock (simulated time of the loading, milliseconds): two separate time bases that share the
+//! file's timeline. The `/scalars` and `/thermal` channel metadata hold the column names and
+//! units (`columns`, `units`, JSON arrays) so that each series reads back in its original column
+//! order. A metadata record named `hotfrac` holds `scenario`, `schedule` (lines joined by `\n`),
+//! `summary` (JSON), `specimen_box` (JSON array `[xmin, ymin, xmax, ymax]`, m) and, with a
+//! thermal record, `thermal_stages` (JSON array of [`TreatmentStageReport`]). A file without any
+//! thermal topic or key (as written before the thermal record existed) reads back with
+//! `thermal: None`.
 
 use crate::atomic::write_atomic;
 use crate::{base64, style, IoError};
 use ::mcap::records::{MessageHeader, Metadata};
-use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries};
+use hotfrac_core::record::{
+    CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary, ThermalRecord,
+    TreatmentStageReport,
+};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
@@ -31,8 +41,14 @@ pub const PARTICLES_TOPIC: &str = "/particles";
 pub const CRACKS_TOPIC: &str = "/cracks";
 /// Topic of the crack scene (Foxglove 3D panel).
 pub const CRACKS_SCENE_TOPIC: &str = "/cracks_scene";
+/// Topic of the thermal treatment's series (one row per temperature increment).
+pub const THERMAL_TOPIC: &str = "/thermal";
+/// Topic of the thermal treatment's particle snapshots (with a `temperature_c` field).
+pub const THERMAL_PARTICLES_TOPIC: &str = "/thermal_particles";
 /// Name of the metadata record holding scenario, schedule, summary and specimen box.
 pub const METADATA_NAME: &str = "hotfrac";
+/// Key of the thermal treatment's stages (JSON array) in the [`METADATA_NAME`] record.
+pub const THERMAL_STAGES_KEY: &str = "thermal_stages";
 /// Coordinate frame of every spatial message.
 pub const FRAME_ID: &str = "specimen";
 
@@ -68,13 +84,18 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
     for c in &channels {
         let _ = writeln!(
             out,
-            "  {:<15} {:<22} {:>7} messages",
+            "  {:<18} {:<22} {:>7} messages",
             c.topic, c.schema, c.messages
         );
     }
     match span_ns {
         Some((a, b)) => {
-            let _ = writeln!(out, "time span: {} s .. {} s", fmt_ns(a), fmt_ns(b));
+            let clocks = if run.thermal.is_some() {
+                " (thermal topics on the thermal clock, the others on the mechanical one)"
+            } else {
+                ""
+            };
+            let _ = writeln!(out, "time span: {} s .. {} s{clocks}", fmt_ns(a), fmt_ns(b));
         }
         None => {
             let _ = writeln!(out, "time span: no messages");
@@ -117,6 +138,9 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
         fmt_num(b[1]),
         fmt_num(b[3])
     );
+    if let Some(t) = &run.thermal {
+        describe_thermal(&mut out, t);
+    }
     let _ = writeln!(out, "schedule:");
     for line in &run.schedule {
         let _ = writeln!(out, "  {line}");
@@ -126,6 +150,80 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
         let _ = writeln!(out, "  {key:<28} {value}");
     }
     Ok(out)
+}
+
+/// The thermal part of [`describe_mcap`]: increments and thermal-clock span, frames, stages.
+fn describe_thermal(out: &mut String, t: &ThermalRecord) {
+    let times = t.series.column("time_s").unwrap_or_default();
+    let span = match (times.first(), times.last()) {
+        (Some(&a), Some(&b)) => {
+            format!(", thermal clock {} .. {}", fmt_duration(a), fmt_duration(b))
+        }
+        _ => String::new(),
+    };
+    let _ = writeln!(
+        out,
+        "thermal: {} increments{span}; columns: {}",
+        t.series.rows.len(),
+        t.series.columns.join(", ")
+    );
+    let frame_times: Vec<String> = t.frames.iter().map(|f| fmt_duration(f.time_s)).collect();
+    let _ = match t.frames.last() {
+        Some(f) => writeln!(
+            out,
+            "thermal frames: {} at t = {}; {} particles, fields: {}",
+            t.frames.len(),
+            frame_times.join(", "),
+            f.x.len(),
+            f.fields
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        None => writeln!(out, "thermal frames: none"),
+    };
+    let _ = writeln!(out, "thermal stages:");
+    if t.stages.is_empty() {
+        let _ = writeln!(out, "  none");
+    }
+    for stage in &t.stages {
+        let _ = writeln!(out, "  {}", stage_line(stage));
+    }
+}
+
+/// One treatment stage on one line: name, duration, Fourier number, increments, mechanical
+/// steps (with the worst increment and unconverged ones), heat steps and cracks.
+fn stage_line(s: &TreatmentStageReport) -> String {
+    let unconverged = if s.unconverged_increments > 0 {
+        format!(", {} unconverged", s.unconverged_increments)
+    } else {
+        String::new()
+    };
+    format!(
+        "{:<5} {}, Fourier {}, {} increments, {} mechanical steps (max {} per increment{unconverged}), \
+         {} heat steps, {} cracks",
+        s.name,
+        fmt_duration(s.duration_s),
+        fmt_num(s.fourier_number),
+        s.increments,
+        s.mechanical_steps,
+        s.max_steps_per_increment,
+        s.heat_steps,
+        s.cracks
+    )
+}
+
+/// A thermal-clock duration: exact seconds, and minutes or hours when that long.
+fn fmt_duration(seconds: f64) -> String {
+    let s = format!("{} s", fmt_num(seconds));
+    if !seconds.is_finite() || seconds.abs() < 60.0 {
+        s
+    } else if seconds.abs() < 7200.0 {
+        format!("{s} ({:.1} min)", seconds / 60.0)
+    } else {
+        format!("{s} ({:.2} h)", seconds / 3600.0)
+    }
 }
 
 /// A number in plain notation when of moderate size, else in shortest exact scientific notation.
@@ -144,7 +242,7 @@ fn fmt_ns(ns: u64) -> String {
 
 /// The key numbers of the summary as `(name, value)` text, in the struct's order, skipping
 /// quantities that do not apply (`None`).
-fn summary_lines(s: &hotfrac_core::record::Summary) -> Vec<(&'static str, String)> {
+fn summary_lines(s: &Summary) -> Vec<(&'static str, String)> {
     let opt = |v: Option<f64>| v.map(fmt_num);
     let num = |v: f64| Some(fmt_num(v));
     let lines = [
@@ -180,6 +278,15 @@ fn summary_lines(s: &hotfrac_core::record::Summary) -> Vec<(&'static str, String
             Some(s.energy_balance_error.to_string()),
         ),
         ("stop_reason", Some(s.stop_reason.clone())),
+        (
+            "thermal_cracks",
+            (s.thermal_cracks > 0 || s.treatment_temperature_c.is_some())
+                .then(|| s.thermal_cracks.to_string()),
+        ),
+        ("conductivity_w_mk", opt(s.conductivity_w_mk)),
+        ("heat_balance_error", opt(s.heat_balance_error)),
+        ("treatment_temperature_c", opt(s.treatment_temperature_c)),
+        ("treatment_rate_c_per_min", opt(s.treatment_rate_c_per_min)),
     ];
     lines
         .into_iter()
@@ -352,12 +459,24 @@ impl<W: std::io::Write + std::io::Seek> Channels<W> {
 /// Encode the whole run as MCAP bytes.
 fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
     let series = &run.series;
-    check_series(path, series)?;
+    check_series(path, series, "series")?;
     let clouds = run
         .frames
         .iter()
-        .map(|f| point_cloud(path, f))
+        .map(|f| point_cloud(path, f, "frame"))
         .collect::<Result<Vec<_>, _>>()?;
+    let thermal = match &run.thermal {
+        Some(t) => {
+            check_series(path, &t.series, "thermal series")?;
+            let clouds = t
+                .frames
+                .iter()
+                .map(|f| point_cloud(path, f, "thermal frame"))
+                .collect::<Result<Vec<_>, _>>()?;
+            Some((t, clouds))
+        }
+        None => None,
+    };
 
     let mcap_err = |e| IoError::mcap(path, e);
     let json_err = |e| IoError::json(path, e);
@@ -370,17 +489,16 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
         sequences: BTreeMap::new(),
     };
 
-    let to_json_array = |v: &[String]| serde_json::to_string(v).map_err(json_err);
-    let scalar_meta = BTreeMap::from([
-        ("columns".to_string(), to_json_array(&series.columns)?),
-        ("units".to_string(), to_json_array(&series.units)?),
-    ]);
     let scalars = ch
         .add(
             SCALARS_TOPIC,
             "hotfrac.Scalars",
-            &scalars_schema(series),
-            scalar_meta,
+            &scalars_schema(
+                series,
+                "hotfrac.Scalars",
+                "One row of the run's scalar time series (null where a value is not finite)",
+            ),
+            series_metadata(path, series)?,
         )
         .map_err(mcap_err)?;
     let particles = ch
@@ -400,23 +518,33 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
         )
         .map_err(mcap_err)?;
 
-    // Series rows and frames interleaved in time order.
-    let (mut r, mut f) = (0, 0);
-    while r < series.rows.len() || f < clouds.len() {
-        let row_t = series.rows.get(r).map(|row| time_ns(row[0]));
-        let frame_t = clouds.get(f).map(|c| c.timestamp.ns());
-        if row_t.is_some() && (frame_t.is_none() || row_t <= frame_t) {
-            let data = serde_json::to_vec(&scalar_row(series, r)).map_err(json_err)?;
-            ch.write(scalars, row_t.unwrap_or(0), &data)
-                .map_err(mcap_err)?;
-            r += 1;
-        } else {
-            let data = serde_json::to_vec(&clouds[f]).map_err(json_err)?;
-            ch.write(particles, frame_t.unwrap_or(0), &data)
-                .map_err(mcap_err)?;
-            f += 1;
-        }
+    // The thermal treatment first (it comes before loading), each table interleaved with its
+    // frames in time order.
+    if let Some((t, thermal_clouds)) = &thermal {
+        let rows = ch
+            .add(
+                THERMAL_TOPIC,
+                "hotfrac.Thermal",
+                &scalars_schema(
+                    &t.series,
+                    "hotfrac.Thermal",
+                    "One temperature increment of the thermal treatment, on the thermal clock \
+                     (null where a value is not finite)",
+                ),
+                series_metadata(path, &t.series)?,
+            )
+            .map_err(mcap_err)?;
+        let frames = ch
+            .add(
+                THERMAL_PARTICLES_TOPIC,
+                "foxglove.PointCloud",
+                &point_cloud_schema(),
+                BTreeMap::new(),
+            )
+            .map_err(mcap_err)?;
+        write_interleaved(path, &mut ch, (rows, &t.series), (frames, thermal_clouds))?;
     }
+    write_interleaved(path, &mut ch, (scalars, series), (particles, &clouds))?;
 
     let end_ns = series
         .rows
@@ -448,22 +576,70 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
 
     let summary = serde_json::to_string(&run.summary).map_err(json_err)?;
     let specimen_box = serde_json::to_string(&run.specimen_box).map_err(json_err)?;
+    let mut entries = BTreeMap::from([
+        ("scenario".to_string(), run.scenario.clone()),
+        ("schedule".to_string(), run.schedule.join("\n")),
+        ("summary".to_string(), summary),
+        ("specimen_box".to_string(), specimen_box),
+    ]);
+    if let Some((t, _)) = &thermal {
+        let stages = serde_json::to_string(&t.stages).map_err(json_err)?;
+        entries.insert(THERMAL_STAGES_KEY.to_string(), stages);
+    }
     let metadata = Metadata {
         name: METADATA_NAME.to_string(),
-        metadata: BTreeMap::from([
-            ("scenario".to_string(), run.scenario.clone()),
-            ("schedule".to_string(), run.schedule.join("\n")),
-            ("summary".to_string(), summary),
-            ("specimen_box".to_string(), specimen_box),
-        ]),
+        metadata: entries,
     };
     ch.writer.write_metadata(&metadata).map_err(mcap_err)?;
     ch.writer.finish().map_err(mcap_err)?;
     Ok(ch.writer.into_inner().into_inner())
 }
 
+/// The channel metadata of a series topic: `columns` and `units` as JSON arrays.
+fn series_metadata(
+    path: &Path,
+    series: &ScalarSeries,
+) -> Result<BTreeMap<String, String>, IoError> {
+    let to_json_array = |v: &[String]| serde_json::to_string(v).map_err(|e| IoError::json(path, e));
+    Ok(BTreeMap::from([
+        ("columns".to_string(), to_json_array(&series.columns)?),
+        ("units".to_string(), to_json_array(&series.units)?),
+    ]))
+}
+
+/// Write the rows of a series on the channel `rows.0` and the point clouds on `clouds.0`,
+/// interleaved in time order (a row before a cloud of the same time).
+fn write_interleaved<W: std::io::Write + std::io::Seek>(
+    path: &Path,
+    ch: &mut Channels<W>,
+    rows: (u16, &ScalarSeries),
+    clouds: (u16, &[PointCloud]),
+) -> Result<(), IoError> {
+    let mcap_err = |e| IoError::mcap(path, e);
+    let json_err = |e| IoError::json(path, e);
+    let ((row_channel, series), (cloud_channel, clouds)) = (rows, clouds);
+    let (mut r, mut f) = (0, 0);
+    while r < series.rows.len() || f < clouds.len() {
+        let row_t = series.rows.get(r).map(|row| time_ns(row[0]));
+        let frame_t = clouds.get(f).map(|c| c.timestamp.ns());
+        if row_t.is_some() && (frame_t.is_none() || row_t <= frame_t) {
+            let data = serde_json::to_vec(&scalar_row(series, r)).map_err(json_err)?;
+            ch.write(row_channel, row_t.unwrap_or(0), &data)
+                .map_err(mcap_err)?;
+            r += 1;
+        } else {
+            let data = serde_json::to_vec(&clouds[f]).map_err(json_err)?;
+            ch.write(cloud_channel, frame_t.unwrap_or(0), &data)
+                .map_err(mcap_err)?;
+            f += 1;
+        }
+    }
+    Ok(())
+}
+
 /// Reject series that cannot be written faithfully: ragged rows or duplicate column names.
-fn check_series(path: &Path, series: &ScalarSeries) -> Result<(), IoError> {
+/// `what` names the series in the error (`"series"`, `"thermal series"`).
+fn check_series(path: &Path, series: &ScalarSeries, what: &str) -> Result<(), IoError> {
     if let Some((k, row)) = series
         .rows
         .iter()
@@ -473,7 +649,7 @@ fn check_series(path: &Path, series: &ScalarSeries) -> Result<(), IoError> {
         return Err(IoError::format(
             path,
             format!(
-                "series row {k} has {} values but there are {} columns",
+                "{what} row {k} has {} values but there are {} columns",
                 row.len(),
                 series.columns.len()
             ),
@@ -483,7 +659,7 @@ fn check_series(path: &Path, series: &ScalarSeries) -> Result<(), IoError> {
         if series.columns[..k].contains(c) {
             return Err(IoError::format(
                 path,
-                format!("series column {c:?} appears twice"),
+                format!("{what} column {c:?} appears twice"),
             ));
         }
     }
@@ -501,8 +677,9 @@ fn scalar_row(series: &ScalarSeries, r: usize) -> Value {
     Value::Object(map)
 }
 
-/// The Foxglove point cloud of one frame.
-fn point_cloud(path: &Path, frame: &ParticleFrame) -> Result<PointCloud, IoError> {
+/// The Foxglove point cloud of one frame; `what` names the frame in errors (`"frame"`,
+/// `"thermal frame"`).
+fn point_cloud(path: &Path, frame: &ParticleFrame, what: &str) -> Result<PointCloud, IoError> {
     let n = frame.x.len();
     let mut columns: Vec<(&str, &[f64])> = vec![("x", &frame.x), ("y", &frame.y), ("z", &[])];
     columns.push(("radius", &frame.radius));
@@ -511,7 +688,7 @@ fn point_cloud(path: &Path, frame: &ParticleFrame) -> Result<PointCloud, IoError
             return Err(IoError::format(
                 path,
                 format!(
-                    "frame at step {}: field name {name:?} is used twice",
+                    "{what} at step {}: field name {name:?} is used twice",
                     frame.step
                 ),
             ));
@@ -523,7 +700,7 @@ fn point_cloud(path: &Path, frame: &ParticleFrame) -> Result<PointCloud, IoError
             return Err(IoError::format(
                 path,
                 format!(
-                    "frame at step {}: field {name:?} has {} values for {n} particles",
+                    "{what} at step {}: field {name:?} has {} values for {n} particles",
                     frame.step,
                     values.len()
                 ),
@@ -613,8 +790,9 @@ fn crack_scene(frame: &ParticleFrame, cracks: &[CrackRow], end_ns: u64) -> Value
 // ---------------------------------------------------------------------------------------------
 // JSON schemas
 
-/// `hotfrac.Scalars`: every column a number, its unit in the description.
-fn scalars_schema(series: &ScalarSeries) -> Value {
+/// `hotfrac.Scalars` (and `hotfrac.Thermal`): every column a number, its unit in the
+/// description.
+fn scalars_schema(series: &ScalarSeries, title: &str, description: &str) -> Value {
     let properties: Map<String, Value> = series
         .columns
         .iter()
@@ -625,8 +803,8 @@ fn scalars_schema(series: &ScalarSeries) -> Value {
         })
         .collect();
     json!({
-        "title": "hotfrac.Scalars",
-        "description": "One row of the run's scalar time series (null where a value is not finite)",
+        "title": title,
+        "description": description,
         "type": "object",
         "properties": properties,
     })
@@ -823,41 +1001,60 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
     };
 
     // Series columns from the /scalars channel metadata.
-    let scalars = summary
-        .channels
-        .values()
-        .find(|c| c.topic == SCALARS_TOPIC)
-        .ok_or_else(|| bad(format!("no {SCALARS_TOPIC} channel")))?;
-    let column_list = |k: &str| -> Result<Vec<String>, IoError> {
-        let text = scalars
-            .metadata
-            .get(k)
-            .ok_or_else(|| bad(format!("{SCALARS_TOPIC} channel metadata has no {k:?}")))?;
-        serde_json::from_str(text)
-            .map_err(|e| bad(format!("{SCALARS_TOPIC} channel metadata {k:?}: {e}")))
-    };
-    run.series.columns = column_list("columns")?;
-    run.series.units = column_list("units")?;
+    let find_channel = |topic: &str| summary.channels.values().find(|c| c.topic == topic);
+    let scalars =
+        find_channel(SCALARS_TOPIC).ok_or_else(|| bad(format!("no {SCALARS_TOPIC} channel")))?;
+    (run.series.columns, run.series.units) = series_columns(path, scalars)?;
+
+    // The thermal record, if the file has any part of it (older files have none).
+    let thermal_channel = find_channel(THERMAL_TOPIC);
+    let thermal_stages = meta.get(THERMAL_STAGES_KEY);
+    if thermal_channel.is_some()
+        || thermal_stages.is_some()
+        || find_channel(THERMAL_PARTICLES_TOPIC).is_some()
+    {
+        let mut thermal = ThermalRecord::default();
+        if let Some(c) = thermal_channel {
+            (thermal.series.columns, thermal.series.units) = series_columns(path, c)?;
+        }
+        if let Some(text) = thermal_stages {
+            thermal.stages = parse_metadata_json(path, THERMAL_STAGES_KEY, text)?;
+        }
+        run.thermal = Some(thermal);
+    }
 
     let stream = ::mcap::MessageStream::new(bytes).map_err(mcap_err)?;
     for message in stream {
         let message = message.map_err(mcap_err)?;
         let topic = message.channel.topic.as_str();
         let at = |e: String| bad(format!("{topic} message {}: {e}", message.sequence));
+        let cloud = || -> Result<ParticleFrame, IoError> {
+            let cloud: PointCloud =
+                serde_json::from_slice(&message.data).map_err(|e| at(e.to_string()))?;
+            parse_point_cloud(&cloud).map_err(at)
+        };
         match topic {
             SCALARS_TOPIC => {
                 let row = parse_scalar_row(&run.series.columns, &message.data).map_err(at)?;
                 run.series.rows.push(row);
             }
-            PARTICLES_TOPIC => {
-                let cloud: PointCloud =
-                    serde_json::from_slice(&message.data).map_err(|e| at(e.to_string()))?;
-                run.frames.push(parse_point_cloud(&cloud).map_err(at)?);
-            }
+            PARTICLES_TOPIC => run.frames.push(cloud()?),
             CRACKS_TOPIC => {
                 let cracks: Cracks =
                     serde_json::from_slice(&message.data).map_err(|e| at(e.to_string()))?;
                 run.cracks = cracks.cracks;
+            }
+            THERMAL_TOPIC => {
+                let series = &mut run.thermal.get_or_insert_with(Default::default).series;
+                let row = parse_scalar_row(&series.columns, &message.data).map_err(at)?;
+                series.rows.push(row);
+            }
+            THERMAL_PARTICLES_TOPIC => {
+                let frame = cloud()?;
+                run.thermal
+                    .get_or_insert_with(Default::default)
+                    .frames
+                    .push(frame);
             }
             _ => {}
         }
@@ -890,6 +1087,22 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
         channels: channels.into_iter().map(|(_, c)| c).collect(),
         span_ns,
     })
+}
+
+/// The column names and units of a series channel, from its `columns` and `units` metadata.
+fn series_columns(
+    path: &Path,
+    channel: &::mcap::Channel<'_>,
+) -> Result<(Vec<String>, Vec<String>), IoError> {
+    let topic = &channel.topic;
+    let list = |k: &str| -> Result<Vec<String>, IoError> {
+        let text = channel.metadata.get(k).ok_or_else(|| {
+            IoError::format(path, format!("{topic} channel metadata has no {k:?}"))
+        })?;
+        serde_json::from_str(text)
+            .map_err(|e| IoError::format(path, format!("{topic} channel metadata {k:?}: {e}")))
+    };
+    Ok((list("columns")?, list("units")?))
 }
 
 /// A JSON value stored in the `hotfrac` metadata record under `key`.
@@ -971,7 +1184,7 @@ fn parse_point_cloud(cloud: &PointCloud) -> Result<ParticleFrame, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_support::{sample_record, test_dir};
+    use crate::test_support::{sample_heated_record, sample_record, test_dir};
 
     #[test]
     fn round_trip_reads_back_everything() {
@@ -1133,6 +1346,186 @@ mod tests {
             "{err}"
         );
         assert!(!out.exists());
+    }
+
+    #[test]
+    fn thermal_record_round_trips_exactly() {
+        let dir = test_dir("mcap_thermal_rt");
+        let p = dir.join("run.mcap");
+        let mut run = sample_heated_record();
+        write_run_mcap(&p, &run).unwrap();
+        let back = read_run_mcap(&p).unwrap();
+        let (t, b) = (
+            run.thermal.as_ref().unwrap(),
+            back.thermal.as_ref().unwrap(),
+        );
+        assert_eq!(b.series, t.series);
+        assert_eq!(b.stages, t.stages);
+        assert_eq!(b.frames, t.frames);
+        assert_eq!(back, run);
+
+        // A non-finite thermal value comes back as NaN, the rest unchanged.
+        let thermal = run.thermal.as_mut().unwrap();
+        thermal.series.rows[2][7] = f64::INFINITY;
+        write_run_mcap(&p, &run).unwrap();
+        let mut back = read_run_mcap(&p).unwrap();
+        let row = &mut back.thermal.as_mut().unwrap().series.rows[2];
+        assert!(row[7].is_nan());
+        row[7] = f64::INFINITY;
+        assert_eq!(back, run);
+
+        // An empty thermal record is still a thermal record.
+        run.thermal = Some(ThermalRecord::default());
+        write_run_mcap(&p, &run).unwrap();
+        assert_eq!(
+            read_run_mcap(&p).unwrap().thermal,
+            Some(ThermalRecord::default())
+        );
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn record_without_thermal_has_no_thermal_parts_and_reads_back_none() {
+        let dir = test_dir("mcap_no_thermal");
+        let p = dir.join("run.mcap");
+        let run = sample_record();
+        assert!(run.thermal.is_none());
+        write_run_mcap(&p, &run).unwrap();
+        // The file looks like one written before the thermal record existed ...
+        let bytes = std::fs::read(&p).unwrap();
+        let summary = ::mcap::Summary::read(&bytes).unwrap().unwrap();
+        let topics: Vec<&str> = summary
+            .channels
+            .values()
+            .map(|c| c.topic.as_str())
+            .collect();
+        assert!(!topics.contains(&THERMAL_TOPIC), "{topics:?}");
+        assert!(!topics.contains(&THERMAL_PARTICLES_TOPIC), "{topics:?}");
+        let meta = ::mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+        assert!(!meta.metadata.contains_key(THERMAL_STAGES_KEY));
+        // ... and reads back without one, and describes without a thermal section.
+        assert_eq!(read_run_mcap(&p).unwrap().thermal, None);
+        let text = describe_mcap(&p).unwrap();
+        assert!(!text.contains("thermal stages"), "{text}");
+    }
+
+    #[test]
+    fn thermal_messages_follow_the_layout() {
+        let dir = test_dir("mcap_thermal_layout");
+        let p = dir.join("run.mcap");
+        let run = sample_heated_record();
+        let thermal = run.thermal.as_ref().unwrap();
+        write_run_mcap(&p, &run).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let mut seen = BTreeMap::<String, u64>::new();
+        let mut frame_times = Vec::new();
+        for m in ::mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let schema = m.channel.schema.as_ref().unwrap();
+            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            *seen.entry(m.channel.topic.clone()).or_default() += 1;
+            match m.channel.topic.as_str() {
+                THERMAL_TOPIC => {
+                    assert_eq!(schema.name, "hotfrac.Thermal");
+                    assert_eq!(schema.encoding, "jsonschema");
+                    let t = v["time_s"].as_f64().unwrap();
+                    assert_eq!(m.log_time, time_ns(t));
+                    assert!(v["furnace_c"].is_number());
+                    let s: Value = serde_json::from_slice(&schema.data).unwrap();
+                    assert_eq!(s["properties"]["mean_c"]["description"], "°C");
+                    let meta = &m.channel.metadata;
+                    let columns: Vec<String> = serde_json::from_str(&meta["columns"]).unwrap();
+                    assert_eq!(columns, thermal.series.columns);
+                    let units: Vec<String> = serde_json::from_str(&meta["units"]).unwrap();
+                    assert_eq!(units, thermal.series.units);
+                }
+                THERMAL_PARTICLES_TOPIC => {
+                    assert_eq!(schema.name, "foxglove.PointCloud");
+                    assert_eq!(v["frame_id"], "specimen");
+                    let names: Vec<&str> = v["fields"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|f| f["name"].as_str().unwrap())
+                        .collect();
+                    assert_eq!(names, ["x", "y", "z", "radius", "temperature_c"]);
+                    frame_times.push(m.log_time);
+                }
+                _ => {}
+            }
+        }
+        assert_eq!(seen[THERMAL_TOPIC], thermal.series.rows.len() as u64);
+        assert_eq!(seen[THERMAL_PARTICLES_TOPIC], 3);
+        assert_eq!(seen[SCALARS_TOPIC], run.series.rows.len() as u64);
+        // Log time = the frame's thermal-clock time (hours here, far beyond the loading).
+        let expected: Vec<u64> = thermal.frames.iter().map(|f| time_ns(f.time_s)).collect();
+        assert_eq!(frame_times, expected);
+        assert!(expected[2] > 100_000 * 1_000_000_000);
+
+        let summary = ::mcap::Summary::read(&bytes).unwrap().unwrap();
+        let meta = ::mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+        let stages: Value = serde_json::from_str(&meta.metadata[THERMAL_STAGES_KEY]).unwrap();
+        assert_eq!(stages[0]["name"], "heat");
+        assert_eq!(stages[1]["name"], "cool");
+        assert_eq!(stages[0]["fourier_number"], 0.1 + 0.2);
+    }
+
+    #[test]
+    fn describe_mentions_thermal_topics_stages_and_numbers() {
+        let dir = test_dir("mcap_describe_thermal");
+        let p = dir.join("run.mcap");
+        write_run_mcap(&p, &sample_heated_record()).unwrap();
+        let text = describe_mcap(&p).unwrap();
+        for needle in [
+            "/thermal           hotfrac.Thermal              9 messages",
+            "/thermal_particles foxglove.PointCloud          3 messages",
+            "thermal: 9 increments, thermal clock 0 s .. 153334 s (42.59 h); columns: time_s, \
+             furnace_c,",
+            "thermal frames: 3 at t = 0 s, 76667 s (21.30 h), 153334 s (42.59 h); 48 particles, \
+             fields: temperature_c",
+            "thermal stages:",
+            "(thermal topics on the thermal clock, the others on the mechanical one)",
+            "  heat  76667 s (21.30 h), Fourier 0.30000000000000004, 4 increments, 12345 \
+             mechanical steps (max 4001 per increment, 1 unconverged), 987 heat steps, 5 cracks",
+            "  cool  76667 s (21.30 h), Fourier 0.30000000000000004, 4 increments, 12345 \
+             mechanical steps (max 4001 per increment), 987 heat steps, 0 cracks",
+            "thermal_cracks               5",
+            "heat_balance_error           3e-15",
+            "treatment_temperature_c      600",
+            "treatment_rate_c_per_min     0.45",
+        ] {
+            assert!(text.contains(needle), "missing {needle:?} in\n{text}");
+        }
+        assert!(!text.contains("conductivity_w_mk"), "{text}");
+    }
+
+    #[test]
+    fn bad_thermal_parts_are_refused_on_write() {
+        let dir = test_dir("mcap_bad_thermal");
+        let out = dir.join("bad.mcap");
+        let mut run = sample_heated_record();
+        run.thermal.as_mut().unwrap().series.rows[4].pop();
+        let err = write_run_mcap(&out, &run).unwrap_err().to_string();
+        assert!(
+            err.contains("thermal series row 4 has 8 values but there are 9 columns"),
+            "{err}"
+        );
+        let mut run = sample_heated_record();
+        run.thermal.as_mut().unwrap().frames[2].fields[0].1.pop();
+        let err = write_run_mcap(&out, &run).unwrap_err().to_string();
+        assert!(
+            err.contains("thermal frame at step 80000: field \"temperature_c\" has 47 values"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+
+    #[test]
+    fn durations_read_in_minutes_or_hours() {
+        assert_eq!(fmt_duration(0.0), "0 s");
+        assert_eq!(fmt_duration(59.5), "59.5 s");
+        assert_eq!(fmt_duration(90.0), "90 s (1.5 min)");
+        assert_eq!(fmt_duration(9000.0), "9000 s (2.50 h)");
     }
 
     #[test]

@@ -1,12 +1,24 @@
 //! The output directory of one run (`hotfrac run --out DIR`).
 //!
-//! Writes `summary.json`, `series.csv`, `stress_strain.png`, `cracks.png` and `run.mcap`, each
-//! atomically. `summary.json` is written last, so its presence marks a complete run.
+//! Writes, each atomically:
+//!
+//! * `series.csv`, `stress_strain.png`, `cracks.png` (every crack on the last frame, thermal ones
+//!   yellow–red; only when the run has a frame);
+//! * with a thermal record ([`RunRecord::thermal`]): `thermal.csv` (its series, one row per
+//!   temperature increment) and temperature maps of its frames on one shared colour scale:
+//!   `temperature_start.png` (first frame), `temperature_end.png` (last frame; the same snapshot
+//!   when there is only one) and, with three frames or more, `temperature_peak.png` (the frame of
+//!   highest mean temperature). Only frames with a `temperature_c` field count;
+//! * when any crack is thermal: `cracks_thermal.png`, the thermal cracks alone (before loading)
+//!   on the last thermal frame, else on the last frame;
+//! * `run.mcap`, then `summary.json` last, so its presence marks a complete run.
 
 use crate::error::IoError;
-use crate::{crack_pattern_png, line_plot_png, write_run_mcap, write_series_csv, write_summary};
+use crate::plot::{temperature_map_png, TEMPERATURE_FIELD, TEMPERATURE_LABEL};
+use crate::{crack_pattern_png, line_plot_png, particle_field_png};
+use crate::{write_run_mcap, write_series_csv, write_summary};
 use crate::{Curve, LinePlot};
-use hotfrac_core::record::RunRecord;
+use hotfrac_core::record::{CrackRow, ParticleFrame, RunRecord, ThermalRecord};
 use std::path::Path;
 
 /// The stress–strain curve of a run's loading phase (axial strain in %, axial stress in MPa)
@@ -26,7 +38,95 @@ pub fn stress_strain_curve(run: &RunRecord, label: &str) -> Curve {
     }
 }
 
-/// Write every output of a run into `dir` (created if needed).
+/// The thermal frames worth a temperature map, by role: `("start", first)`, `("end", last)`
+/// and, with three frames or more, `("peak", highest mean temperature)` (the earliest of equal
+/// means). Only frames with a `temperature_c` field count; the file of role `r` is
+/// `temperature_<r>.png`.
+pub fn temperature_snapshots(thermal: &ThermalRecord) -> Vec<(&'static str, &ParticleFrame)> {
+    let frames: Vec<(&ParticleFrame, &[f64])> = thermal
+        .frames
+        .iter()
+        .filter_map(|f| Some((f, temperatures(f)?)))
+        .collect();
+    let (Some(first), Some(last)) = (frames.first(), frames.last()) else {
+        return Vec::new();
+    };
+    let mut out = vec![("start", first.0), ("end", last.0)];
+    if frames.len() >= 3 {
+        let mut peak = (f64::NEG_INFINITY, first.0);
+        for &(f, t) in &frames {
+            let m = mean_finite(t);
+            if m > peak.0 {
+                peak = (m, f);
+            }
+        }
+        out.push(("peak", peak.1));
+    }
+    out
+}
+
+/// The range `(min, max)` of every finite `temperature_c` value over `frames`, °C (`None`
+/// when there is none), so that the temperature maps of one run share a colour scale.
+pub fn temperature_range<'f>(
+    frames: impl IntoIterator<Item = &'f ParticleFrame>,
+) -> Option<(f64, f64)> {
+    let (lo, hi) = frames
+        .into_iter()
+        .filter_map(temperatures)
+        .flatten()
+        .filter(|t| t.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// The `temperature_c` field of a frame.
+fn temperatures(frame: &ParticleFrame) -> Option<&[f64]> {
+    frame
+        .fields
+        .iter()
+        .find(|(n, _)| n == TEMPERATURE_FIELD)
+        .map(|(_, v)| v.as_slice())
+}
+
+/// Mean of the finite values (−∞ when there are none, so such a frame is never the peak).
+fn mean_finite(values: &[f64]) -> f64 {
+    let (sum, n) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((0.0, 0usize), |(s, n), &v| (s + v, n + 1));
+    if n > 0 {
+        sum / n as f64
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
+/// A thermal-clock time for a figure title: minutes below two hours, else hours.
+fn fmt_clock(seconds: f64) -> String {
+    let short = |v: f64| {
+        let s = format!("{v:.1}");
+        s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+    };
+    if seconds.abs() < 7200.0 {
+        format!("{} min", short(seconds / 60.0))
+    } else {
+        format!("{} h", short(seconds / 3600.0))
+    }
+}
+
+/// The title of `cracks.png`.
+fn cracks_title(scenario: &str, cracks: &[CrackRow]) -> String {
+    if !cracks.is_empty() && cracks.iter().all(|c| c.thermal) {
+        format!("{scenario}: cracks at the end of the run (all thermal)")
+    } else {
+        format!("{scenario}: cracks at the end of the run")
+    }
+}
+
+/// Write every output of a run into `dir` (created if needed); see the module documentation
+/// for the files.
 pub fn write_run_dir(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
     std::fs::create_dir_all(dir).map_err(|e| IoError::os(dir, "create directory", e))?;
     write_series_csv(&dir.join("series.csv"), &run.series)?;
@@ -57,10 +157,209 @@ pub fn write_run_dir(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
             frame,
             &run.cracks,
             run.specimen_box,
-            &format!("{}: cracks at the end of the run", run.scenario),
+            &cracks_title(&run.scenario, &run.cracks),
+        )?;
+    }
+    if let Some(thermal) = &run.thermal {
+        write_series_csv(&dir.join("thermal.csv"), &thermal.series)?;
+        let snapshots = temperature_snapshots(thermal);
+        let range = temperature_range(&thermal.frames);
+        for (role, frame) in &snapshots {
+            let path = dir.join(format!("temperature_{role}.png"));
+            let title = format!(
+                "{}: temperature at {role}, t = {}",
+                run.scenario,
+                fmt_clock(frame.time_s)
+            );
+            match range {
+                Some(range) => temperature_map_png(&path, frame, range, &title)?,
+                // No finite temperature anywhere: grey discs, "no finite values" on the bar.
+                None => {
+                    particle_field_png(&path, frame, TEMPERATURE_FIELD, TEMPERATURE_LABEL, &title)?
+                }
+            }
+        }
+    }
+    let thermal_cracks: Vec<CrackRow> = run.cracks.iter().filter(|c| c.thermal).cloned().collect();
+    let thermal_frame = run.thermal.as_ref().and_then(|t| t.frames.last());
+    if let (false, Some(frame)) = (
+        thermal_cracks.is_empty(),
+        thermal_frame.or(run.frames.last()),
+    ) {
+        crack_pattern_png(
+            &dir.join("cracks_thermal.png"),
+            frame,
+            &thermal_cracks,
+            run.specimen_box,
+            &format!("{}: thermal cracks (before loading)", run.scenario),
         )?;
     }
     write_run_mcap(&dir.join("run.mcap"), run)?;
     write_summary(&dir.join("summary.json"), &run.summary)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::read_series_csv;
+    use crate::test_support::{sample_heated_record, sample_record, test_dir};
+    use std::collections::BTreeSet;
+
+    /// The file names in `dir`.
+    fn names(dir: &Path) -> BTreeSet<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect()
+    }
+
+    /// Asserts `path` starts with the PNG signature and is not tiny.
+    fn assert_png(path: &Path) {
+        let bytes = std::fs::read(path).unwrap();
+        assert_eq!(
+            &bytes[..8],
+            b"\x89PNG\r\n\x1a\n",
+            "{} is not a PNG",
+            path.display()
+        );
+        assert!(bytes.len() > 10_000, "{} is tiny", path.display());
+    }
+
+    #[test]
+    fn run_dir_writes_the_thermal_files() {
+        let dir = test_dir("out_thermal");
+        let run = sample_heated_record();
+        write_run_dir(&dir, &run).unwrap();
+        let expected: BTreeSet<String> = [
+            "series.csv",
+            "stress_strain.png",
+            "cracks.png",
+            "thermal.csv",
+            "temperature_start.png",
+            "temperature_peak.png",
+            "temperature_end.png",
+            "cracks_thermal.png",
+            "run.mcap",
+            "summary.json",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        // Exactly these: no temporary file left behind.
+        assert_eq!(names(&dir), expected);
+        for png in expected.iter().filter(|n| n.ends_with(".png")) {
+            assert_png(&dir.join(png));
+        }
+        let thermal = run.thermal.as_ref().unwrap();
+        let csv = read_series_csv(&dir.join("thermal.csv")).unwrap();
+        assert_eq!(csv.rows.len(), 9);
+        assert_eq!(csv.columns, thermal.series.columns);
+        assert_eq!(csv.rows, thermal.series.rows);
+        let text = std::fs::read_to_string(dir.join("thermal.csv")).unwrap();
+        assert_eq!(text.lines().count(), 1 + 9);
+        assert!(text.starts_with("time_s,furnace_c,mean_c,"), "{text}");
+        assert_eq!(crate::read_run_mcap(&dir.join("run.mcap")).unwrap(), run);
+    }
+
+    #[test]
+    fn run_dir_without_thermal_record_draws_thermal_cracks_on_the_last_frame() {
+        let dir = test_dir("out_plain");
+        let mut run = sample_record();
+        write_run_dir(&dir, &run).unwrap();
+        let got = names(&dir);
+        // The sample has two thermal cracks but no thermal record.
+        assert!(got.contains("cracks_thermal.png"), "{got:?}");
+        assert_png(&dir.join("cracks_thermal.png"));
+        assert!(!got.contains("thermal.csv"), "{got:?}");
+        assert!(
+            !got.iter().any(|n| n.starts_with("temperature_")),
+            "{got:?}"
+        );
+
+        // No thermal crack: no thermal crack figure.
+        let dir = test_dir("out_mechanical");
+        run.cracks.retain(|c| !c.thermal);
+        write_run_dir(&dir, &run).unwrap();
+        assert!(!names(&dir).contains("cracks_thermal.png"));
+        assert_eq!(names(&dir).len(), 5);
+    }
+
+    #[test]
+    fn heat_only_run_without_mechanical_frames_still_maps_its_cracks() {
+        let dir = test_dir("out_heat_only");
+        let mut run = sample_heated_record();
+        run.frames.clear();
+        write_run_dir(&dir, &run).unwrap();
+        let got = names(&dir);
+        assert!(!got.contains("cracks.png"), "{got:?}");
+        assert!(got.contains("cracks_thermal.png"), "{got:?}");
+        assert!(got.contains("temperature_peak.png"), "{got:?}");
+    }
+
+    #[test]
+    fn snapshots_pick_start_peak_and_end() {
+        let mut thermal = sample_heated_record().thermal.unwrap();
+        let roles = |t: &ThermalRecord| -> Vec<(&'static str, u64)> {
+            temperature_snapshots(t)
+                .iter()
+                .map(|(r, f)| (*r, f.step))
+                .collect()
+        };
+        // The middle frame (step 40000) is the hottest.
+        assert_eq!(
+            roles(&thermal),
+            [("start", 0), ("end", 80_000), ("peak", 40_000)]
+        );
+        let (lo, hi) = temperature_range(&thermal.frames).unwrap();
+        assert_eq!(lo, 25.0);
+        let max = thermal.frames[1].fields[0]
+            .1
+            .iter()
+            .copied()
+            .fold(0.0, f64::max);
+        assert_eq!(hi, max);
+        assert!(hi > 500.0);
+
+        // Frames without temperatures do not count; two frames have no peak.
+        thermal.frames[1].fields.clear();
+        assert_eq!(roles(&thermal), [("start", 0), ("end", 80_000)]);
+        assert!(temperature_range(&thermal.frames).unwrap().1 < 100.0);
+        thermal.frames.truncate(1);
+        assert_eq!(roles(&thermal), [("start", 0), ("end", 0)]);
+        thermal.frames[0].fields[0].1.fill(f64::NAN);
+        assert_eq!(temperature_range(&thermal.frames), None);
+        thermal.frames.clear();
+        assert!(roles(&thermal).is_empty());
+    }
+
+    #[test]
+    fn temperature_maps_without_any_finite_temperature_still_draw() {
+        let dir = test_dir("out_nan_temperature");
+        let mut run = sample_heated_record();
+        for f in &mut run.thermal.as_mut().unwrap().frames {
+            f.fields[0].1.fill(f64::NAN);
+        }
+        write_run_dir(&dir, &run).unwrap();
+        assert_png(&dir.join("temperature_start.png"));
+        assert_png(&dir.join("temperature_peak.png"));
+    }
+
+    #[test]
+    fn titles_read_well() {
+        assert_eq!(fmt_clock(0.0), "0 min");
+        assert_eq!(fmt_clock(5400.0), "90 min");
+        assert_eq!(fmt_clock(76_667.0), "21.3 h");
+        let mut cracks = crate::test_support::sample_cracks();
+        assert_eq!(
+            cracks_title("a", &cracks),
+            "a: cracks at the end of the run"
+        );
+        cracks.retain(|c| c.thermal);
+        assert_eq!(
+            cracks_title("a", &cracks),
+            "a: cracks at the end of the run (all thermal)"
+        );
+        assert_eq!(cracks_title("a", &[]), "a: cracks at the end of the run");
+    }
 }

@@ -88,7 +88,8 @@ pub fn line_plot_png(path: &Path, plot: &LinePlot) -> Result<(), IoError> {
 /// and each crack as a segment through its midpoint, perpendicular to the line joining the
 /// centres of its two particles in `frame`, as long as the smaller diameter. Segments are
 /// coloured by normalised width ω/ω_max: viridis for mechanical cracks, yellow–red for thermal
-/// ones; a side panel holds the colour bars and the tensile/shear/thermal counts.
+/// ones; a side panel holds a colour bar per kind of crack present and the tensile/shear counts
+/// (split into mechanical and thermal when both are present).
 pub fn crack_pattern_png(
     path: &Path,
     frame: &ParticleFrame,
@@ -113,28 +114,78 @@ pub fn crack_pattern_png(
         });
         chart.draw_series(segments)?;
 
-        let count = |p: &dyn Fn(&CrackRow) -> bool| cracks.iter().filter(|c| p(c)).count();
-        let thermal = count(&|c| c.thermal);
+        let thermal = cracks.iter().filter(|c| c.thermal).count();
+        let mechanical = cracks.len() - thermal;
         let mut y = 20;
         y = text_lines(&panel, y, &["normalised crack width", "ω / ω_max"], 18)?;
-        y = colour_bar(&panel, y + 8, "mechanical", style::viridis, &unit_ticks())?;
-        if thermal > 0 {
-            y = colour_bar(&panel, y + 12, "thermal", style::thermal, &unit_ticks())?;
+        // A bar per kind of crack present (the mechanical one also when there are none at all).
+        let mut gap = 8;
+        if mechanical > 0 || thermal == 0 {
+            y = colour_bar(&panel, y + gap, "mechanical", style::viridis, &unit_ticks())?;
+            gap = 12;
         }
-        let lines = [
-            format!("cracks: {}", cracks.len()),
-            format!(
-                "tensile {}, shear {}",
-                count(&|c| c.mode == CrackMode::Tensile),
-                count(&|c| c.mode == CrackMode::Shear)
-            ),
-            format!("thermal {thermal}"),
-            format!("ω_max (95th pct) = {} µm", fmt_tick(max_width * 1e6)),
-        ];
+        if thermal > 0 {
+            y = colour_bar(&panel, y + gap, "thermal", style::thermal, &unit_ticks())?;
+        }
+        let mut lines = crack_count_lines(cracks);
+        lines.push("ω_max (95th percentile)".into());
+        lines.push(format!("  = {} µm", fmt_tick(max_width * 1e6)));
         let lines: Vec<&str> = lines.iter().map(String::as_str).collect();
         text_lines(&panel, y + 16, &lines, 18)?;
         Ok(())
     })
+}
+
+/// The crack counts of the crack-pattern panel: the total, then tensile/shear counts, split into
+/// mechanical and thermal when both kinds are present.
+fn crack_count_lines(cracks: &[CrackRow]) -> Vec<String> {
+    let modes = |thermal: Option<bool>| {
+        let of = |mode| {
+            cracks
+                .iter()
+                .filter(|c| c.mode == mode && thermal.is_none_or(|t| c.thermal == t))
+                .count()
+        };
+        format!(
+            "tensile {}, shear {}",
+            of(CrackMode::Tensile),
+            of(CrackMode::Shear)
+        )
+    };
+    let thermal = cracks.iter().filter(|c| c.thermal).count();
+    let mechanical = cracks.len() - thermal;
+    match (mechanical, thermal) {
+        (_, 0) => vec![format!("cracks: {mechanical}"), modes(None)],
+        (0, _) => vec![format!("cracks: {thermal}, all thermal"), modes(None)],
+        _ => vec![
+            format!("cracks: {}", cracks.len()),
+            format!("mechanical {mechanical}"),
+            format!("  {}", modes(Some(false))),
+            format!("thermal {thermal}"),
+            format!("  {}", modes(Some(true))),
+        ],
+    }
+}
+
+/// A colour map for per-particle fields.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ColourMap {
+    /// Matplotlib's viridis (dark blue → green → yellow): the default for any field.
+    #[default]
+    Viridis,
+    /// Matplotlib's inferno (black → purple → red → pale yellow): warm and perceptually
+    /// ordered, for temperatures.
+    Inferno,
+}
+
+impl ColourMap {
+    /// The colour function of the map, `t` ∈ [0, 1].
+    fn function(self) -> fn(f64) -> Rgb {
+        match self {
+            Self::Viridis => style::viridis,
+            Self::Inferno => style::inferno,
+        }
+    }
 }
 
 /// Draw the particles of `frame` as discs to scale, coloured (viridis) by the per-particle field
@@ -147,11 +198,86 @@ pub fn particle_field_png(
     colorbar_label: &str,
     title: &str,
 ) -> Result<(), IoError> {
-    let values = frame
+    let values = field_values(path, frame, field_name)?;
+    let (lo, hi) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let range = (lo <= hi).then_some((lo, hi));
+    draw_field(
+        path,
+        frame,
+        values,
+        range,
+        ColourMap::Viridis,
+        colorbar_label,
+        title,
+    )
+}
+
+/// Like [`particle_field_png`], but on the fixed colour range `range = (lo, hi)` (in the field's
+/// unit; values outside saturate at the ends of the map) and with the colour map `map`, so that
+/// several maps of one run share one scale. `lo == hi` colours every finite value with the
+/// middle of the map. Fails without writing if the range is not finite or `lo > hi`.
+pub fn particle_field_scaled_png(
+    path: &Path,
+    frame: &ParticleFrame,
+    field_name: &str,
+    colorbar_label: &str,
+    title: &str,
+    range: (f64, f64),
+    map: ColourMap,
+) -> Result<(), IoError> {
+    let (lo, hi) = range;
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        return Err(IoError::format(
+            path,
+            format!("colour range [{lo}, {hi}] is not a finite interval"),
+        ));
+    }
+    let values = field_values(path, frame, field_name)?;
+    draw_field(path, frame, values, Some(range), map, colorbar_label, title)
+}
+
+/// A temperature map: the discs of `frame` coloured (inferno) by their `temperature_c` field on
+/// the colour range `range_c = (lo, hi)`, °C, with a colour bar labelled "temperature (°C)".
+/// See [`particle_field_scaled_png`].
+pub fn temperature_map_png(
+    path: &Path,
+    frame: &ParticleFrame,
+    range_c: (f64, f64),
+    title: &str,
+) -> Result<(), IoError> {
+    particle_field_scaled_png(
+        path,
+        frame,
+        TEMPERATURE_FIELD,
+        TEMPERATURE_LABEL,
+        title,
+        range_c,
+        ColourMap::Inferno,
+    )
+}
+
+/// Name of the per-particle temperature field, °C.
+pub const TEMPERATURE_FIELD: &str = "temperature_c";
+/// Colour-bar label of the temperature maps.
+pub const TEMPERATURE_LABEL: &str = "temperature (°C)";
+
+/// The values of the per-particle field `field_name` of `frame`, or an error listing the fields
+/// the frame has.
+fn field_values<'f>(
+    path: &Path,
+    frame: &'f ParticleFrame,
+    field_name: &str,
+) -> Result<&'f [f64], IoError> {
+    frame
         .fields
         .iter()
         .find(|(n, _)| n == field_name)
-        .map(|(_, v)| v)
+        .map(|(_, v)| v.as_slice())
         .ok_or_else(|| {
             let known: Vec<&str> = frame.fields.iter().map(|(n, _)| n.as_str()).collect();
             IoError::format(
@@ -161,19 +287,23 @@ pub fn particle_field_png(
                     known.join(", ")
                 ),
             )
-        })?;
-    let (lo, hi) = values
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let normalise = move |v: f64| {
-        if hi > lo {
-            (v - lo) / (hi - lo)
-        } else {
-            0.5
-        }
+        })
+}
+
+/// Draw a field map of `values` with colour map `map` on `range` (`None`: no finite values).
+fn draw_field(
+    path: &Path,
+    frame: &ParticleFrame,
+    values: &[f64],
+    range: Option<(f64, f64)>,
+    map: ColourMap,
+    colorbar_label: &str,
+    title: &str,
+) -> Result<(), IoError> {
+    let colour = map.function();
+    let normalise = move |v: f64| match range {
+        Some((lo, hi)) if hi > lo => (v - lo) / (hi - lo),
+        _ => 0.5,
     };
     // Specimen box = the frame's own extent.
     let view = SpecimenView::new(frame, [f64::NAN; 4]);
@@ -181,19 +311,16 @@ pub fn particle_field_png(
         let (chart_area, panel) = view.layout(root, title)?;
         let mut chart = view.chart(&chart_area)?;
         view.draw_discs(&mut chart, |p| match values.get(p) {
-            Some(v) if v.is_finite() => (style::viridis(normalise(*v)), None),
+            Some(v) if v.is_finite() => (colour(normalise(*v)), None),
             _ => ((160, 160, 160), None),
         })?;
-        let ticks: Vec<(f64, String)> = if lo <= hi {
-            [0.0, 0.5, 1.0]
-                .iter()
-                .map(|&t| (t, fmt_tick(lo + t * (hi - lo))))
-                .collect()
-        } else {
-            vec![(0.5, "no finite values".to_string())]
+        let ticks: Vec<(f64, String)> = match range {
+            Some((lo, hi)) if hi > lo => field_ticks(lo, hi),
+            Some((lo, _)) => vec![(0.5, fmt_tick(lo))],
+            None => vec![(0.5, "no finite values".to_string())],
         };
         let y = text_lines(&panel, 20, &[colorbar_label], 18)?;
-        colour_bar(&panel, y + 8, "", style::viridis, &ticks)?;
+        colour_bar(&panel, y + 8, "", colour, &ticks)?;
         Ok(())
     })
 }
@@ -274,6 +401,32 @@ fn fmt_tick(v: f64) -> String {
             s
         }
     }
+}
+
+/// Ticks of a colour bar spanning `lo < hi`: both ends, and the round values (multiples of 1, 2
+/// or 5 × 10ᵏ, about six over the span) not too close to an end to share its label's row.
+fn field_ticks(lo: f64, hi: f64) -> Vec<(f64, String)> {
+    let span = hi - lo;
+    let mut ticks = vec![(0.0, fmt_tick(lo))];
+    let raw = span / 6.0;
+    let decade = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * decade)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * decade);
+    if step.is_finite() && step > 0.0 {
+        let mut k = (lo / step).ceil();
+        while k * step < hi {
+            let t = (k * step - lo) / span;
+            if (0.08..=0.92).contains(&t) {
+                ticks.push((t, fmt_tick(k * step)));
+            }
+            k += 1.0;
+        }
+    }
+    ticks.push((1.0, fmt_tick(hi)));
+    ticks
 }
 
 /// Ticks 0, 0.5, 1 of a normalised colour bar.
@@ -848,6 +1001,107 @@ mod tests {
             "{text}"
         );
         assert!(!dir.join("x.png").exists());
+    }
+
+    #[test]
+    fn scaled_field_maps_take_a_fixed_range_and_refuse_bad_ones() {
+        let dir = test_dir("plot_scaled");
+        let frame = sample_frame(1.0, 10);
+        let p = dir.join("temperature.png");
+        temperature_map_png(&p, &frame, (25.0, 600.0), "Temperature at 10 h").unwrap();
+        let (w, h) = check_png(&p, 20_000);
+        assert_eq!(
+            (w, h),
+            SpecimenView::new(&frame, [f64::NAN; 4]).image_size()
+        );
+        // A range narrower than the data saturates; a single value is a valid range.
+        let p = dir.join("speed.png");
+        particle_field_scaled_png(
+            &p,
+            &frame,
+            "speed_m_s",
+            "speed (m/s)",
+            "Speed",
+            (1e-3, 1e-3),
+            ColourMap::Viridis,
+        )
+        .unwrap();
+        check_png(&p, 20_000);
+        for range in [(600.0, 25.0), (f64::NAN, 1.0), (0.0, f64::INFINITY)] {
+            let bad = dir.join("bad.png");
+            let err = temperature_map_png(&bad, &frame, range, "").unwrap_err();
+            assert!(err.to_string().contains("not a finite interval"), "{err}");
+            assert!(!bad.exists());
+        }
+        let err = temperature_map_png(
+            &dir.join("x.png"),
+            &ParticleFrame::default(),
+            (0.0, 1.0),
+            "",
+        )
+        .unwrap_err();
+        assert!(
+            err.to_string().contains("no field \"temperature_c\""),
+            "{err}"
+        );
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2);
+    }
+
+    #[test]
+    fn field_ticks_are_round_between_the_ends() {
+        let text =
+            |lo, hi| -> Vec<String> { field_ticks(lo, hi).into_iter().map(|(_, s)| s).collect() };
+        assert_eq!(
+            text(25.0, 600.0),
+            ["25", "100", "200", "300", "400", "500", "600"]
+        );
+        // Step 2 over a span of 7.2; 30 would crowd the end's label 30.1: dropped.
+        assert_eq!(text(22.9, 30.1), ["22.9", "24", "26", "28", "30.1"]);
+        let ticks = field_ticks(0.0, 1.0e-3);
+        assert_eq!(ticks.len(), 6);
+        assert_eq!(ticks[1].1, "2e-4");
+        assert!((ticks[1].0 - 0.2).abs() < 1e-12);
+        assert!(ticks.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+
+    #[test]
+    fn colour_maps_differ() {
+        assert_eq!(ColourMap::default(), ColourMap::Viridis);
+        assert_eq!(ColourMap::Viridis.function()(0.0), style::viridis(0.0));
+        assert_eq!(ColourMap::Inferno.function()(0.3), style::inferno(0.3));
+        assert_ne!(ColourMap::Inferno.function()(0.3), style::viridis(0.3));
+    }
+
+    #[test]
+    fn crack_counts_read_well_for_each_mix() {
+        let all = sample_cracks();
+        assert_eq!(
+            crack_count_lines(&all),
+            [
+                "cracks: 7",
+                "mechanical 5",
+                "  tensile 4, shear 1",
+                "thermal 2",
+                "  tensile 1, shear 1"
+            ]
+        );
+        let thermal: Vec<CrackRow> = all.iter().filter(|c| c.thermal).cloned().collect();
+        assert_eq!(
+            crack_count_lines(&thermal),
+            ["cracks: 2, all thermal", "tensile 1, shear 1"]
+        );
+        let mechanical: Vec<CrackRow> = all.iter().filter(|c| !c.thermal).cloned().collect();
+        assert_eq!(
+            crack_count_lines(&mechanical),
+            ["cracks: 5", "tensile 4, shear 1"]
+        );
+        assert_eq!(crack_count_lines(&[]), ["cracks: 0", "tensile 0, shear 0"]);
+        // Only thermal cracks still draw.
+        let dir = test_dir("plot_thermal_cracks");
+        let p = dir.join("cracks_thermal.png");
+        let specimen = [0.0, 0.0, 12.0e-3, 14.0e-3];
+        crack_pattern_png(&p, &sample_frame(1.0, 10), &thermal, specimen, "Thermal").unwrap();
+        check_png(&p, 20_000);
     }
 
     #[test]

@@ -27,6 +27,20 @@ const YL_OR_RD: [Rgb; 5] = [
     (128, 0, 38),
 ];
 
+/// Anchor colours of matplotlib's inferno at t = 0, 1/8, …, 1: black through purple and red to
+/// pale yellow, perceptually ordered (lightness rises monotonically), for temperatures.
+const INFERNO: [Rgb; 9] = [
+    (0, 0, 4),
+    (31, 12, 72),
+    (85, 15, 109),
+    (136, 34, 106),
+    (186, 54, 85),
+    (227, 89, 51),
+    (249, 140, 10),
+    (249, 201, 50),
+    (252, 255, 164),
+];
+
 /// Piecewise-linear interpolation through equally spaced anchors; `t` is clamped to [0, 1]
 /// (NaN maps to 0).
 fn ramp(anchors: &[Rgb], t: f64) -> Rgb {
@@ -42,6 +56,11 @@ fn ramp(anchors: &[Rgb], t: f64) -> Rgb {
 /// The viridis colour of `t` ∈ [0, 1].
 pub(crate) fn viridis(t: f64) -> Rgb {
     ramp(&VIRIDIS, t)
+}
+
+/// The inferno colour of `t` ∈ [0, 1] (cold black–purple to hot yellow).
+pub(crate) fn inferno(t: f64) -> Rgb {
+    ramp(&INFERNO, t)
 }
 
 /// The thermal-crack colour of `t` ∈ [0, 1] (light orange to dark red).
@@ -113,6 +132,25 @@ mod tests {
         assert_eq!(thermal(1.0), YL_OR_RD[4]);
         let mid = viridis(1.0 / 16.0);
         assert_eq!(mid, (70, 23, 103));
+        assert_eq!(inferno(0.0), INFERNO[0]);
+        assert_eq!(inferno(1.0), INFERNO[8]);
+        assert_eq!(inferno(0.5), INFERNO[4]);
+    }
+
+    /// Relative luminance (Rec. 709 weights on the sRGB values; enough to compare colours).
+    fn luma(c: Rgb) -> f64 {
+        0.2126 * f64::from(c.0) + 0.7152 * f64::from(c.1) + 0.0722 * f64::from(c.2)
+    }
+
+    #[test]
+    fn inferno_gets_lighter_all_the_way() {
+        // Perceptual order: a hotter particle never looks darker than a colder one.
+        let mut last = -1.0;
+        for k in 0..=200 {
+            let l = luma(inferno(f64::from(k) / 200.0));
+            assert!(l >= last, "luminance drops at t = {}", f64::from(k) / 200.0);
+            last = l;
+        }
     }
 
     #[test]

@@ -1,6 +1,9 @@
 //! Fixtures shared by the unit tests.
 
-use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary};
+use hotfrac_core::record::{
+    CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary, ThermalRecord,
+    TreatmentStageReport,
+};
 use std::path::{Path, PathBuf};
 
 /// A scratch directory, removed when dropped unless `HOTFRAC_KEEP_TEST_FILES` is set (to look
@@ -63,6 +66,11 @@ pub(crate) fn sample_summary() -> Summary {
         mean_dn_over_omega_at_peak: Some(0.87),
         energy_balance_error: 0.004,
         stop_reason: "post-peak 70 %".into(),
+        thermal_cracks: 5,
+        conductivity_w_mk: None,
+        heat_balance_error: Some(3.0e-15),
+        treatment_temperature_c: Some(600.0),
+        treatment_rate_c_per_min: Some(0.45),
     }
 }
 
@@ -165,5 +173,82 @@ pub(crate) fn sample_record() -> RunRecord {
         cracks: sample_cracks(),
         specimen_box: [0.0, 0.0, 12.0e-3, 14.0e-3],
         summary: sample_summary(),
+        thermal: None,
+    }
+}
+
+/// A thermal treatment record: a heat and a cool stage (awkward numbers), one series row per
+/// temperature increment with the coupler's columns, and three frames of [`sample_frame`]'s
+/// geometry at the start, the hottest moment and the end, each carrying only `temperature_c`
+/// (a gradient that warms, then cools; the middle frame has the highest mean).
+pub(crate) fn sample_thermal_record() -> ThermalRecord {
+    let mut series = ScalarSeries::new(&[
+        ("time_s", "s (thermal clock)"),
+        ("furnace_c", "°C"),
+        ("mean_c", "°C"),
+        ("min_c", "°C"),
+        ("max_c", "°C"),
+        ("cracks", "count"),
+        ("relax_steps", "count"),
+        ("unbalanced_ratio", "1"),
+        ("heat_balance_error", "1"),
+    ]);
+    let heat_s = 575.0 / 0.45 * 60.0 + 1.0 / 3.0;
+    let rows = 9;
+    for k in 0..rows {
+        let t = 2.0 * heat_s * k as f64 / (rows - 1) as f64;
+        let furnace = 25.0 + 575.0 * (1.0 - (t / heat_s - 1.0).abs());
+        let mean = 25.0 + (furnace - 25.0) * 0.97;
+        series.push(vec![
+            t,
+            furnace,
+            mean,
+            mean - 3.1,
+            mean + 2.9,
+            k.min(5) as f64,
+            (100 + 37 * k) as f64,
+            1.0e-5 / (k + 1) as f64,
+            1.1e-16 * k as f64,
+        ]);
+    }
+    let stage = |name: &str, cracks: usize| TreatmentStageReport {
+        name: name.into(),
+        duration_s: heat_s,
+        fourier_number: 0.1 + 0.2,
+        increments: 4,
+        mechanical_steps: 12_345,
+        max_steps_per_increment: 4_001,
+        unconverged_increments: if cracks > 0 { 1 } else { 0 },
+        cracks,
+        heat_steps: 987,
+    };
+    let frame = |time_s: f64, step: u64, heat: f64| {
+        let mut f = sample_frame(time_s, step);
+        let x = f.x.clone();
+        f.fields = vec![(
+            "temperature_c".into(),
+            x.iter()
+                .map(|x| 25.0 + heat * (0.8 + 0.2 * x / 12.0e-3))
+                .collect(),
+        )];
+        f
+    };
+    ThermalRecord {
+        stages: vec![stage("heat", 5), stage("cool", 0)],
+        frames: vec![
+            frame(0.0, 0, 0.0),
+            frame(heat_s, 40_000, 575.0),
+            frame(2.0 * heat_s, 80_000, 13.0),
+        ],
+        series,
+    }
+}
+
+/// [`sample_record`] after a thermal treatment: with [`sample_thermal_record`].
+pub(crate) fn sample_heated_record() -> RunRecord {
+    RunRecord {
+        scenario: "ucs_600c".into(),
+        thermal: Some(sample_thermal_record()),
+        ..sample_record()
     }
 }
