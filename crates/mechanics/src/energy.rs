@@ -11,7 +11,8 @@ use hotfrac_core::Real;
 /// Cumulative energies, J per metre of thickness.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct EnergyAccount {
-    /// Work done on the particles by walls, grips and external forces since the start.
+    /// Work done on the particles by walls, grips and external forces since the start, and by
+    /// prescribed changes of radius and contact stiffness (`MechanicsWorld::update_geometry`).
     pub external_work: Real,
     /// Energy present at the start of the account (kinetic + stored).
     pub initial: Real,
@@ -49,6 +50,14 @@ impl EnergyAccount {
         self.damping += damping;
         self.friction += friction;
         self.bond_fracture += bond;
+    }
+
+    /// Book work done on the system between steps (a prescribed change of radii or contact
+    /// stiffness). Before the first step it is part of the initial energy and is not booked.
+    pub fn add_work(&mut self, work: Real) {
+        if self.started {
+            self.external_work += work;
+        }
     }
 
     /// Energy put in: initial plus external work.

@@ -32,6 +32,7 @@
 pub mod bonds;
 pub mod contacts;
 pub mod energy;
+pub mod geometry;
 pub mod params;
 pub mod particles;
 pub mod timestep;

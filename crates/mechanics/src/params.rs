@@ -32,8 +32,8 @@ pub struct MaterialParameters {
     pub degradation_n_d_per_mpa: f64,
     /// Where σ3 of Eq. 15 comes from. Default `local_stress` (MODEL §3.3).
     pub confinement: ConfinementSource,
-    /// Extra gap coefficient K_gap of Eq. 12 given to a pair whose bond broke, dimensionless
-    /// (gap = K_gap (r_i + r_j)). Default 0 (MODEL §3.6, *calibrated* against Fig. 4).
+    /// Extra gap coefficient K_gap of Eq. 12 given to a pair whose bond broke during a thermal
+    /// phase (a thermal crack), dimensionless (gap = K_gap (r_i + r_j)). Default 0 (MODEL §3.6, *calibrated* against Fig. 4).
     pub extra_gap_coefficient: f64,
 }
 

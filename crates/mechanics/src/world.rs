@@ -86,7 +86,8 @@ pub struct MechanicsWorld {
     pub dt: Real,
     /// Current computed stable step (before the safety factor), s.
     pub dt_stable: Real,
-    /// Cracks formed now are marked thermal.
+    /// Set by the coupler during a thermal treatment: bonds that break now are marked thermal
+    /// cracks and get the extra gap of Eq. 12 (`material.extra_gap_coefficient`).
     pub thermal_phase: bool,
 }
 
@@ -831,7 +832,9 @@ impl MechanicsPipeline {
                 s.recorded = true;
                 let g = w.material.extra_gap_coefficient
                     * (p.radius0[i as usize] + p.radius0[j as usize]);
-                if g > 0.0 {
+                // Eq. 12: the extra gap goes to bonds broken during a thermal phase (thermal
+                // cracks), docs/model.md.
+                if g > 0.0 && w.thermal_phase {
                     let key = pair_key(i, j);
                     let pos = w.gaps.partition_point(|e| e.0 < key);
                     w.gaps.insert(pos, (key, g));
