@@ -153,6 +153,9 @@ pub fn summary_bits(s: &Summary) -> Vec<(&'static str, Option<u64>)> {
             o(s.mean_dn_over_omega_at_peak),
         ),
         ("energy_balance_error", f(s.energy_balance_error)),
+        ("thermal_cracks", Some(s.thermal_cracks as u64)),
+        ("conductivity_w_mk", o(s.conductivity_w_mk)),
+        ("heat_balance_error", o(s.heat_balance_error)),
     ]
 }
 

@@ -63,6 +63,18 @@ impl Bar {
 
 impl Observer for Bar {
     fn progress(&mut self, p: &Progress) {
+        if let Some(f) = p.furnace_c {
+            self.0.set_message(format!(
+                "{:<11} furnace {:6.1} °C  real time {:7.2} h  mechanical step {:>9}  cracks {}",
+                p.phase,
+                f,
+                p.time_s / 3600.0,
+                p.step,
+                p.cracks
+            ));
+            self.0.tick();
+            return;
+        }
         self.0.set_message(format!(
             "{:<11} step {:>9}  t = {:.3e} s  strain {:.4} %  stress {:8.2} MPa  peak {:8.2} MPa  cracks {}",
             p.phase,

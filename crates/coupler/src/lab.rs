@@ -8,9 +8,10 @@
 
 use crate::schedule::{Schedule, Stage};
 use crate::specimen::world_from_packing;
+use crate::treatment::{run_treatment, ThermalRun};
 use crate::CouplerError;
 use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary};
-use hotfrac_core::{Real, Vec2};
+use hotfrac_core::{Real, Vec2, ROOM_TEMPERATURE_C};
 use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Motion, Side, WallControl};
 use hotfrac_packing::Packing;
 use hotfrac_scenario::{LabTest, Scenario};
@@ -35,6 +36,9 @@ pub struct Progress {
     pub strain: Real,
     /// Cracks so far.
     pub cracks: usize,
+    /// Furnace temperature during a thermal treatment, °C (`time_s` is then the real
+    /// thermal-clock time).
+    pub furnace_c: Option<Real>,
 }
 
 /// Receives progress reports (from a worker thread of the rayon pool).
@@ -170,11 +174,12 @@ struct Lab<'a> {
     peak_frame: Option<ParticleFrame>,
     dn_over_omega_at_peak: Option<Real>,
     loading_steps: u64,
+    temperature: Option<Vec<Real>>,
 }
 
-fn frame_of(w: &MechanicsWorld) -> ParticleFrame {
+fn frame_of(w: &MechanicsWorld, temperature: Option<&[Real]>) -> ParticleFrame {
     let p = &w.particles;
-    ParticleFrame {
+    let mut f = ParticleFrame {
         time_s: w.time,
         step: w.step,
         x: p.pos.iter().map(|v| v.x).collect(),
@@ -192,7 +197,11 @@ fn frame_of(w: &MechanicsWorld) -> ParticleFrame {
                     .collect(),
             ),
         ],
+    };
+    if let Some(t) = temperature {
+        f.fields.push(("temperature_c".into(), t.to_vec()));
     }
+    f
 }
 
 impl<'a> Lab<'a> {
@@ -266,7 +275,7 @@ impl<'a> Lab<'a> {
                 self.peak_row = self.series.rows.len() - 1;
                 self.peak_strain = strain.abs();
                 self.dn_over_omega_at_peak = mean_dn_over_omega(w);
-                self.peak_frame = Some(frame_of(w));
+                self.peak_frame = Some(frame_of(w, self.temperature.as_deref()));
             }
         }
         obs.progress(&Progress {
@@ -278,6 +287,7 @@ impl<'a> Lab<'a> {
             peak_mpa: self.peak,
             strain,
             cracks: nt + ns,
+            furnace_c: None,
         });
     }
 
@@ -287,7 +297,10 @@ impl<'a> Lab<'a> {
         let axial = row[3];
         let strain = row[2].abs();
         let load = if self.tension() { -axial } else { axial };
-        if self.peak > 0.0 && strain > self.peak_strain && load < st.post_peak_fraction * self.peak
+        if self.peak > 0.0
+            && self.peak_strain >= st.post_peak_min_strain
+            && strain > self.peak_strain
+            && load < st.post_peak_fraction * self.peak
         {
             return Some(format!(
                 "post-peak: stress {:.3} MPa < {} × peak {:.3} MPa",
@@ -322,7 +335,7 @@ impl<'a> Lab<'a> {
                 self.measure(phase, obs);
             }
             if phase == "load" && self.schedule.runs(Stage::Snapshot, k) {
-                self.frames.push(frame_of(&self.world));
+                self.frames.push(frame_of(&self.world, self.temperature.as_deref()));
             }
             if self.schedule.runs(Stage::StopCheck, k) {
                 if let Some(r) = done(self) {
@@ -349,6 +362,19 @@ pub fn mean_dn_over_omega(w: &MechanicsWorld) -> Option<Real> {
         }
     }
     (n > 0).then(|| sum / n as Real)
+}
+
+/// The particles' extent `[xmin, ymin, xmax, ymax]` (centres ± radii), m.
+pub fn particle_extent(w: &MechanicsWorld) -> [Real; 4] {
+    let p = &w.particles;
+    let mut e = [Real::INFINITY, Real::INFINITY, Real::NEG_INFINITY, Real::NEG_INFINITY];
+    for (x, r) in p.pos.iter().zip(&p.radius) {
+        e[0] = e[0].min(x.x - r);
+        e[1] = e[1].min(x.y - r);
+        e[2] = e[2].max(x.x + r);
+        e[3] = e[3].max(x.y + r);
+    }
+    e
 }
 
 /// Least-squares slope of y against x.
@@ -390,6 +416,9 @@ fn run_lab_here(
                 .join("; "),
         )
     })?;
+    if let LabTest::Conductivity(k) = &s.test {
+        return crate::conduction::run_conductivity(s, k, packing, obs);
+    }
     let b = packing.bounds;
     let (width0, height0) = (b[2] - b[0], b[3] - b[1]);
     let initial = match &s.test {
@@ -400,7 +429,7 @@ fn run_lab_here(
             WallControl::Absent,
         ],
         LabTest::BiaxialCompression(bx) => [WallControl::Servo(bx.confining_mpa * 1e6); 4],
-        LabTest::DirectTension(_) => [WallControl::Absent; 4],
+        LabTest::DirectTension(_) | LabTest::Conductivity(_) => [WallControl::Absent; 4],
     };
     let world = world_from_packing(packing, &s.material, &s.integration, initial)?;
     let pipe = MechanicsPipeline::new(&world);
@@ -424,7 +453,38 @@ fn run_lab_here(
         peak_frame: None,
         dn_over_omega_at_peak: None,
         loading_steps: 0,
+        temperature: None,
     };
+    let t_start = Instant::now();
+
+    // Thermal treatment (MODEL §6): a free specimen in the furnace, then the walls are placed
+    // on the treated specimen.
+    let mut thermal = None;
+    let mut heat_balance = None;
+    if let (Some(h), Some(tr)) = (&s.heat, &s.treatment) {
+        lab.pipe.update_time_step(&mut lab.world);
+        let controls: [WallControl; 4] =
+            std::array::from_fn(|k| lab.world.walls.walls[k].control);
+        for wl in &mut lab.world.walls.walls {
+            wl.control = WallControl::Absent;
+        }
+        let mut th = ThermalRun::new(&lab.world, h, s.seed, ROOM_TEMPERATURE_C);
+        let rec = run_treatment(&mut lab.world, &mut lab.pipe, &mut th, tr, b, obs)?;
+        heat_balance = Some(th.account.balance_error());
+        lab.temperature = Some(th.state.temperature.clone());
+        let e = particle_extent(&lab.world);
+        let pos = [e[1], e[3], e[0], e[2]];
+        for (k, wl) in lab.world.walls.walls.iter_mut().enumerate() {
+            wl.control = controls[k];
+            wl.position = pos[k];
+            wl.velocity = 0.0;
+            wl.displacement = 0.0;
+        }
+        lab.width0 = e[2] - e[0];
+        lab.height0 = e[3] - e[1];
+        lab.pipe.invalidate_neighbors();
+        thermal = Some(rec);
+    }
     let mut bottom_grip = Vec::new();
     if let LabTest::DirectTension(t) = &s.test {
         let band = t.grip_fraction * height0;
@@ -441,7 +501,6 @@ fn run_lab_here(
         lab.top_grip_y0 = mean_coord(&lab.world, &lab.top_grip, true);
     }
     let dt_stable = lab.pipe.update_time_step(&mut lab.world);
-    let t_start = Instant::now();
 
     // Phase 1.
     match &s.test {
@@ -463,6 +522,7 @@ fn run_lab_here(
         LabTest::DirectTension(_) => {
             lab.run_phase("settle", 2000, obs, |_| None)?;
         }
+        LabTest::Conductivity(_) => unreachable!("run by run_conductivity"),
     }
 
     // Phase 2: loading.
@@ -486,13 +546,14 @@ fn run_lab_here(
                 lab.world.particles.vel[i as usize] = Vec2::new(0.0, t.velocity_m_s);
             }
         }
+        LabTest::Conductivity(_) => unreachable!("run by run_conductivity"),
     }
     lab.sensors = Sensors::new(&lab.world, lab.world.walls.bounds());
     lab.peak = 0.0;
-    lab.frames.push(frame_of(&lab.world));
+    lab.frames.push(frame_of(&lab.world, lab.temperature.as_deref()));
     let reason = lab.run_phase("load", s.stop.max_steps, obs, |lab| lab.stop_reason())?;
     let wall = t_start.elapsed().as_secs_f64();
-    lab.frames.push(frame_of(&lab.world));
+    lab.frames.push(frame_of(&lab.world, lab.temperature.as_deref()));
     if let Some(pf) = lab.peak_frame.take() {
         lab.frames.push(pf);
         lab.frames.sort_by_key(|f| f.step);
@@ -570,6 +631,11 @@ fn run_lab_here(
         mean_dn_over_omega_at_peak: lab.dn_over_omega_at_peak,
         energy_balance_error: w.energy.balance_error(),
         stop_reason: reason,
+        thermal_cracks: cracks.iter().filter(|c| c.thermal).count(),
+        conductivity_w_mk: None,
+        heat_balance_error: heat_balance,
+        treatment_temperature_c: s.treatment.as_ref().map(|t| t.target_c),
+        treatment_rate_c_per_min: s.treatment.as_ref().map(|t| t.rate_c_per_min),
     };
     Ok(RunRecord {
         scenario: s.name.clone(),
@@ -579,5 +645,6 @@ fn run_lab_here(
         cracks,
         specimen_box: b,
         summary,
+        thermal,
     })
 }

@@ -22,9 +22,12 @@
 //! assert!(rec.schedule.iter().any(|l| l.contains("mechanics")));
 //! ```
 
+pub mod conduction;
 pub mod lab;
 pub mod schedule;
 pub mod specimen;
+pub mod thermo;
+pub mod treatment;
 
 pub use hotfrac_scenario::Scenario;
 pub use lab::{run_lab, Observer, Progress, Silent};
@@ -43,4 +46,7 @@ pub enum CouplerError {
     /// The mechanics failed (bad parameter or blow-up).
     #[error("mechanics: {0}")]
     Mechanics(#[from] hotfrac_mechanics::MechanicsError),
+    /// The heat transfer failed (bad parameter, step above the stable one, blow-up).
+    #[error("heat: {0}")]
+    Heat(#[from] hotfrac_heat::HeatError),
 }

@@ -19,6 +19,12 @@ pub enum Stage {
     Snapshot,
     /// Evaluate the stop conditions.
     StopCheck,
+    /// Advance the heat (explicit conduction, Eq. 23–24) by one furnace increment.
+    Heat,
+    /// Apply the temperatures to the rock (Eq. 8–11): radii, strength and stiffness factors.
+    Temperature,
+    /// Relax the mechanics to the unbalanced-force tolerance.
+    Relax,
 }
 
 impl Stage {
@@ -29,6 +35,9 @@ impl Stage {
             Stage::Measure => "measure",
             Stage::Snapshot => "snapshot",
             Stage::StopCheck => "stop_check",
+            Stage::Heat => "heat",
+            Stage::Temperature => "temperature",
+            Stage::Relax => "relax",
         }
     }
 }
@@ -38,6 +47,8 @@ impl Stage {
 pub enum Clock {
     /// The mechanical step counter.
     Mechanical,
+    /// The thermal clock of a treatment, counted in furnace increments (real time).
+    Thermal,
 }
 
 /// One entry of the schedule.
@@ -75,7 +86,34 @@ impl Schedule {
     /// The schedule a scenario needs.
     pub fn for_scenario(s: &Scenario) -> Self {
         let every = s.record.every_steps.max(1);
-        let stages = vec![
+        if let LabTest::Conductivity(k) = &s.test {
+            return Self {
+                phases: vec![Phase {
+                    name: "conduct",
+                    boundary: format!(
+                        "bottom {} of the height held at {} °C, the rest from {} °C, no thermal expansion, insulated sides",
+                        k.hot_band_fraction, k.hot_c, k.initial_c
+                    ),
+                    until: format!("{} s of real time", k.duration_s),
+                }],
+                stages: vec![StageEntry {
+                    stage: Stage::Heat,
+                    clock: Clock::Thermal,
+                    every: 1,
+                }],
+            };
+        }
+        let mut stages = Vec::new();
+        if s.heat.is_some() && s.treatment.is_some() {
+            for stage in [Stage::Heat, Stage::Temperature, Stage::Relax] {
+                stages.push(StageEntry {
+                    stage,
+                    clock: Clock::Thermal,
+                    every: 1,
+                });
+            }
+        }
+        stages.extend([
             StageEntry {
                 stage: Stage::Mechanics,
                 clock: Clock::Mechanical,
@@ -96,12 +134,12 @@ impl Schedule {
                 clock: Clock::Mechanical,
                 every,
             },
-        ];
+        ]);
         let stop = format!(
             "stress < {} × peak after the peak, |strain| ≥ {}, or {} steps",
             s.stop.post_peak_fraction, s.stop.max_strain, s.stop.max_steps
         );
-        let phases = match &s.test {
+        let mut phases = match &s.test {
             LabTest::UniaxialCompression(l) => vec![
                 Phase {
                     name: "settle",
@@ -150,7 +188,31 @@ impl Schedule {
                     until: stop,
                 },
             ],
+            LabTest::Conductivity(_) => unreachable!("handled above"),
         };
+        if let (Some(_), Some(t)) = (&s.heat, &s.treatment) {
+            phases.insert(
+                0,
+                Phase {
+                    name: "treatment",
+                    boundary: format!(
+                        "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min, soak{}; mechanics relaxed after every {} °C",
+                        t.target_c,
+                        t.rate_c_per_min,
+                        if t.cool {
+                            format!(", cool to 25 °C at {} °C/min", t.rate_c_per_min)
+                        } else {
+                            String::new()
+                        },
+                        t.increment_c
+                    ),
+                    until: format!(
+                        "every particle within {} °C of the furnace after the last stage",
+                        t.soak_tolerance_c
+                    ),
+                },
+            );
+        }
         Self { phases, stages }
     }
 
@@ -172,18 +234,24 @@ impl Schedule {
                 e.stage.name(),
                 match e.clock {
                     Clock::Mechanical => "mechanical",
+                    Clock::Thermal => "thermal",
                 },
                 e.every
             ));
+            if e.clock == Clock::Thermal {
+                v.last_mut()
+                    .expect("just pushed")
+                    .push_str(" (furnace increments)");
+            }
         }
         v
     }
 
-    /// Whether `stage` runs at step count `step`.
+    /// Whether `stage` runs at mechanical step count `step`.
     pub fn runs(&self, stage: Stage, step: u64) -> bool {
-        self.stages
-            .iter()
-            .any(|e| e.stage == stage && step % e.every == 0)
+        self.stages.iter().any(|e| {
+            e.stage == stage && e.clock == Clock::Mechanical && step % e.every == 0
+        })
     }
 }
 

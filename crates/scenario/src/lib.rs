@@ -36,6 +36,12 @@ pub struct Scenario {
     pub stop: StopConditions,
     /// What to record.
     pub record: RecordSettings,
+    /// Heat: conduction and the temperature laws of the rock (MODEL §4, §6). Default none: a
+    /// scene without heat carries no thermal state at all.
+    pub heat: Option<HeatSettings>,
+    /// A thermal treatment (heat, soak, cool) run before the lab test (MODEL §6, paper §4).
+    /// Needs `heat`. Default none.
+    pub treatment: Option<Treatment>,
 }
 
 impl Default for Scenario {
@@ -49,6 +55,8 @@ impl Default for Scenario {
             test: LabTest::default(),
             stop: StopConditions::default(),
             record: RecordSettings::default(),
+            heat: None,
+            treatment: None,
         }
     }
 }
@@ -155,6 +163,9 @@ pub enum LabTest {
     BiaxialCompression(Biaxial),
     /// Direct tension: grips (bands of particles at top and bottom) pulled apart.
     DirectTension(Tension),
+    /// Heat conduction only (paper Fig. 3): a bottom band held hot, no thermal expansion, the
+    /// model conductivity measured by Eq. 30. Needs `heat`.
+    Conductivity(Conductivity),
 }
 
 impl Default for LabTest {
@@ -170,6 +181,7 @@ impl LabTest {
             LabTest::UniaxialCompression(_) => "uniaxial_compression",
             LabTest::BiaxialCompression(_) => "biaxial_compression",
             LabTest::DirectTension(_) => "direct_tension",
+            LabTest::Conductivity(_) => "conductivity",
         }
     }
 }
@@ -238,6 +250,151 @@ impl Default for Tension {
     }
 }
 
+/// The conductivity test of paper Fig. 3.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Conductivity {
+    /// Temperature of the held bottom band, °C. Default 100 (paper §3).
+    pub hot_c: f64,
+    /// Initial temperature of the rest, °C. Default 25.
+    pub initial_c: f64,
+    /// Height of the held bottom band as a fraction of the specimen height. Default 0.05.
+    pub hot_band_fraction: f64,
+    /// Real time the heat flows, s. Default 60.
+    pub duration_s: f64,
+    /// Number of horizontal layers over which Eq. 30 is measured (between the hot band and
+    /// the top). Default 10.
+    pub layers: u32,
+}
+
+impl Default for Conductivity {
+    fn default() -> Self {
+        Self {
+            hot_c: 100.0,
+            initial_c: 25.0,
+            hot_band_fraction: 0.05,
+            duration_s: 60.0,
+            layers: 10,
+        }
+    }
+}
+
+/// Distribution of the per-particle thermal expansion coefficient α_i at room temperature
+/// (MODEL §4), 1/K.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpansionDistribution {
+    /// Uniform in [min, max].
+    Uniform {
+        /// Lower bound, 1/K.
+        min: f64,
+        /// Upper bound, 1/K.
+        max: f64,
+    },
+    /// Normal (mean, sd) truncated to [min, max] (resampled until inside).
+    TruncatedNormal {
+        /// Mean, 1/K.
+        mean: f64,
+        /// Standard deviation, 1/K.
+        sd: f64,
+        /// Lower bound, 1/K.
+        min: f64,
+        /// Upper bound, 1/K.
+        max: f64,
+    },
+}
+
+impl Default for ExpansionDistribution {
+    fn default() -> Self {
+        // Table 4's min/mean/max; the spread is *calibrated* against Fig. 4
+        // (docs/calibration.md).
+        ExpansionDistribution::TruncatedNormal {
+            mean: 3e-6,
+            sd: 0.5e-6,
+            min: 1e-7,
+            max: 6e-6,
+        }
+    }
+}
+
+/// Heat conduction and the temperature laws of the rock (MODEL §4, §6).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct HeatSettings {
+    /// Thermal conductivity k_t of Eq. 23, W/(m·K). Default 3.0 (Table 1).
+    pub conductivity_w_mk: f64,
+    /// Specific heat capacity of the grains c_g, J/(kg·K). Default 920 (Table 1).
+    pub specific_heat_j_kgk: f64,
+    /// Explicit heat step = this × the computed stable step, 0 < s ≤ 1. Default 0.9.
+    pub safety_factor: f64,
+    /// Per-particle α_i at room temperature. Default truncated normal (mean 3e-6, sd 0.5e-6,
+    /// min 1e-7, max 6e-6 1/K).
+    pub expansion: ExpansionDistribution,
+    /// k_t of Eq. 11: α̃ = α + k_t (T − T_th) above T_th, 1/K². Default 0.75e-8 (MODEL §4).
+    pub expansion_slope_per_k2: f64,
+    /// γ_T1 of Eq. 9 (bond strength gain per °C up to T_th), 1/K. Default 0.0005.
+    pub strength_gain_per_k: f64,
+    /// γ_T2 of Eq. 10 (contact stiffness loss per °C above T_th), 1/K. Default 0.0006
+    /// (*calibrated*, docs/calibration.md).
+    pub stiffness_loss_per_k: f64,
+    /// Threshold temperature T_th of Eq. 9–11, °C. Default 300.
+    pub threshold_c: f64,
+}
+
+impl Default for HeatSettings {
+    fn default() -> Self {
+        Self {
+            conductivity_w_mk: 3.0,
+            specific_heat_j_kgk: 920.0,
+            safety_factor: 0.9,
+            expansion: ExpansionDistribution::default(),
+            expansion_slope_per_k2: 0.75e-8,
+            strength_gain_per_k: 0.0005,
+            stiffness_loss_per_k: 0.0006,
+            threshold_c: 300.0,
+        }
+    }
+}
+
+/// A furnace treatment: heat the specimen's outer particles from 25 °C to `target_c` at
+/// `rate_c_per_min`, soak until the specimen is uniform, cool back to 25 °C at the same rate
+/// (MODEL §6). The thermal clock runs in real time; after every `increment_c` of furnace
+/// temperature the mechanics relax to `relax_tolerance`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Treatment {
+    /// Target temperature, °C. Default 600.
+    pub target_c: f64,
+    /// Heating and cooling rate, °C/min (a real rate). Default 0.45 (paper §4).
+    pub rate_c_per_min: f64,
+    /// Cool back to 25 °C after the soak. Default true.
+    pub cool: bool,
+    /// Soak ends when every particle is within this of the furnace temperature, °C.
+    /// Default 0.5.
+    pub soak_tolerance_c: f64,
+    /// Furnace temperature increment between mechanical relaxations, °C. Default 10.
+    pub increment_c: f64,
+    /// A relaxation ends when the unbalanced-force ratio (mean |resultant force| over mean
+    /// pair-force magnitude) is below this. Default 1e-3.
+    pub relax_tolerance: f64,
+    /// Step limit of one relaxation (an increment that hits it is reported). Default 20000.
+    pub relax_max_steps: u64,
+}
+
+impl Default for Treatment {
+    fn default() -> Self {
+        Self {
+            target_c: 600.0,
+            rate_c_per_min: 0.45,
+            cool: true,
+            soak_tolerance_c: 0.5,
+            increment_c: 10.0,
+            relax_tolerance: 1e-3,
+            relax_max_steps: 20_000,
+        }
+    }
+}
+
 /// When a run stops (the first condition met).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -249,6 +406,10 @@ pub struct StopConditions {
     pub max_strain: f64,
     /// Stop after this many mechanical steps of loading. Default 5,000,000.
     pub max_steps: u64,
+    /// The post-peak rule only counts peaks reached beyond this axial strain (wall based), so
+    /// that the seating of a treated, rough specimen on the walls is not taken for failure.
+    /// Default 0.
+    pub post_peak_min_strain: f64,
 }
 
 impl Default for StopConditions {
@@ -257,6 +418,7 @@ impl Default for StopConditions {
             post_peak_fraction: 0.7,
             max_strain: 0.02,
             max_steps: 5_000_000,
+            post_peak_min_strain: 0.0,
         }
     }
 }
@@ -468,6 +630,127 @@ impl Scenario {
                     "0 < fraction < 0.4",
                 );
             }
+            LabTest::Conductivity(_) => {}
+        }
+        if let LabTest::Conductivity(k) = &self.test {
+            c.check(
+                self.heat.is_some(),
+                "heat",
+                "none",
+                "a `heat: (...)` section: the conductivity test needs heat settings",
+            );
+            c.check(
+                k.hot_c.is_finite() && k.initial_c.is_finite(),
+                "test.conductivity.hot_c",
+                k.hot_c,
+                "finite temperatures in °C",
+            );
+            c.check(
+                k.hot_band_fraction > 0.0 && k.hot_band_fraction < 0.5,
+                "test.conductivity.hot_band_fraction",
+                k.hot_band_fraction,
+                "0 < fraction < 0.5",
+            );
+            c.positive(k.duration_s, "test.conductivity.duration_s");
+            c.check(
+                (2..=100).contains(&k.layers),
+                "test.conductivity.layers",
+                k.layers,
+                "2 ≤ layers ≤ 100",
+            );
+            c.check(
+                self.treatment.is_none(),
+                "treatment",
+                "some",
+                "none: a conductivity test has no thermal treatment",
+            );
+        }
+        if let Some(h) = &self.heat {
+            c.positive(h.conductivity_w_mk, "heat.conductivity_w_mk");
+            c.positive(h.specific_heat_j_kgk, "heat.specific_heat_j_kgk");
+            c.check(
+                h.safety_factor > 0.0 && h.safety_factor <= 1.0,
+                "heat.safety_factor",
+                h.safety_factor,
+                "0 < safety_factor ≤ 1: the computed stable heat step is the largest allowed",
+            );
+            match h.expansion {
+                ExpansionDistribution::Uniform { min, max } => c.check(
+                    min >= 0.0 && max >= min && max < 1e-3,
+                    "heat.expansion.uniform",
+                    format!("(min: {min}, max: {max})"),
+                    "0 ≤ min ≤ max < 1e-3 (1/K)",
+                ),
+                ExpansionDistribution::TruncatedNormal { mean, sd, min, max } => c.check(
+                    min >= 0.0 && max > min && max < 1e-3 && sd >= 0.0 && mean >= min && mean <= max,
+                    "heat.expansion.truncated_normal",
+                    format!("(mean: {mean}, sd: {sd}, min: {min}, max: {max})"),
+                    "0 ≤ min ≤ mean ≤ max < 1e-3 and sd ≥ 0 (1/K)",
+                ),
+            }
+            c.check(
+                h.expansion_slope_per_k2 >= 0.0 && h.expansion_slope_per_k2 < 1e-6,
+                "heat.expansion_slope_per_k2",
+                h.expansion_slope_per_k2,
+                "0 ≤ k_t < 1e-6 (1/K²)",
+            );
+            c.check(
+                h.strength_gain_per_k >= 0.0 && h.strength_gain_per_k < 0.01,
+                "heat.strength_gain_per_k",
+                h.strength_gain_per_k,
+                "0 ≤ γ_T1 < 0.01 (1/K)",
+            );
+            c.check(
+                h.stiffness_loss_per_k >= 0.0 && h.stiffness_loss_per_k < 0.01,
+                "heat.stiffness_loss_per_k",
+                h.stiffness_loss_per_k,
+                "0 ≤ γ_T2 < 0.01 (1/K)",
+            );
+            c.check(
+                (25.0..=2000.0).contains(&h.threshold_c),
+                "heat.threshold_c",
+                h.threshold_c,
+                "25 ≤ T_th ≤ 2000 °C",
+            );
+        }
+        if let Some(t) = &self.treatment {
+            c.check(
+                self.heat.is_some(),
+                "treatment",
+                "some",
+                "a `heat: (...)` section as well: a treatment needs heat settings",
+            );
+            c.check(
+                (25.0..=1200.0).contains(&t.target_c),
+                "treatment.target_c",
+                t.target_c,
+                "25 ≤ target ≤ 1200 °C",
+            );
+            c.check(
+                t.rate_c_per_min > 0.0 && t.rate_c_per_min <= 100.0,
+                "treatment.rate_c_per_min",
+                t.rate_c_per_min,
+                "0 < rate ≤ 100 °C/min",
+            );
+            c.positive(t.soak_tolerance_c, "treatment.soak_tolerance_c");
+            c.check(
+                t.increment_c > 0.0 && t.increment_c <= 100.0,
+                "treatment.increment_c",
+                t.increment_c,
+                "0 < increment ≤ 100 °C",
+            );
+            c.check(
+                t.relax_tolerance > 0.0 && t.relax_tolerance < 1.0,
+                "treatment.relax_tolerance",
+                t.relax_tolerance,
+                "0 < tolerance < 1",
+            );
+            c.check(
+                t.relax_max_steps > 0,
+                "treatment.relax_max_steps",
+                t.relax_max_steps,
+                "at least 1",
+            );
         }
         let s = &self.stop;
         c.check(
@@ -477,6 +760,12 @@ impl Scenario {
             "0 < fraction < 1",
         );
         c.positive(s.max_strain, "stop.max_strain");
+        c.check(
+            s.post_peak_min_strain >= 0.0 && s.post_peak_min_strain < s.max_strain,
+            "stop.post_peak_min_strain",
+            s.post_peak_min_strain,
+            "0 ≤ strain < stop.max_strain",
+        );
         c.check(s.max_steps > 0, "stop.max_steps", s.max_steps, "at least 1");
         c.check(
             self.record.every_steps > 0,
