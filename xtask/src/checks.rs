@@ -1,4 +1,4 @@
-//! The checks of `shared/TARGETS.md` that the mechanics foundation can run.
+//! The checks of `shared/TARGETS.md`: the mechanical ones here, the heat ones in `thermal.rs`.
 
 use anyhow::{Context, Result};
 use hotfrac_core::record::{CrackMode, RunRecord};
@@ -24,16 +24,16 @@ pub const TABLE3: [f64; 9] = [
     0.115341004,
 ];
 
-struct Suite {
-    quick: bool,
+pub(crate) struct Suite {
+    pub(crate) quick: bool,
     root: PathBuf,
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     runs: BTreeMap<String, RunRecord>,
     packings: BTreeMap<String, hotfrac_packing::Packing>,
     all_ok: bool,
 }
 
-fn report(suite: &mut Suite, id: &str, ok: bool, measured: &str, target: &str) {
+pub(crate) fn report(suite: &mut Suite, id: &str, ok: bool, measured: &str, target: &str) {
     println!(
         "{} {id}: measured {measured}; target {target}",
         if ok { "PASS" } else { "FAIL" }
@@ -44,7 +44,7 @@ fn report(suite: &mut Suite, id: &str, ok: bool, measured: &str, target: &str) {
 /// Spearman's rank correlation of `v` with its index (σ3 is listed in rising order): +1 for a
 /// strictly rising sequence, −1 for a strictly falling one. A trend "rises with σ3" here means
 /// ρ ≥ 0.7, "falls" ρ ≤ −0.7: a strong monotone trend that tolerates the scatter of single runs.
-fn spearman(v: &[f64]) -> f64 {
+pub(crate) fn spearman(v: &[f64]) -> f64 {
     let n = v.len();
     if n < 2 {
         return 0.0;
@@ -80,7 +80,7 @@ fn spearman(v: &[f64]) -> f64 {
 }
 
 impl Suite {
-    fn scenario(&self, file: &str) -> Result<Scenario> {
+    pub(crate) fn scenario(&self, file: &str) -> Result<Scenario> {
         let path = self.root.join("scenarios").join(file);
         let mut s = hotfrac_io::scenario::load_scenario(&path)?;
         if self.quick {
@@ -131,7 +131,7 @@ impl Suite {
         Ok(rec)
     }
 
-    fn run(&mut self, key: &str, s: &Scenario) -> Result<RunRecord> {
+    pub(crate) fn run(&mut self, key: &str, s: &Scenario) -> Result<RunRecord> {
         if let Some(r) = self.runs.get(key) {
             return Ok(r.clone());
         }
@@ -147,7 +147,7 @@ impl Suite {
     /// Run several scenes at once (scene-level parallelism for small specimens, whose step
     /// loops are too short to split); each run is itself deterministic, so the results are the
     /// same as one after the other.
-    fn run_many(&mut self, items: Vec<(String, Scenario)>) -> Result<Vec<RunRecord>> {
+    pub(crate) fn run_many(&mut self, items: Vec<(String, Scenario)>) -> Result<Vec<RunRecord>> {
         let mut todo = Vec::new();
         for (k, s) in &items {
             if !self.runs.contains_key(k) {
@@ -183,7 +183,7 @@ impl Suite {
 }
 
 /// Mean |component| of the unit bond directions of cracks (x: 0, y: 1) at the last frame.
-fn crack_alignment(r: &RunRecord, axis: usize, tensile_only: bool, until: f64) -> f64 {
+pub(crate) fn crack_alignment(r: &RunRecord, axis: usize, tensile_only: bool, until: f64) -> f64 {
     let Some(f) = r.frames.last() else { return 0.0 };
     let mut s = 0.0;
     let mut n = 0;
@@ -678,12 +678,16 @@ pub fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
         all_ok: true,
     };
     type Check = fn(&mut Suite) -> Result<()>;
-    let checks: [(&str, Check); 7] = [
+    let checks: [(&str, Check); 11] = [
         ("table2", table2),
         ("fig2", fig2),
+        ("fig3", crate::thermal::fig3),
         ("fig6", fig6),
         ("table3", table3),
         ("fig7", fig7),
+        ("fig4", crate::thermal::fig4),
+        ("fig5", crate::thermal::fig5),
+        ("fig19", crate::thermal::fig19),
         ("speed-error-ucs", speed_error),
         ("resolution", resolution),
     ];

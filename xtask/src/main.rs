@@ -3,6 +3,7 @@
 //! `shared/TARGETS.md` with the measured and the target values.
 
 mod checks;
+mod thermal;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -21,7 +22,7 @@ enum Cmd {
         /// Reduced specimens (25 × 50 mm, R_min 0.5 mm) fit for CI: under 5 minutes on 2 cores.
         #[arg(long)]
         quick: bool,
-        /// Run only these checks (table2, fig2, fig6, table3, fig7, speed-error-ucs, resolution).
+        /// Run only these checks (table2, fig2, fig3, fig6, table3, fig7, fig4, fig5, fig19, speed-error-ucs, resolution).
         #[arg(long)]
         only: Vec<String>,
         /// Output directory of figures and runs.

@@ -1,0 +1,272 @@
+//! The heat checks of `shared/TARGETS.md`: fig3 (conductivity), fig4 and fig5 (heat-treated
+//! uniaxial tests), fig19 (heating rate).
+
+use crate::checks::{crack_alignment, report, spearman, Suite};
+use anyhow::Result;
+use hotfrac_core::record::{CrackMode, RunRecord};
+use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, LinePlot};
+use hotfrac_scenario::Scenario;
+
+/// Treatment temperatures of Fig. 4 and Fig. 5, °C.
+pub const TEMPERATURES: [f64; 8] = [25.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0, 800.0];
+/// Heating rates of Fig. 19, °C/min.
+pub const RATES: [f64; 3] = [0.45, 0.9, 1.35];
+
+/// Furnace increment of the quick suite, °C (the scenario's is used in the full suite).
+const QUICK_INCREMENT_C: f64 = 40.0;
+
+fn treated(suite: &Suite, target_c: f64, rate: f64) -> Result<(String, Scenario)> {
+    let mut s = suite.scenario("heat_treated_ucs.ron")?;
+    let t = s
+        .treatment
+        .as_mut()
+        .ok_or_else(|| anyhow::anyhow!("heat_treated_ucs.ron has no treatment"))?;
+    t.target_c = target_c;
+    t.rate_c_per_min = rate;
+    if suite.quick {
+        t.increment_c = QUICK_INCREMENT_C;
+    }
+    let key = format!("heat_treated_{:03}c_{:03}", target_c as u32, (rate * 100.0).round() as u32);
+    s.name = key.clone();
+    Ok((key, s))
+}
+
+/// The eight treated UCS runs of Fig. 4 (0.45 °C/min).
+fn family(suite: &mut Suite) -> Result<Vec<RunRecord>> {
+    let items = TEMPERATURES
+        .iter()
+        .map(|&t| treated(suite, t, 0.45))
+        .collect::<Result<Vec<_>>>()?;
+    suite.run_many(items)
+}
+
+/// How non-linear the start of a stress–strain curve is: 1 − (secant modulus to 15 % of the
+/// peak) / (secant modulus between 15 % and 45 % of the peak). 0 for a straight start; it grows
+/// when cracks close first (a concave-up start).
+fn initial_nonlinearity(r: &RunRecord) -> f64 {
+    let c = stress_strain_curve(r, "");
+    let peak = c.y.iter().copied().fold(0.0, f64::max);
+    let Some(k_pk) = (0..c.y.len()).find(|&k| c.y[k] >= peak) else {
+        return f64::NAN;
+    };
+    let strain_at = |f: f64| {
+        (0..=k_pk)
+            .find(|&k| c.y[k] >= f * peak)
+            .map(|k| (c.x[k], c.y[k]))
+    };
+    let (Some(a), Some(b)) = (strain_at(0.15), strain_at(0.45)) else {
+        return f64::NAN;
+    };
+    let (x0, y0) = (c.x.first().copied().unwrap_or(0.0), c.y.first().copied().unwrap_or(0.0));
+    if a.0 <= x0 || b.0 <= a.0 {
+        return f64::NAN;
+    }
+    let e_start = (a.1 - y0) / (a.0 - x0);
+    let e_mid = (b.1 - a.1) / (b.0 - a.0);
+    1.0 - e_start / e_mid
+}
+
+fn fmt_list(v: &[f64], digits: usize) -> String {
+    let s: Vec<String> = v.iter().map(|x| format!("{x:.digits$}")).collect();
+    format!("[{}]", s.join(", "))
+}
+
+/// fig3: conductivity by Eq. 30.
+pub fn fig3(suite: &mut Suite) -> Result<()> {
+    let s = suite.scenario("conductivity.ron")?;
+    let r = suite.run("conductivity", &s)?;
+    if let Some(th) = &r.thermal {
+        let range = hotfrac_io::outputs::temperature_range(&th.frames).unwrap_or((25.0, 100.0));
+        for (role, f) in hotfrac_io::outputs::temperature_snapshots(th) {
+            hotfrac_io::temperature_map_png(
+                &suite.out.join(format!("fig3_temperature_{role}.png")),
+                f,
+                range,
+                &format!("Fig. 3: temperature (°C), {role}, t = {:.0} s", f.time_s),
+            )?;
+        }
+    }
+    let k = r.summary.conductivity_w_mk.unwrap_or(f64::NAN);
+    let hb = r.summary.heat_balance_error.unwrap_or(f64::NAN);
+    let input = s.heat.as_ref().map_or(f64::NAN, |h| h.conductivity_w_mk);
+    let ok = (1.7..=4.0).contains(&k) && hb < 1e-9;
+    report(
+        suite,
+        "fig3",
+        ok,
+        &format!(
+            "k_t,model {k:.2} W/mK by Eq. 30 (input k_t {input} W/mK, {} particles, {:.0} s of conduction); heat balance error {hb:.1e}",
+            r.summary.particles, r.summary.simulated_time_s
+        ),
+        "k_t,model within 1.7–4.0 W/mK (paper 3.57 from 3.0); heat balance error < 1e-9",
+    );
+    Ok(())
+}
+
+/// fig4: the treated stress–strain family and its trends.
+pub fn fig4(suite: &mut Suite) -> Result<()> {
+    let runs = family(suite)?;
+    let curves = runs
+        .iter()
+        .zip(TEMPERATURES)
+        .map(|(r, t)| stress_strain_curve(r, &format!("{t} °C")))
+        .collect();
+    line_plot_png(
+        &suite.out.join("fig4_stress_strain.png"),
+        &LinePlot {
+            title: "Fig. 4: uniaxial compression after heating to T at 0.45 °C/min and cooling"
+                .into(),
+            x_label: "axial strain (%)".into(),
+            y_label: "axial stress (MPa, compression positive)".into(),
+            curves,
+            log_x: false,
+            log_y: false,
+            points: false,
+        },
+    )?;
+    let ucs: Vec<f64> = runs
+        .iter()
+        .map(|r| r.summary.peak_stress_mpa.unwrap_or(f64::NAN))
+        .collect();
+    let e: Vec<f64> = runs
+        .iter()
+        .map(|r| r.summary.youngs_modulus_gpa.unwrap_or(f64::NAN))
+        .collect();
+    let eps: Vec<f64> = runs
+        .iter()
+        .map(|r| r.summary.peak_strain.unwrap_or(f64::NAN) * 100.0)
+        .collect();
+    let nl: Vec<f64> = runs.iter().map(initial_nonlinearity).collect();
+    let rise = spearman(&ucs[..3]);
+    let fall = spearman(&ucs[2..]);
+    let e_fall = spearman(&e[2..]);
+    let eps_rise = spearman(&eps);
+    let nl_rise = spearman(&nl);
+    let ok = ucs[2] > ucs[0] && rise >= 0.5 && fall <= -0.7 && e_fall <= -0.7 && eps_rise >= 0.7
+        && nl_rise >= 0.7;
+    report(
+        suite,
+        "fig4",
+        ok,
+        &format!(
+            "T {} °C: UCS {} MPa (25→300 ρ {rise:.2}, 300→800 ρ {fall:.2}); E {} GPa (300→800 ρ {e_fall:.2}); peak strain {} % (ρ {eps_rise:.2}); initial non-linearity {} (ρ {nl_rise:.2})",
+            fmt_list(&TEMPERATURES, 0),
+            fmt_list(&ucs, 1),
+            fmt_list(&e, 1),
+            fmt_list(&eps, 3),
+            fmt_list(&nl, 2),
+        ),
+        "UCS rises 25→300 °C (UCS(300) > UCS(25), ρ ≥ 0.5 over 25, 200, 300) and falls 300→800 (ρ ≤ −0.7); E falls above 300 (ρ ≤ −0.7); peak strain rises with T (ρ ≥ 0.7); the initial non-linear part grows with T (ρ ≥ 0.7)",
+    );
+    Ok(())
+}
+
+/// fig5: crack patterns after treatment and failure.
+pub fn fig5(suite: &mut Suite) -> Result<()> {
+    let runs = family(suite)?;
+    for (r, t) in runs.iter().zip(TEMPERATURES) {
+        if let Some(f) = r.frames.last() {
+            hotfrac_io::crack_pattern_png(
+                &suite.out.join(format!("fig5_cracks_{:03}c.png", t as u32)),
+                f,
+                &r.cracks,
+                r.specimen_box,
+                &format!("Fig. 5: {t} °C, thermal cracks (yellow–red) and loading cracks (viridis)"),
+            )?;
+        }
+    }
+    let thermal: Vec<f64> = runs.iter().map(|r| r.summary.thermal_cracks as f64).collect();
+    let shear_share: Vec<f64> = runs
+        .iter()
+        .map(|r| {
+            let loading: Vec<_> = r.cracks.iter().filter(|c| !c.thermal).collect();
+            let n = loading.len().max(1) as f64;
+            loading.iter().filter(|c| c.mode == CrackMode::Shear).count() as f64 / n
+        })
+        .collect();
+    let r25 = &runs[0];
+    let tf = r25.summary.cracks_tensile as f64 / r25.cracks.len().max(1) as f64;
+    let ax = crack_alignment(r25, 0, true, f64::INFINITY);
+    let last = thermal.len() - 1;
+    let th_rise = spearman(&thermal);
+    let ok = tf > 0.5
+        && ax > 0.7
+        && thermal[0] == 0.0
+        && thermal[last] > 0.0
+        && th_rise >= 0.7
+        && shear_share[last] > shear_share[0];
+    report(
+        suite,
+        "fig5",
+        ok,
+        &format!(
+            "25 °C: tensile share {tf:.2}, |cos| of tensile crack bonds to the lateral axis {ax:.2}; thermal cracks before loading {} (ρ {th_rise:.2}); shear share of loading cracks {}",
+            fmt_list(&thermal, 0),
+            fmt_list(&shear_share, 3)
+        ),
+        "axial splitting at 25 °C (tensile share > 0.5, |cos| > 0.7); no thermal cracks at 25 °C, thermal cracks at 800 °C rising with T (ρ ≥ 0.7); more shear among loading cracks at 800 °C than at 25 °C",
+    );
+    Ok(())
+}
+
+/// fig19: heating rate at 600 °C and 400 °C.
+pub fn fig19(suite: &mut Suite) -> Result<()> {
+    let mut lines = Vec::new();
+    let mut ok = true;
+    for target in [600.0, 400.0] {
+        let items = RATES
+            .iter()
+            .map(|&rate| treated(suite, target, rate))
+            .collect::<Result<Vec<_>>>()?;
+        let runs = suite.run_many(items)?;
+        let curves = runs
+            .iter()
+            .zip(RATES)
+            .map(|(r, rate)| stress_strain_curve(r, &format!("{rate} °C/min")))
+            .collect();
+        line_plot_png(
+            &suite.out.join(format!("fig19_rates_{:03}c.png", target as u32)),
+            &LinePlot {
+                title: format!("Fig. 19: heated to {target} °C at three rates, cooled, UCS"),
+                x_label: "axial strain (%)".into(),
+                y_label: "axial stress (MPa, compression positive)".into(),
+                curves,
+                log_x: false,
+                log_y: false,
+                points: false,
+            },
+        )?;
+        let get = |f: &dyn Fn(&RunRecord) -> Option<f64>| -> Vec<f64> {
+            runs.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect()
+        };
+        let ucs = get(&|r| r.summary.peak_stress_mpa);
+        let e = get(&|r| r.summary.youngs_modulus_gpa);
+        let eps = get(&|r| r.summary.peak_strain.map(|v| v * 100.0));
+        let fo: Vec<String> = runs
+            .iter()
+            .map(|r| {
+                r.thermal
+                    .as_ref()
+                    .and_then(|t| t.stages.first())
+                    .map_or("-".into(), |s| format!("{:.0}", s.fourier_number))
+            })
+            .collect();
+        let (a, b, c) = (spearman(&ucs), spearman(&e), spearman(&eps));
+        ok &= a <= -0.7 && b <= -0.7 && c >= 0.7;
+        lines.push(format!(
+            "{target} °C: UCS {} MPa (ρ {a:.2}), E {} GPa (ρ {b:.2}), peak strain {} % (ρ {c:.2}), heating-stage Fourier numbers [{}]",
+            fmt_list(&ucs, 1),
+            fmt_list(&e, 1),
+            fmt_list(&eps, 3),
+            fo.join(", ")
+        ));
+    }
+    report(
+        suite,
+        "fig19",
+        ok,
+        &format!("rates {} °C/min; {}", fmt_list(&RATES, 2), lines.join("; ")),
+        "UCS and E fall as the heating rate rises (ρ ≤ −0.7), peak strain rises (ρ ≥ 0.7), at both temperatures",
+    );
+    Ok(())
+}
