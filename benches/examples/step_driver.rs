@@ -128,14 +128,49 @@ fn main() {
     let t0 = std::time::Instant::now();
     pool(threads).install(|| run_steps(&mut w, &mut pipe, steps));
     let secs = t0.elapsed().as_secs_f64();
+    // HOTFRAC_ROUNDS=R: time R more rounds of 100 steps on a copy (the hash is not affected)
+    // and print the fastest round, which is robust against other processes.
+    if let Some(rounds) = std::env::var("HOTFRAC_ROUNDS")
+        .ok()
+        .and_then(|r| r.parse::<usize>().ok())
+    {
+        let (mut w2, mut p2) = (w.clone(), MechanicsPipeline::new(&w));
+        let pl = pool(threads);
+        pl.install(|| run_steps(&mut w2, &mut p2, 10));
+        let mut best = (f64::INFINITY, 0.0, 0.0);
+        for _ in 0..rounds {
+            let c0 = p2.counters.clone();
+            let t = std::time::Instant::now();
+            pl.install(|| run_steps(&mut w2, &mut p2, 100));
+            let dt = t.elapsed().as_secs_f64() / 100.0;
+            if dt < best.0 {
+                best = (
+                    dt,
+                    (p2.counters.pair_seconds - c0.pair_seconds) / 100.0,
+                    (p2.counters.particle_seconds - c0.particle_seconds) / 100.0,
+                );
+            }
+        }
+        println!(
+            "best of {rounds} rounds: {:.3} ms/step (pairs {:.0} µs, particles {:.0} µs)",
+            1e3 * best.0,
+            1e6 * best.1,
+            1e6 * best.2
+        );
+    }
+    let c = &pipe.counters;
+    let per = |s: f64| 1e6 * s / steps as f64;
     println!(
-        "{spec}: {} particles, {} bonds ({} alive), {} contacts, {} cracks, {steps} steps on {threads} threads: {:.3} ms/step; hash {:016x}",
+        "{spec}: {} particles, {} bonds ({} alive), {} contacts, {} cracks, {steps} steps on {threads} threads: {:.3} ms/step (pairs {:.0} µs, particles {:.0} µs, neighbours {:.0} µs); hash {:016x}",
         w.particles.len(),
         w.bonds.len(),
         w.bonds.alive_count(),
         w.contacts.len(),
         w.cracks.len(),
         1e3 * secs / steps as f64,
+        per(c.pair_seconds),
+        per(c.particle_seconds),
+        per(c.neighbor_seconds),
         state_hash(&w)
     );
 }
