@@ -171,6 +171,90 @@ pub struct BondConstants {
     pub dt: Real,
 }
 
+/// The per-bond constants of the kernel: everything that depends only on the two radii, the
+/// two strength factors and the material (Eq. 2, 7, 9), not on the motion.
+///
+/// NOTE PERF: computing these took ≈ 40 instructions and four divisions per bond and step
+/// (callgrind: 21.9 → 21.0 M instructions per step of the 11.5k bench specimen);
+/// the pipeline caches them per bond and recomputes them (with [`BondGeometry::new`], so the
+/// values are bit-identical) only when a radius, a strength factor, the material or the bond
+/// list changes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondGeometry {
+    /// L = r_i + r_j, m.
+    pub l: Real,
+    /// 1/L.
+    pub inv_l: Real,
+    /// D = 4 r_i r_j/(r_i + r_j), m.
+    pub dia: Real,
+    /// A = D t, m².
+    pub area: Real,
+    /// Undamaged normal stiffness k_n = E A/L.
+    pub kn0: Real,
+    /// Undamaged shear stiffness k_s = (k_s/k_n) k_n.
+    pub ks0: Real,
+    /// Undamaged rotational stiffness k_θ = E I/L, I = D³ t/12.
+    pub kt0: Real,
+    /// 1/k_n.
+    pub inv_kn0: Real,
+    /// 1/k_s.
+    pub inv_ks0: Real,
+    /// 1/k_θ.
+    pub inv_kt0: Real,
+    /// Bending stress per unit moment (D/2)/I = 6/(D² t).
+    pub bend_per_m: Real,
+    /// 1/A.
+    pub inv_area: Real,
+    /// Tensile strength σ_c,T = σ_c × strength factor (Eq. 9), Pa.
+    pub sig_c: Real,
+    /// Shear strength τ_c,T = τ_c × strength factor, Pa.
+    pub tau_c: Real,
+    /// 1/strength factor.
+    pub inv_strength: Real,
+}
+
+impl BondGeometry {
+    /// The constants of a bond between radii `ri`, `rj` with the pair's Eq. 9 factor `strength`.
+    #[inline]
+    pub fn new(ri: Real, rj: Real, strength: Real, c: &BondConstants) -> Self {
+        // NOTE PERF: reciprocals instead of the divisions of the textbook form.
+        let l = ri + rj;
+        let inv_l = 1.0 / l;
+        let rr = ri * rj;
+        let dia = 4.0 * rr * inv_l;
+        let inv_dia = 0.25 * l / rr;
+        let area = dia * THICKNESS;
+        let inert = dia * dia * dia * THICKNESS / 12.0;
+        let kn0 = c.e * area * inv_l;
+        let ks0 = c.ratio * kn0;
+        let kt0 = c.e * inert * inv_l;
+        let (inv_e, inv_ratio) = (c.inv_e, c.inv_ratio);
+        // 1/k of the undamaged springs, and the bending stress per unit moment (D/2)/I = 6/D².
+        let inv_kn0 = l * inv_dia * inv_e / THICKNESS;
+        let inv_ks0 = inv_kn0 * inv_ratio;
+        let inv_kt0 = 12.0 * l * inv_dia * inv_dia * inv_dia * inv_e / THICKNESS;
+        let bend_per_m = 6.0 * inv_dia * inv_dia / THICKNESS;
+        let inv_area = inv_dia / THICKNESS;
+        Self {
+            l,
+            inv_l,
+            dia,
+            area,
+            kn0,
+            ks0,
+            kt0,
+            inv_kn0,
+            inv_ks0,
+            inv_kt0,
+            bend_per_m,
+            inv_area,
+            sig_c: c.sigma_c * strength,
+            tau_c: c.tau_c * strength,
+            inv_strength: 1.0 / strength,
+        }
+    }
+}
+
 /// Per-particle inputs of one bond or contact evaluation.
 #[derive(Clone, Copy, Debug)]
 pub struct PairInput {
@@ -196,17 +280,34 @@ pub struct PairInput {
     pub ic: Real,
 }
 
-/// Result of one pair evaluation: force on j (the force on i is its negative), torques, normal.
+/// Result of one pair evaluation: force on j (the force on i is its negative), torques, and the
+/// pair's term of the particle stress.
+///
+/// NOTE PERF: the stress term n ⊗ F (the same for both particles, see the particle pass) is
+/// formed once per pair here instead of twice in the gather, and the torques are indexed by
+/// side; the gather then only adds (callgrind, 11.5k bench specimen: 24.3 → 22.9 M
+/// instructions per step).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PairOut {
     /// Force on j, N/m.
     pub f: Vec2,
-    /// Unit normal from i to j.
-    pub n: Vec2,
-    /// Torque on i, N·m/m.
-    pub ti: Real,
-    /// Torque on j, N·m/m.
-    pub tj: Real,
+    /// Torques [on i, on j], N·m/m.
+    pub t: [Real; 2],
+    /// Stress term [n_x F_x, n_y F_y, ½ (n_x F_y + n_y F_x)] with n the unit normal from i to j
+    /// and F the force on j, N/m.
+    pub s: [Real; 3],
+}
+
+impl PairOut {
+    /// The output of a pair with force `f` on j along the unit normal `n` and torques `ti`, `tj`.
+    #[inline(always)]
+    pub fn new(f: Vec2, n: Vec2, ti: Real, tj: Real) -> Self {
+        Self {
+            f,
+            t: [ti, tj],
+            s: [n.x * f.x, n.y * f.y, 0.5 * (n.x * f.y + n.y * f.x)],
+        }
+    }
 }
 
 /// What one bond evaluation did besides forces.
@@ -225,7 +326,7 @@ pub struct BondEvent {
 /// Remove a bond (MODEL §3.6): its stored energy is released as fracture energy and it carries
 /// no force from now on.
 #[inline]
-fn remove(s: &mut BondState, n: Vec2, out: &mut PairOut) -> BondEvent {
+fn remove(s: &mut BondState, out: &mut PairOut) -> BondEvent {
     let ev = BondEvent {
         broke: true,
         dissipated: s.energy,
@@ -236,23 +337,21 @@ fn remove(s: &mut BondState, n: Vec2, out: &mut PairOut) -> BondEvent {
     s.fn_ = 0.0;
     s.fs = 0.0;
     s.m = 0.0;
-    *out = PairOut {
-        n,
-        ..Default::default()
-    };
+    *out = PairOut::default();
     ev
 }
 
-/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15). `sigma3_pa` gives the local minor principal
-/// compressive stress on demand (used unless `c.applied_sigma3_mpa ≥ 0`; it is asked for only
-/// when the bond is past its damage onset), `strength` is the Eq. 9 factor.
+/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15). `g` holds the bond's constants (Eq. 2 geometry
+/// and stiffnesses, Eq. 9 strengths; see [`BondGeometry::new`]), `sigma3_pa` gives the local
+/// minor principal compressive stress on demand (used unless `c.applied_sigma3_mpa ≥ 0`; it is
+/// asked for only when the bond is past its damage onset).
 #[inline]
 pub fn bond_kernel(
     s: &mut BondState,
     p: &PairInput,
+    g: &BondGeometry,
     c: &BondConstants,
     sigma3_pa: impl FnOnce() -> Real,
-    strength: Real,
     out: &mut PairOut,
 ) -> BondEvent {
     let mut ev = BondEvent::default();
@@ -260,29 +359,29 @@ pub fn bond_kernel(
         *out = PairOut::default();
         return ev;
     }
-    // NOTE PERF: five reciprocals per bond replace the divisions of the textbook form.
+    // NOTE PERF: one reciprocal replaces the divisions by the distance.
     let d = p.xj - p.xi;
     let dist = d.length();
     let inv_dist = 1.0 / dist;
     let n = d * inv_dist;
     let t = Vec2::new(-n.y, n.x);
-    let l = p.ri + p.rj;
-    let inv_l = 1.0 / l;
-    let rr = p.ri * p.rj;
-    let dia = 4.0 * rr * inv_l;
-    let inv_dia = 0.25 * l / rr;
-    let area = dia * THICKNESS;
-    let inert = dia * dia * dia * THICKNESS / 12.0;
-    let kn0 = c.e * area * inv_l;
-    let ks0 = c.ratio * kn0;
-    let kt0 = c.e * inert * inv_l;
-    let (inv_e, inv_ratio) = (c.inv_e, c.inv_ratio);
-    // 1/k of the undamaged springs, and the bending stress per unit moment (D/2)/I = 6/D².
-    let inv_kn0 = l * inv_dia * inv_e / THICKNESS;
-    let inv_ks0 = inv_kn0 * inv_ratio;
-    let inv_kt0 = 12.0 * l * inv_dia * inv_dia * inv_dia * inv_e / THICKNESS;
-    let bend_per_m = 6.0 * inv_dia * inv_dia / THICKNESS;
-    let inv_area = inv_dia / THICKNESS;
+    let BondGeometry {
+        l,
+        inv_l,
+        dia,
+        area,
+        kn0,
+        ks0,
+        kt0,
+        inv_kn0,
+        inv_ks0,
+        inv_kt0,
+        bend_per_m,
+        inv_area,
+        sig_c,
+        tau_c,
+        inv_strength,
+    } = *g;
 
     // Kinematics (Eq. 1).
     let dv = p.vj - p.vi;
@@ -297,8 +396,6 @@ pub fn bond_kernel(
     s.theta += dth;
     s.un_prev = un;
 
-    let sig_c = c.sigma_c * strength;
-    let tau_c = c.tau_c * strength;
     let (fn_old, fs_old, m_old) = (s.fn_, s.fs, s.m);
 
     if c.brittle {
@@ -310,7 +407,7 @@ pub fn bond_kernel(
         if sigma >= sig_c || tau >= tau_c {
             s.damage = 1.0;
             s.normal_dominated = sigma / sig_c >= tau / tau_c;
-            return remove(s, n, out);
+            return remove(s, out);
         }
         s.fn_ = fnv;
         s.fs = fsv;
@@ -320,7 +417,6 @@ pub fn bond_kernel(
         let eps_n = (un + c.moment_factor * s.theta.abs() * 0.5 * dia) * inv_l;
         let eps_s = s.us.abs() * inv_l;
         // x = (ε − ε^u)/ε^u = ε/ε^u − 1 with ε_n^u = σ_c,T/E, ε_s^u = τ_c,T/(0.4 E).
-        let inv_strength = 1.0 / strength;
         let xn = (eps_n * c.e * c.inv_sigma_c * inv_strength - 1.0).max(0.0);
         let xs = (eps_s * c.ratio * c.e * c.inv_tau_c * inv_strength - 1.0).max(0.0);
         if xn + xs > 0.0 {
@@ -337,7 +433,7 @@ pub fn bond_kernel(
             }
         }
         if s.damage > DAMAGE_REMOVAL {
-            return remove(s, n, out);
+            return remove(s, out);
         }
         let keep = 1.0 - s.damage;
         let kn = kn0 * keep;
@@ -396,9 +492,11 @@ pub fn bond_kernel(
     }
     let f_on_j = n * (-s.fn_ + fdn) + t * (s.fs + fds);
     let ft = f_on_j.dot(t);
-    out.f = f_on_j;
-    out.n = n;
-    out.ti = -0.5 * l * ft + s.m - md;
-    out.tj = -0.5 * l * ft - s.m + md;
+    *out = PairOut::new(
+        f_on_j,
+        n,
+        -0.5 * l * ft + s.m - md,
+        -0.5 * l * ft - s.m + md,
+    );
     ev
 }

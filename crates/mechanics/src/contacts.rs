@@ -223,9 +223,6 @@ pub fn contact_kernel(
     }
     let f_on_j = n * (fn_ + fdn) + t * (fs + fds);
     let ft = fs + fds;
-    out.f = f_on_j;
-    out.n = n;
-    out.ti = -p.ri * ft;
-    out.tj = -p.rj * ft;
+    *out = PairOut::new(f_on_j, n, -p.ri * ft, -p.rj * ft);
     ev
 }

@@ -16,7 +16,7 @@
 //! Because every sum has a fixed order and chunks have a fixed size, results are bit-identical
 //! at any thread count.
 
-use crate::bonds::{bond_kernel, BondConstants, BondSet, PairInput, PairOut};
+use crate::bonds::{bond_kernel, BondConstants, BondGeometry, BondSet, PairInput, PairOut};
 use crate::contacts::{contact_kernel, pair_key, ContactConstants, ContactSet, GapList};
 use crate::energy::EnergyAccount;
 use crate::params::{
@@ -24,7 +24,7 @@ use crate::params::{
 };
 use crate::particles::{Motion, ParticleSet};
 use crate::timestep::StepEstimator;
-use crate::walls::{WallControl, WallSet};
+use crate::walls::{Wall, WallControl, WallSet};
 use hotfrac_core::record::CrackMode;
 use hotfrac_core::{Real, Vec2, THICKNESS};
 use hotfrac_neighbors::{BroadPhase, VerletList};
@@ -33,6 +33,9 @@ use std::time::Instant;
 
 /// Fixed chunk length of the parallel loops (results do not depend on the thread count).
 pub const CHUNK: usize = 1024;
+
+/// Sign of a pair's force on side 0 (particle i) and side 1 (particle j) of a CSR item.
+const SIDE_SIGN: [Real; 2] = [-1.0, 1.0];
 
 /// A removed bond (MODEL §3.6).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -225,15 +228,13 @@ impl MechanicsWorld {
     }
 }
 
+/// sign(x): 1, −1 or 0 (also 0 for NaN).
+///
+/// NOTE PERF: branch-free; the signs of the velocities are random, and the branchy form
+/// mispredicted about half the time (three calls per particle and step).
 #[inline(always)]
 fn sgn(x: Real) -> Real {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+    Real::from(x > 0.0) - Real::from(x < 0.0)
 }
 
 fn check_positive(field: &'static str, v: Real) -> Result<(), MechanicsError> {
@@ -286,6 +287,40 @@ struct Kin {
     strength: Real,
 }
 
+/// The inputs of the pair (i, j) from the particle records; the contact mass and inertia only
+/// with dashpots.
+#[inline(always)]
+fn pair_input(
+    kin: &[Kin],
+    mass: &[Real],
+    inertia: &[Real],
+    viscous: bool,
+    i: usize,
+    j: usize,
+) -> PairInput {
+    let (a, b) = (&kin[i], &kin[j]);
+    PairInput {
+        xi: a.x,
+        xj: b.x,
+        vi: a.v,
+        vj: b.v,
+        wi: a.w,
+        wj: b.w,
+        ri: a.r,
+        rj: b.r,
+        mc: if viscous {
+            mass[i] * mass[j] / (mass[i] + mass[j])
+        } else {
+            0.0
+        },
+        ic: if viscous {
+            inertia[i] * inertia[j] / (inertia[i] + inertia[j])
+        } else {
+            0.0
+        },
+    }
+}
+
 /// Always-on counters of the pipeline.
 #[derive(Clone, Debug, Default)]
 pub struct Counters {
@@ -312,6 +347,15 @@ pub struct MechanicsPipeline {
     csr_offsets: Vec<u32>,
     csr_items: Vec<u32>,
     csr_fill: Vec<u32>,
+    /// Particles that may touch a wall (sorted), see [`MechanicsPipeline::refresh_wall_list`].
+    wall_near: Vec<u32>,
+    /// Wall positions when `wall_near` was built (`None`: absent), or `None` for all when the
+    /// list must be rebuilt.
+    wall_ref: Option<[Option<Real>; 4]>,
+    /// Cached per-bond constants (parallel to the bond list), see [`BondGeometry`].
+    bond_geom: Vec<BondGeometry>,
+    /// Bits of (E, k_s/k_n, σ_c, τ_c) the cache was computed with, `None` = must recompute.
+    geom_key: Option<[u64; 4]>,
     estimator: StepEstimator,
     initialised: bool,
     /// Counters.
@@ -341,6 +385,10 @@ impl MechanicsPipeline {
             csr_offsets: Vec::new(),
             csr_items: Vec::new(),
             csr_fill: Vec::new(),
+            wall_near: Vec::new(),
+            wall_ref: None,
+            bond_geom: Vec::new(),
+            geom_key: None,
             estimator: StepEstimator::default(),
             initialised: false,
             counters: Counters::default(),
@@ -372,8 +420,14 @@ impl MechanicsPipeline {
     }
 
     /// Force a full neighbour rebuild (after radii or positions were changed from outside).
+    ///
+    /// This also drops every cache derived from the bond list (the cached per-bond constants,
+    /// which are rebuilt at every neighbour rebuild anyway). Radii, stiffness and strength
+    /// factors and material constants may be changed between steps without calling this: the
+    /// pipeline compares them with the values its caches were computed from at every step.
     pub fn invalidate_neighbors(&mut self) {
         self.initialised = false;
+        self.geom_key = None;
     }
 
     fn refresh_neighbors(&mut self, w: &mut MechanicsWorld, force: bool) {
@@ -393,6 +447,9 @@ impl MechanicsPipeline {
                 w.bonds.compact();
             }
             self.rebuild_csr(n, &w.bonds, &w.contacts);
+            self.wall_ref = None;
+            // Compaction renumbers bonds: recompute the cached bond constants.
+            self.geom_key = None;
             self.counters.rebuilds += 1;
             self.initialised = true;
         }
@@ -435,6 +492,60 @@ impl MechanicsPipeline {
         }
     }
 
+    /// Keep the list of particles that may touch a wall current.
+    ///
+    /// A particle is listed if, at the Verlet list's reference positions and radii, its gap to
+    /// some present wall (at the wall's position when the list is built) is below the skin. The
+    /// list is rebuilt with the Verlet list and whenever a wall appears, disappears or moves by
+    /// more than skin/4 from its position at the build. An unlisted particle therefore still has
+    /// a gap > skin − skin/2 (its drift, counting radius growth, stays ≤ skin/2 between Verlet
+    /// rebuilds) − skin/4 > 0 to every wall: skipping it in the wall loop changes nothing.
+    ///
+    /// NOTE PERF: the wall loop over all particles (4 walls each) cost ≈ 1.0 M of 22.9 M
+    /// instructions per step of the 11.5k bench specimen (callgrind); ≈ 3.5 % of its discs are
+    /// listed.
+    fn refresh_wall_list(&mut self, w: &MechanicsWorld) {
+        let skin = self.verlet.skin;
+        let now: [Option<Real>; 4] = std::array::from_fn(|k| {
+            let wall = &w.walls.walls[k];
+            (wall.control != WallControl::Absent).then_some(wall.position)
+        });
+        if let Some(r) = &self.wall_ref {
+            let moved = r.iter().zip(&now).any(|(a, b)| match (a, b) {
+                // (NaN counts as moved.)
+                (Some(a), Some(b)) => {
+                    (a - b).abs().partial_cmp(&(0.25 * skin)) != Some(std::cmp::Ordering::Less)
+                }
+                (None, None) => false,
+                _ => true,
+            });
+            if !moved {
+                return;
+            }
+        }
+        let (pos, radius) = (&self.verlet.ref_pos, &self.verlet.ref_radius);
+        self.wall_near.clear();
+        for i in 0..pos.len() {
+            let near = w.walls.walls.iter().any(|wall| {
+                if wall.control == WallControl::Absent {
+                    return false;
+                }
+                let coord = if wall.side.is_horizontal() {
+                    pos[i].y
+                } else {
+                    pos[i].x
+                };
+                let gap = (coord - wall.position) * wall.side.inward() - radius[i];
+                // (NaN counts as near.)
+                gap.partial_cmp(&skin) != Some(std::cmp::Ordering::Greater)
+            });
+            if near {
+                self.wall_near.push(i as u32);
+            }
+        }
+        self.wall_ref = Some(now);
+    }
+
     /// Advance the world by one step.
     pub fn step(&mut self, w: &mut MechanicsWorld) -> Result<(), MechanicsError> {
         if w.dt <= 0.0 || (w.step > 0 && w.step % w.integration.dt_update_interval.max(1) == 0) {
@@ -455,6 +566,8 @@ impl MechanicsPipeline {
 
         // Particle pass.
         let t1 = Instant::now();
+        self.refresh_wall_list(w);
+        let wall_near = &self.wall_near;
         let alpha = match w.integration.damping {
             DampingModel::Local { coefficient } => coefficient,
             _ => 0.0,
@@ -491,6 +604,8 @@ impl MechanicsPipeline {
             .for_each(
                 |(ci, (((((((pos, vel), rot), av), frc), tq), stress), part))| {
                     let base = ci * CHUNK;
+                    let near_lo = wall_near.partition_point(|&q| (q as usize) < base);
+                    let mut near = wall_near[near_lo..].iter().copied().peekable();
                     for k in 0..pos.len() {
                         let i = base + k;
                         let r = radius[i];
@@ -499,16 +614,20 @@ impl MechanicsPipeline {
                         let mut s = [0.0; 3];
                         for &it in &items[offs[i] as usize..offs[i + 1] as usize] {
                             let o = &out[(it >> 1) as usize];
-                            // NOTE PERF: branch-free: side 0 is i (−f, t_i), side 1 is j.
-                            let j_side = it & 1 == 1;
-                            f += o.f * if j_side { 1.0 } else { -1.0 };
-                            t += if j_side { o.tj } else { o.ti };
-                            s[0] += o.n.x * o.f.x;
-                            s[1] += o.n.y * o.f.y;
-                            s[2] += 0.5 * (o.n.x * o.f.y + o.n.y * o.f.x);
+                            // NOTE PERF: branch-free: side 0 is i (−f, t_i), side 1 is j (+f,
+                            // t_j); the stress term n ⊗ F is the same for both sides (x_c = ±r n,
+                            // f_c = ∓F) and comes precomputed.
+                            let side = (it & 1) as usize;
+                            f += o.f * SIDE_SIGN[side];
+                            t += o.t[side];
+                            s[0] += o.s[0];
+                            s[1] += o.s[1];
+                            s[2] += o.s[2];
                         }
-                        // Walls (frictionless, k_w = 2 E t).
-                        for (wk, wall) in walls.iter().enumerate() {
+                        // Walls (frictionless, k_w = 2 E t), for listed particles only.
+                        let near_wall = near.next_if_eq(&(i as u32)).is_some();
+                        let walls_here: &[Wall] = if near_wall { &walls } else { &[] };
+                        for (wk, wall) in walls_here.iter().enumerate() {
                             if wall.control == WallControl::Absent {
                                 continue;
                             }
@@ -684,39 +803,42 @@ impl MechanicsPipeline {
         let (out_b, out_c) = self.out.split_at_mut(nb);
         let (pp_b, pp_c) = self.pair_partials.split_at_mut(nbc);
         let p = &w.particles;
-        self.kin.clear();
-        self.kin.extend((0..p.len()).map(|i| Kin {
-            x: p.pos[i],
-            v: p.vel[i],
-            w: p.ang_vel[i],
-            r: p.radius[i],
-            stiffness: p.stiffness_factor[i],
-            strength: p.strength_factor[i],
-        }));
+        // Refresh the particle records, noting whether a radius or strength factor changed
+        // since the last call (the cached bond constants depend on them).
+        let mut changed = self.kin.len() != p.len();
+        if changed {
+            self.kin.clear();
+            self.kin.resize(p.len(), Kin::default());
+        }
+        let mut diff = 0u64;
+        for (i, k) in self.kin.iter_mut().enumerate() {
+            let (r, strength) = (p.radius[i], p.strength_factor[i]);
+            diff |= (k.r.to_bits() ^ r.to_bits()) | (k.strength.to_bits() ^ strength.to_bits());
+            *k = Kin {
+                x: p.pos[i],
+                v: p.vel[i],
+                w: p.ang_vel[i],
+                r,
+                stiffness: p.stiffness_factor[i],
+                strength,
+            };
+        }
+        changed |= diff != 0;
+        let key = [bc.e, bc.ratio, bc.sigma_c, bc.tau_c].map(Real::to_bits);
+        let refresh_geom = changed || self.geom_key != Some(key) || self.bond_geom.len() != nb;
+        if self.bond_geom.len() != nb {
+            self.bond_geom.resize(nb, BondGeometry::default());
+        }
+        self.geom_key = Some(key);
         let kin = &self.kin;
         // NOTE PERF: the contact mass and inertia cost two divisions per pair and are used by
         // the dashpots only.
         let viscous = beta > 0.0;
-        let input = |i: usize, j: usize| PairInput {
-            xi: kin[i].x,
-            xj: kin[j].x,
-            vi: kin[i].v,
-            vj: kin[j].v,
-            wi: kin[i].w,
-            wj: kin[j].w,
-            ri: kin[i].r,
-            rj: kin[j].r,
-            mc: if viscous {
-                p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j])
-            } else {
-                0.0
-            },
-            ic: if viscous {
-                p.inertia[i] * p.inertia[j] / (p.inertia[i] + p.inertia[j])
-            } else {
-                0.0
-            },
-        };
+        let (mass, inertia) = (&p.mass, &p.inertia);
+        // NOTE PERF: a plain closure here was not inlined (≈ 30 instructions per pair of call
+        // and copy overhead; callgrind 21.0 → 20.5 M instructions per step); the function
+        // below is forced inline.
+        let input = |i: usize, j: usize| pair_input(kin, mass, inertia, viscous, i, j);
         let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
         // Bonds and contacts run as two parallel loops joined, one fork–join per step.
         let many_pairs = nb + w.contacts.len() > 8 * CHUNK;
@@ -724,13 +846,15 @@ impl MechanicsPipeline {
         let contact_state = &mut w.contacts.state;
         let (bi, bj) = (&w.bonds.i, &w.bonds.j);
         let (ci_, cj_) = (&w.contacts.i, &w.contacts.j);
+        let bond_geom = &mut self.bond_geom;
         let mut run_bonds = || {
             bond_state
                 .par_chunks_mut(CHUNK)
+                .zip(bond_geom.par_chunks_mut(CHUNK))
                 .zip(out_b.par_chunks_mut(CHUNK))
                 .zip(pp_b.par_iter_mut())
                 .enumerate()
-                .for_each(|(ci, ((st, out), part))| {
+                .for_each(|(ci, (((st, geom), out), part))| {
                     let base = ci * CHUNK;
                     for k in 0..st.len() {
                         let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
@@ -750,9 +874,12 @@ impl MechanicsPipeline {
                                 0.0
                             }
                         };
-                        let strength = 0.5 * (kin[i].strength + kin[j].strength);
+                        if refresh_geom {
+                            let strength = 0.5 * (kin[i].strength + kin[j].strength);
+                            geom[k] = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
+                        }
                         let ev =
-                            bond_kernel(&mut st[k], &input(i, j), &bc, s3, strength, &mut out[k]);
+                            bond_kernel(&mut st[k], &input(i, j), &geom[k], &bc, s3, &mut out[k]);
                         part.stored += ev.stored;
                         part.bond += ev.dissipated;
                         part.damping += ev.damping;
