@@ -26,7 +26,11 @@ fn treated(suite: &Suite, target_c: f64, rate: f64) -> Result<(String, Scenario)
     if suite.quick {
         t.increment_c = QUICK_INCREMENT_C;
     }
-    let key = format!("heat_treated_{:03}c_{:03}", target_c as u32, (rate * 100.0).round() as u32);
+    let key = format!(
+        "heat_treated_{:03}c_{:03}",
+        target_c as u32,
+        (rate * 100.0).round() as u32
+    );
     s.name = key.clone();
     Ok((key, s))
 }
@@ -57,7 +61,10 @@ fn initial_nonlinearity(r: &RunRecord) -> f64 {
     let (Some(a), Some(b)) = (strain_at(0.15), strain_at(0.45)) else {
         return f64::NAN;
     };
-    let (x0, y0) = (c.x.first().copied().unwrap_or(0.0), c.y.first().copied().unwrap_or(0.0));
+    let (x0, y0) = (
+        c.x.first().copied().unwrap_or(0.0),
+        c.y.first().copied().unwrap_or(0.0),
+    );
     if a.0 <= x0 || b.0 <= a.0 {
         return f64::NAN;
     }
@@ -142,7 +149,11 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
     let e_fall = spearman(&e[2..]);
     let eps_rise = spearman(&eps);
     let nl_rise = spearman(&nl);
-    let ok = ucs[2] > ucs[0] && rise >= 0.5 && fall <= -0.7 && e_fall <= -0.7 && eps_rise >= 0.7
+    let ok = ucs[2] > ucs[0]
+        && rise >= 0.5
+        && fall <= -0.7
+        && e_fall <= -0.7
+        && eps_rise >= 0.7
         && nl_rise >= 0.7;
     report(
         suite,
@@ -171,17 +182,26 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
                 f,
                 &r.cracks,
                 r.specimen_box,
-                &format!("Fig. 5: {t} °C, thermal cracks (yellow–red) and loading cracks (viridis)"),
+                &format!(
+                    "Fig. 5: {t} °C, thermal cracks (yellow–red) and loading cracks (viridis)"
+                ),
             )?;
         }
     }
-    let thermal: Vec<f64> = runs.iter().map(|r| r.summary.thermal_cracks as f64).collect();
+    let thermal: Vec<f64> = runs
+        .iter()
+        .map(|r| r.summary.thermal_cracks as f64)
+        .collect();
     let shear_share: Vec<f64> = runs
         .iter()
         .map(|r| {
             let loading: Vec<_> = r.cracks.iter().filter(|c| !c.thermal).collect();
             let n = loading.len().max(1) as f64;
-            loading.iter().filter(|c| c.mode == CrackMode::Shear).count() as f64 / n
+            loading
+                .iter()
+                .filter(|c| c.mode == CrackMode::Shear)
+                .count() as f64
+                / n
         })
         .collect();
     let r25 = &runs[0];
@@ -209,11 +229,17 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
     Ok(())
 }
 
-/// fig19: heating rate at 600 °C and 400 °C.
+/// fig19: heating rate at 600 °C (and 400 °C in the full suite).
 pub fn fig19(suite: &mut Suite) -> Result<()> {
     let mut lines = Vec::new();
     let mut ok = true;
-    for target in [600.0, 400.0] {
+    // The quick suite runs the 600 °C set only (two treatments fewer).
+    let targets: &[f64] = if suite.quick {
+        &[600.0]
+    } else {
+        &[600.0, 400.0]
+    };
+    for &target in targets {
         let items = RATES
             .iter()
             .map(|&rate| treated(suite, target, rate))
@@ -225,7 +251,9 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
             .map(|(r, rate)| stress_strain_curve(r, &format!("{rate} °C/min")))
             .collect();
         line_plot_png(
-            &suite.out.join(format!("fig19_rates_{:03}c.png", target as u32)),
+            &suite
+                .out
+                .join(format!("fig19_rates_{:03}c.png", target as u32)),
             &LinePlot {
                 title: format!("Fig. 19: heated to {target} °C at three rates, cooled, UCS"),
                 x_label: "axial strain (%)".into(),
@@ -266,7 +294,7 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         "fig19",
         ok,
         &format!("rates {} °C/min; {}", fmt_list(&RATES, 2), lines.join("; ")),
-        "UCS and E fall as the heating rate rises (ρ ≤ −0.7), peak strain rises (ρ ≥ 0.7), at both temperatures",
+        "UCS and E fall as the heating rate rises (ρ ≤ −0.7), peak strain rises (ρ ≥ 0.7), at each temperature (600 °C; and 400 °C in the full suite)",
     );
     Ok(())
 }

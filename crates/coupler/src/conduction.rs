@@ -23,14 +23,28 @@ use std::time::Instant;
 pub const CONDUCTIVITY_COLUMNS: &[(&str, &str)] = &[
     ("time_s", "s"),
     ("mean_c", "°C (particles outside the hot band)"),
-    ("max_rise_height_m", "m above the band where the layer mean rose by 1 % of the step"),
+    (
+        "max_rise_height_m",
+        "m above the band where the layer mean rose by 1 % of the step",
+    ),
     ("heat_in_j", "J/m (supplied through the hot band)"),
     ("heat_balance_error", "1 (relative)"),
-    ("conductivity_w_mk", "W/(m·K) (Eq. 30, mean over the reached layer pairs)"),
+    (
+        "conductivity_w_mk",
+        "W/(m·K) (Eq. 30, mean over the reached layer pairs)",
+    ),
 ];
 
 /// Chunks the run is split into (one series row each).
 pub const CHUNKS: u32 = 20;
+
+/// The layered region above the hot band: `[band_top, top]` in height, `width` across.
+#[derive(Clone, Copy)]
+struct Region {
+    band_top: Real,
+    top: Real,
+    width: Real,
+}
 
 /// Eq. 30 over the layers above the band: per-layer assignment and centres, and the mean
 /// conductivity over the reached layer pairs (None before the heat reached two layers).
@@ -40,10 +54,13 @@ fn measure(
     hot: &[bool],
     links: &hotfrac_heat::ConductionLinks,
     k: &Conductivity,
-    band_top: Real,
-    top: Real,
-    width: Real,
+    region: &Region,
 ) -> (Option<Real>, Real) {
+    let Region {
+        band_top,
+        top,
+        width,
+    } = *region;
     let nl = k.layers as usize;
     let h = (top - band_top) / nl as Real;
     let layer_of: Vec<Option<u32>> = (0..t.len())
@@ -99,8 +116,12 @@ pub fn run_conductivity(
         .heat
         .as_ref()
         .ok_or_else(|| CouplerError::Setup("the conductivity test needs `heat`".into()))?;
-    let mut world =
-        world_from_packing(packing, &s.material, &s.integration, [WallControl::Absent; 4])?;
+    let mut world = world_from_packing(
+        packing,
+        &s.material,
+        &s.integration,
+        [WallControl::Absent; 4],
+    )?;
     let mut pipe = MechanicsPipeline::new(&world);
     // Fills the contact list (the network includes touching contacts); no step is taken.
     pipe.update_time_step(&mut world);
@@ -131,14 +152,18 @@ pub fn run_conductivity(
     let mut conductivity = None;
     let width = e[2] - e[0];
     for _ in 0..CHUNKS {
-        let rep = th
-            .solver
-            .advance(&mut th.state, &th.links, chunk, &th.params, &mut th.account)
-            ?;
+        let rep =
+            th.solver
+                .advance(&mut th.state, &th.links, chunk, &th.params, &mut th.account)?;
         steps += rep.steps;
         dt = rep.dt;
         let t = &th.state.temperature;
-        let (kt, reach) = measure(t, &y, &hot, &th.links, k, band_top, e[3], width);
+        let region = Region {
+            band_top,
+            top: e[3],
+            width,
+        };
+        let (kt, reach) = measure(t, &y, &hot, &th.links, k, &region);
         conductivity = kt;
         let cold: Vec<Real> = (0..t.len()).filter(|&i| !hot[i]).map(|i| t[i]).collect();
         let mean = cold.iter().sum::<Real>() / cold.len().max(1) as Real;
@@ -162,7 +187,11 @@ pub fn run_conductivity(
     }
     let wall = t0.elapsed().as_secs_f64();
     let stable = th.solver.stable_step(&th.state, &th.links);
-    frames.push(temperature_frame(&world, &th.state.temperature, th.state.time));
+    frames.push(temperature_frame(
+        &world,
+        &th.state.temperature,
+        th.state.time,
+    ));
     let summary = Summary {
         scenario: s.name.clone(),
         seed: s.seed,

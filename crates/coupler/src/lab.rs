@@ -335,7 +335,8 @@ impl<'a> Lab<'a> {
                 self.measure(phase, obs);
             }
             if phase == "load" && self.schedule.runs(Stage::Snapshot, k) {
-                self.frames.push(frame_of(&self.world, self.temperature.as_deref()));
+                self.frames
+                    .push(frame_of(&self.world, self.temperature.as_deref()));
             }
             if self.schedule.runs(Stage::StopCheck, k) {
                 if let Some(r) = done(self) {
@@ -367,7 +368,12 @@ pub fn mean_dn_over_omega(w: &MechanicsWorld) -> Option<Real> {
 /// The particles' extent `[xmin, ymin, xmax, ymax]` (centres ± radii), m.
 pub fn particle_extent(w: &MechanicsWorld) -> [Real; 4] {
     let p = &w.particles;
-    let mut e = [Real::INFINITY, Real::INFINITY, Real::NEG_INFINITY, Real::NEG_INFINITY];
+    let mut e = [
+        Real::INFINITY,
+        Real::INFINITY,
+        Real::NEG_INFINITY,
+        Real::NEG_INFINITY,
+    ];
     for (x, r) in p.pos.iter().zip(&p.radius) {
         e[0] = e[0].min(x.x - r);
         e[1] = e[1].min(x.y - r);
@@ -463,8 +469,7 @@ fn run_lab_here(
     let mut heat_balance = None;
     if let (Some(h), Some(tr)) = (&s.heat, &s.treatment) {
         lab.pipe.update_time_step(&mut lab.world);
-        let controls: [WallControl; 4] =
-            std::array::from_fn(|k| lab.world.walls.walls[k].control);
+        let controls: [WallControl; 4] = std::array::from_fn(|k| lab.world.walls.walls[k].control);
         for wl in &mut lab.world.walls.walls {
             wl.control = WallControl::Absent;
         }
@@ -550,10 +555,12 @@ fn run_lab_here(
     }
     lab.sensors = Sensors::new(&lab.world, lab.world.walls.bounds());
     lab.peak = 0.0;
-    lab.frames.push(frame_of(&lab.world, lab.temperature.as_deref()));
+    lab.frames
+        .push(frame_of(&lab.world, lab.temperature.as_deref()));
     let reason = lab.run_phase("load", s.stop.max_steps, obs, |lab| lab.stop_reason())?;
     let wall = t_start.elapsed().as_secs_f64();
-    lab.frames.push(frame_of(&lab.world, lab.temperature.as_deref()));
+    lab.frames
+        .push(frame_of(&lab.world, lab.temperature.as_deref()));
     if let Some(pf) = lab.peak_frame.take() {
         lab.frames.push(pf);
         lab.frames.sort_by_key(|f| f.step);

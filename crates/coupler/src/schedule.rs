@@ -249,9 +249,9 @@ impl Schedule {
 
     /// Whether `stage` runs at mechanical step count `step`.
     pub fn runs(&self, stage: Stage, step: u64) -> bool {
-        self.stages.iter().any(|e| {
-            e.stage == stage && e.clock == Clock::Mechanical && step % e.every == 0
-        })
+        self.stages
+            .iter()
+            .any(|e| e.stage == stage && e.clock == Clock::Mechanical && step % e.every == 0)
     }
 }
 

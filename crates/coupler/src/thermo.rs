@@ -183,7 +183,13 @@ pub fn build_links(w: &MechanicsWorld, k_t: Real, links: &mut ConductionLinks) {
             _ => {
                 let (i, j) = (c.i[k], c.j[k]);
                 let (iu, ju) = (i as usize, j as usize);
-                if touching(&c.state[k], p.pos[iu], p.pos[ju], p.radius[iu], p.radius[ju]) {
+                if touching(
+                    &c.state[k],
+                    p.pos[iu],
+                    p.pos[ju],
+                    p.radius[iu],
+                    p.radius[ju],
+                ) {
                     links.push(i, j, g(i, j, false));
                 }
                 k += 1;
@@ -251,12 +257,17 @@ mod tests {
     #[test]
     fn apply_keeps_the_peak_temperature() {
         let mut l = laws();
-        let pos = (0..4).map(|k| hotfrac_core::Vec2::new(k as Real * 0.01, 0.0)).collect();
+        let pos = (0..4)
+            .map(|k| hotfrac_core::Vec2::new(k as Real * 0.01, 0.0))
+            .collect();
         let p = hotfrac_mechanics::ParticleSet::new(pos, vec![1e-3; 4], 2630.0, 0.1);
         let mut w = MechanicsWorld::new(
             p,
             hotfrac_mechanics::BondSet::default(),
-            hotfrac_mechanics::WallSet::new([-1.0, -1.0, 1.0, 1.0], [hotfrac_mechanics::WallControl::Absent; 4]),
+            hotfrac_mechanics::WallSet::new(
+                [-1.0, -1.0, 1.0, 1.0],
+                [hotfrac_mechanics::WallControl::Absent; 4],
+            ),
             Default::default(),
             Default::default(),
         )

@@ -29,8 +29,14 @@ pub const THERMAL_COLUMNS: &[(&str, &str)] = &[
     ("min_c", "°C"),
     ("max_c", "°C"),
     ("thermal_cracks", "1 (cumulative)"),
-    ("relax_steps", "1 (mechanical steps of this increment's relaxation)"),
-    ("unbalanced_ratio", "1 (mean |resultant| / mean pair force, at the end)"),
+    (
+        "relax_steps",
+        "1 (mechanical steps of this increment's relaxation)",
+    ),
+    (
+        "unbalanced_ratio",
+        "1 (mean |resultant| / mean pair force, at the end)",
+    ),
     ("heat_steps", "1 (explicit heat steps of this increment)"),
     ("heat_balance_error", "1 (relative)"),
 ];
@@ -262,16 +268,13 @@ impl Treat<'_> {
             self.th.state.set_boundary(i as usize, b);
         }
         let th = &mut *self.th;
-        let rep = th
-            .solver
-            .advance(
-                &mut th.state,
-                &th.links,
-                duration,
-                &th.params,
-                &mut th.account,
-            )
-            ?;
+        let rep = th.solver.advance(
+            &mut th.state,
+            &th.links,
+            duration,
+            &th.params,
+            &mut th.account,
+        )?;
         // The temperature change reaches the rock gradually over the first steps of the
         // relaxation (RAMP_APPLICATIONS applications, RAMP_EVERY steps apart): an instant jump
         // of the radii would overshoot dynamically and damage bonds that a quasi-static path

@@ -682,7 +682,12 @@ impl Scenario {
                     "0 ≤ min ≤ max < 1e-3 (1/K)",
                 ),
                 ExpansionDistribution::TruncatedNormal { mean, sd, min, max } => c.check(
-                    min >= 0.0 && max > min && max < 1e-3 && sd >= 0.0 && mean >= min && mean <= max,
+                    min >= 0.0
+                        && max > min
+                        && max < 1e-3
+                        && sd >= 0.0
+                        && mean >= min
+                        && mean <= max,
                     "heat.expansion.truncated_normal",
                     format!("(mean: {mean}, sd: {sd}, min: {min}, max: {max})"),
                     "0 ≤ min ≤ mean ≤ max < 1e-3 and sd ≥ 0 (1/K)",

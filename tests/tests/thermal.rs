@@ -1,0 +1,156 @@
+//! Heat in the rock against closed forms (issue 3 item 8) and a hard thermal case.
+
+use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
+use hotfrac_coupler::thermo::ThermoLaws;
+use hotfrac_coupler::treatment::{relax, unbalanced_ratio};
+use hotfrac_coupler::world_from_packing;
+use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Side, WallControl};
+use hotfrac_packing::hex_lattice;
+use hotfrac_scenario::{ExpansionDistribution, HeatSettings, Scenario, Treatment};
+use hotfrac_tests::{assert_series_finite, quick_ucs, run};
+
+const ALPHA: Real = 3e-6;
+
+/// A bonded hexagonal lattice with uniform α (no threshold effects below 300 °C).
+fn lattice(controls: [WallControl; 4]) -> (MechanicsWorld, MechanicsPipeline, ThermoLaws) {
+    let p = hex_lattice(6e-3, 6e-3, 5e-4, 1e-3);
+    let s = Scenario::default();
+    let mut w = world_from_packing(&p, &s.material, &s.integration, controls).unwrap();
+    let mut pipe = MechanicsPipeline::new(&w);
+    pipe.update_time_step(&mut w);
+    let h = HeatSettings {
+        expansion: ExpansionDistribution::Uniform {
+            min: ALPHA,
+            max: ALPHA,
+        },
+        ..Default::default()
+    };
+    let laws = ThermoLaws::new(&h, w.particles.len(), 1, ROOM_TEMPERATURE_C);
+    (w, pipe, laws)
+}
+
+fn max_pair_force(w: &MechanicsWorld) -> Real {
+    let b = w
+        .bonds
+        .state
+        .iter()
+        .map(|s| s.fn_.abs().max(s.fs.abs()))
+        .fold(0.0, Real::max);
+    let c = w
+        .contacts
+        .state
+        .iter()
+        .map(|s| s.fn_.abs())
+        .fold(0.0, Real::max);
+    b.max(c)
+}
+
+/// Centre distances of every bonded pair (a rigid motion leaves them unchanged).
+fn bond_lengths(w: &MechanicsWorld) -> Vec<Real> {
+    let p = &w.particles;
+    (0..w.bonds.len())
+        .map(|k| (p.pos[w.bonds.j[k] as usize] - p.pos[w.bonds.i[k] as usize]).length())
+        .collect()
+}
+
+#[test]
+fn uniform_expansion_of_a_free_specimen_gives_no_force_and_strain_alpha_dt() {
+    let (mut w, mut pipe, mut laws) = lattice([WallControl::Absent; 4]);
+    let l0 = bond_lengths(&w);
+    let dt_c = 200.0;
+    // Heated gradually (as the treatment does), so no dynamic overshoot locks in friction.
+    for k in 1..=50 {
+        let t = vec![ROOM_TEMPERATURE_C + dt_c * k as Real / 50.0; w.particles.len()];
+        laws.apply(&t, &mut w);
+        for _ in 0..40 {
+            pipe.step(&mut w).unwrap();
+        }
+    }
+    let (steps, ratio, ok) = relax(&mut w, &mut pipe, 1e-6, 200_000).unwrap();
+    assert!(ok, "relaxed in {steps} steps to ratio {ratio}");
+    // A bond of stiffness E D t/L ~ 45e9 N/m at the αΔT r ~ 3e-7 m mismatch of one particle
+    // would carry ~1e4 N/m; uniform expansion leaves essentially nothing.
+    let f = max_pair_force(&w);
+    assert!(f < 1.0, "largest pair force {f} N/m");
+    let expect = ALPHA * dt_c;
+    for (a, b) in l0.iter().zip(bond_lengths(&w)) {
+        let strain = b / a - 1.0;
+        assert!(
+            (strain - expect).abs() < 1e-3 * expect,
+            "strain {strain:e}, αΔT {expect:e}"
+        );
+    }
+    assert!(
+        w.energy.balance_error() < 0.05,
+        "{}",
+        w.energy.balance_error()
+    );
+}
+
+#[test]
+fn uniform_expansion_in_a_rigid_box_gives_a_compressive_stress_linear_in_dt() {
+    let (mut w, mut pipe, mut laws) = lattice([WallControl::Fixed; 4]);
+    let mut stress = Vec::new();
+    for dt_c in [50.0, 100.0] {
+        let t = vec![ROOM_TEMPERATURE_C + dt_c; w.particles.len()];
+        laws.apply(&t, &mut w);
+        pipe.invalidate_neighbors();
+        let (steps, ratio, ok) = relax(&mut w, &mut pipe, 1e-5, 200_000).unwrap();
+        assert!(ok, "relaxed in {steps} steps to ratio {ratio}");
+        let s: Vec<Real> = Side::ALL.iter().map(|&sd| w.walls.stress(sd)).collect();
+        stress.push(s);
+    }
+    for (k, (&a, &b)) in stress[0].iter().zip(&stress[1]).enumerate() {
+        assert!(a > 0.0, "wall {k} not compressed: {a} Pa");
+        assert!(
+            (b / a - 2.0).abs() < 0.02,
+            "wall {k}: {a} Pa at 50 K, {b} Pa at 100 K"
+        );
+    }
+    // Uniform: the two axes of a square box carry the same order of stress.
+    let (h, v) = (stress[1][0], stress[1][2]);
+    assert!((h / v - 1.0).abs() < 0.35, "bottom {h} Pa, left {v} Pa");
+    assert!(unbalanced_ratio(&w) < 1e-5);
+}
+
+#[test]
+fn a_fast_treatment_to_800_c_stays_finite_and_balanced() {
+    // Hard case: 800 °C at 50 °C/min with 100 °C increments on the small test specimen.
+    let mut s = quick_ucs(4000);
+    s.name = "hot_800".into();
+    s.heat = Some(HeatSettings::default());
+    s.treatment = Some(Treatment {
+        target_c: 800.0,
+        rate_c_per_min: 50.0,
+        increment_c: 100.0,
+        relax_max_steps: 3000,
+        ..Default::default()
+    });
+    s.material.extra_gap_coefficient = 0.005;
+    s.stop.post_peak_min_strain = 1e-3;
+    let (_, rec) = run(&s);
+    assert_series_finite(&rec);
+    let su = &rec.summary;
+    assert!(
+        su.energy_balance_error < 0.05,
+        "{}",
+        su.energy_balance_error
+    );
+    let hb = su.heat_balance_error.unwrap();
+    assert!(hb < 1e-9, "heat balance error {hb}");
+    let th = rec.thermal.as_ref().expect("a thermal record");
+    let names: Vec<&str> = th.stages.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["heat", "soak", "cool"]);
+    let max_c = th.series.column("max_c").unwrap();
+    assert!(max_c.iter().all(|t| t.is_finite()));
+    assert!(max_c.iter().copied().fold(0.0, Real::max) >= 799.0);
+    let last = th.series.rows.last().unwrap();
+    let mean_end = last[th.series.column_index("mean_c").unwrap()];
+    assert!((mean_end - 25.0).abs() < 1.0, "cooled to {mean_end} °C");
+    assert!(th
+        .stages
+        .iter()
+        .all(|s| s.fourier_number.is_finite() && s.fourier_number > 0.0 || s.increments == 0));
+    assert_eq!(su.treatment_temperature_c, Some(800.0));
+    assert!(su.peak_stress_mpa.unwrap().is_finite());
+}
