@@ -192,39 +192,48 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
         .iter()
         .map(|r| r.summary.thermal_cracks as f64)
         .collect();
-    let shear_share: Vec<f64> = runs
+    // Shear among the loading cracks, two ways: the damage mode at breakage (shear part of
+    // Eq. 6 dominated), and the displacement at the end, D_s > D_n (Eq. 28; the measure fig7
+    // uses for splitting against shear).
+    let loading = |r: &RunRecord| -> Vec<hotfrac_core::record::CrackRow> {
+        r.cracks.iter().filter(|c| !c.thermal).cloned().collect()
+    };
+    let share = |v: &[hotfrac_core::record::CrackRow],
+                 p: &dyn Fn(&hotfrac_core::record::CrackRow) -> bool| {
+        v.iter().filter(|c| p(c)).count() as f64 / v.len().max(1) as f64
+    };
+    let mode_shear: Vec<f64> = runs
         .iter()
-        .map(|r| {
-            let loading: Vec<_> = r.cracks.iter().filter(|c| !c.thermal).collect();
-            let n = loading.len().max(1) as f64;
-            loading
-                .iter()
-                .filter(|c| c.mode == CrackMode::Shear)
-                .count() as f64
-                / n
-        })
+        .map(|r| share(&loading(r), &|c| c.mode == CrackMode::Shear))
+        .collect();
+    let slip: Vec<f64> = runs
+        .iter()
+        .map(|r| share(&loading(r), &|c| c.ds_m > c.dn_m))
         .collect();
     let r25 = &runs[0];
     let tf = r25.summary.cracks_tensile as f64 / r25.cracks.len().max(1) as f64;
     let ax = crack_alignment(r25, 0, true, f64::INFINITY);
     let last = thermal.len() - 1;
-    let th_rise = spearman(&thermal);
+    // Rising with T: never fewer at a higher temperature (most treatments below the onset
+    // have none, so a rank correlation would be dominated by ties).
+    let th_rise = thermal.windows(2).all(|w| w[1] >= w[0]);
     let ok = tf > 0.5
         && ax > 0.7
         && thermal[0] == 0.0
         && thermal[last] > 0.0
-        && th_rise >= 0.7
-        && shear_share[last] > shear_share[0];
+        && th_rise
+        && slip[last] > slip[0];
     report(
         suite,
         "fig5",
         ok,
         &format!(
-            "25 °C: tensile share {tf:.2}, |cos| of tensile crack bonds to the lateral axis {ax:.2}; thermal cracks before loading {} (ρ {th_rise:.2}); shear share of loading cracks {}",
+            "25 °C: tensile share {tf:.2}, |cos| of tensile crack bonds to the lateral axis {ax:.2}; thermal cracks before loading {} (non-decreasing: {th_rise}); loading cracks that slipped more than they opened (D_s > D_n) {}; shear-mode share at breakage {}",
             fmt_list(&thermal, 0),
-            fmt_list(&shear_share, 3)
+            fmt_list(&slip, 3),
+            fmt_list(&mode_shear, 3)
         ),
-        "axial splitting at 25 °C (tensile share > 0.5, |cos| > 0.7); no thermal cracks at 25 °C, thermal cracks at 800 °C rising with T (ρ ≥ 0.7); more shear among loading cracks at 800 °C than at 25 °C",
+        "axial splitting at 25 °C (tensile share > 0.5, |cos| > 0.7); no thermal cracks at 25 °C, thermal cracks at 800 °C and never fewer at a higher T; more shear (D_s > D_n, as fig7) among the loading cracks at 800 °C than at 25 °C",
     );
     Ok(())
 }

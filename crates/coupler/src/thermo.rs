@@ -248,7 +248,7 @@ mod tests {
         assert!((l.strength_factor(300.0) - (1.0 + 0.0005 * 275.0)).abs() < 1e-15);
         assert_eq!(l.strength_factor(800.0), l.strength_factor(300.0));
         assert_eq!(l.stiffness_factor(300.0), 1.0);
-        assert!((l.stiffness_factor(800.0) - (1.0 - 0.0006 * 500.0)).abs() < 1e-15);
+        assert!((l.stiffness_factor(800.0) - (1.0 - l.loss * 500.0)).abs() < 1e-15);
         let mut steep = l.clone();
         steep.loss = 0.01;
         assert_eq!(steep.stiffness_factor(800.0), MIN_STIFFNESS_FACTOR);

@@ -310,7 +310,7 @@ impl Default for ExpansionDistribution {
         // (docs/calibration.md).
         ExpansionDistribution::TruncatedNormal {
             mean: 3e-6,
-            sd: 0.5e-6,
+            sd: 0.6e-6,
             min: 1e-7,
             max: 6e-6,
         }
@@ -321,20 +321,22 @@ impl Default for ExpansionDistribution {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct HeatSettings {
-    /// Thermal conductivity k_t of Eq. 23, W/(m·K). Default 3.0 (Table 1).
+    /// Thermal conductivity k_t of Eq. 23, W/(m·K). Default 2.5 (*calibrated*: a random
+    /// packing conducts about 1.43 × its input, so 2.5 gives the model conductivity 3.5–3.6
+    /// W/(m·K) of the paper's 3.0, docs/calibration.md).
     pub conductivity_w_mk: f64,
     /// Specific heat capacity of the grains c_g, J/(kg·K). Default 920 (Table 1).
     pub specific_heat_j_kgk: f64,
     /// Explicit heat step = this × the computed stable step, 0 < s ≤ 1. Default 0.9.
     pub safety_factor: f64,
-    /// Per-particle α_i at room temperature. Default truncated normal (mean 3e-6, sd 0.5e-6,
-    /// min 1e-7, max 6e-6 1/K).
+    /// Per-particle α_i at room temperature. Default truncated normal (mean 3e-6, sd 0.6e-6,
+    /// min 1e-7, max 6e-6 1/K; the spread is *calibrated*, docs/calibration.md).
     pub expansion: ExpansionDistribution,
     /// k_t of Eq. 11: α̃ = α + k_t (T − T_th) above T_th, 1/K². Default 0.75e-8 (MODEL §4).
     pub expansion_slope_per_k2: f64,
     /// γ_T1 of Eq. 9 (bond strength gain per °C up to T_th), 1/K. Default 0.0005.
     pub strength_gain_per_k: f64,
-    /// γ_T2 of Eq. 10 (contact stiffness loss per °C above T_th), 1/K. Default 0.0006
+    /// γ_T2 of Eq. 10 (contact stiffness loss per °C above T_th), 1/K. Default 0.0018
     /// (*calibrated*, docs/calibration.md).
     pub stiffness_loss_per_k: f64,
     /// Threshold temperature T_th of Eq. 9–11, °C. Default 300.
@@ -344,13 +346,13 @@ pub struct HeatSettings {
 impl Default for HeatSettings {
     fn default() -> Self {
         Self {
-            conductivity_w_mk: 3.0,
+            conductivity_w_mk: 2.5,
             specific_heat_j_kgk: 920.0,
             safety_factor: 0.9,
             expansion: ExpansionDistribution::default(),
             expansion_slope_per_k2: 0.75e-8,
             strength_gain_per_k: 0.0005,
-            stiffness_loss_per_k: 0.0006,
+            stiffness_loss_per_k: 0.0018,
             threshold_c: 300.0,
         }
     }
