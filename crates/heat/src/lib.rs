@@ -2,10 +2,29 @@
 //!
 //! Heat transfer between particles (MODEL §6, Eq. 23–24): conduction over bonds and contacts
 //! through [`ConductionLinks`] with conductance G = k_t A_c / Δx ([`conductance`], Eq. 24),
-//! particles held at a fixed or ramped temperature ([`Boundary`]), an explicit forward-Euler
-//! [`HeatSolver`] with a Gershgorin bound of its stable step, deterministic at any thread count,
+//! particles held at a fixed or ramped temperature ([`Boundary`]), a [`HeatSolver`] stepping
+//! explicitly (forward Euler, with a Gershgorin bound of its stable step) or implicitly
+//! (backward Euler by preconditioned conjugate gradients, [`HeatScheme`]), deterministic at any
+//! thread count,
 //! a [`HeatAccount`] of the heat balance and the conductivity measurement of Eq. 30
 //! ([`layer_conductivity`]).
+//!
+//! ## Time stepping: explicit or implicit
+//! [`HeatSolver::advance_with`] takes a [`HeatScheme`]:
+//!
+//! - **Explicit** (forward Euler, the default, also [`HeatSolver::advance`]):
+//!   T_i^{n+1} = T_i^n + (dt/C_i) Σ_j G_ij (T_j^n − T_i^n), stable only for dt ≤ 2/λ_max(C⁻¹L)
+//!   (≈ C/(2G), a fraction of a second for mm grains), taken in sub-steps ≤ safety × that bound.
+//!   One link pass and one gather per step. Use it for short durations and fast transients.
+//! - **Implicit** (backward Euler, [`HeatSolver::step_implicit`]):
+//!   (C_i/dt) (T_i^{n+1} − T_i^n) = Σ_j G_ij (T_j^{n+1} − T_i^{n+1}), i.e.
+//!   (C/dt + L) T^{n+1} = (C/dt) T^n with prescribed particles as Dirichlet values at t^{n+1},
+//!   solved by Jacobi-preconditioned conjugate gradients to a relative residual `tolerance`.
+//!   Unconditionally stable and monotone (maximum principle) at any dt, first-order accurate,
+//!   and exact for a quasi-steady profile under a linear ramp (T = a t + f(x)). A step costs
+//!   tens to hundreds of matrix–vector products but may be 10²–10⁴ explicit steps long: use it
+//!   to advance long furnace increments (hundreds to thousands of seconds), with `max_step_s`
+//!   small against the time scales of the transients one wants resolved.
 //!
 //! This crate knows nothing of forces, bonds as mechanical objects, fluid or files: the coupler
 //! builds the links from the bonds and contacts and the capacities m_i c_g from the particles.
@@ -17,7 +36,10 @@
 //! ## Heat balance
 //! E = Σ C_i T_i over all particles; the boundary input Q_in books, for every prescribed
 //! particle and step, its own change of stored heat plus the heat it gave its neighbours, so
-//! E_now = E_0 + Q_in to round-off ([`HeatAccount`]).
+//! E_now = E_0 + Q_in to round-off ([`HeatAccount`]). A backward-Euler step books the change of
+//! stored heat of all particles, which equals that boundary flux up to the residual of its
+//! inexact solve; the difference is reported separately ([`HeatAccount::solve_defect`],
+//! [`StepReport::solve_defect`]).
 //!
 //! ## Determinism
 //! Every sum runs in a fixed order over fixed chunks of [`CHUNK`] items (per-chunk partial sums
@@ -48,6 +70,22 @@
 //! // The heat that entered through the fixed particle is all there.
 //! assert!(account.boundary_in > 0.0);
 //! assert!(account.balance_error() < 1e-12);
+//!
+//! // The same 60 s in two backward-Euler steps of 30 s (≈ 24 explicit stable steps each).
+//! let scheme = HeatScheme::Implicit { max_step_s: 30.0, tolerance: 1e-12 };
+//! let mut implicit = HeatState::new(vec![25.0; n], vec![params.capacity(mass); n]);
+//! implicit.set_boundary(0, Boundary::Fixed(100.0));
+//! implicit.apply_boundaries();
+//! let mut acc = HeatAccount::new(&implicit);
+//! let rep = solver
+//!     .advance_with(&mut implicit, &links, 60.0, &params, &scheme, &mut acc)
+//!     .unwrap();
+//! assert_eq!(rep.steps, 2);
+//! assert!(rep.max_relative_residual < 1e-12 && acc.balance_error() < 1e-12);
+//! // First order in dt: close to the explicit result, not equal to it.
+//! for (a, b) in implicit.temperature.iter().zip(&state.temperature) {
+//!     assert!((a - b).abs() < 5.0);
+//! }
 //! ```
 
 pub mod analytic;
@@ -60,5 +98,5 @@ pub mod state;
 pub use links::ConductionLinks;
 pub use measure::{layer_conductivity, LayerConductivity};
 pub use params::{conductance, ThermalParameters};
-pub use solver::{HeatError, HeatSolver, StepReport, CHUNK};
+pub use solver::{HeatError, HeatScheme, HeatSolver, StepReport, CHUNK};
 pub use state::{Boundary, HeatAccount, HeatState};

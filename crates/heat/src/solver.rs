@@ -21,6 +21,9 @@ use crate::state::{HeatAccount, HeatState};
 use hotfrac_core::Real;
 use rayon::prelude::*;
 
+mod implicit;
+pub use implicit::HeatScheme;
+
 /// Fixed chunk length of the parallel loops (results do not depend on the thread count).
 pub const CHUNK: usize = 1024;
 
@@ -40,6 +43,20 @@ pub enum HeatError {
         dt: Real,
         /// Stable step (Gershgorin bound), s.
         stable: Real,
+    },
+    /// The conjugate-gradient solve of a backward-Euler step did not reach its tolerance within
+    /// its iteration limit. The step was completed with the last iterate and booked in the
+    /// account (which still balances; see [`HeatAccount`]).
+    #[error("backward-Euler solve at t = {time:e} s stopped after {iterations} CG iterations at relative residual {relative_residual:e} (tolerance {tolerance:e})")]
+    NotConverged {
+        /// Thermal time after the step, s.
+        time: Real,
+        /// CG iterations done.
+        iterations: u64,
+        /// Relative residual reached, ‖b − A T‖₂ / ‖b‖₂.
+        relative_residual: Real,
+        /// Requested tolerance.
+        tolerance: Real,
     },
     /// Some temperatures became non-finite (the step was completed and the state is left as is).
     #[error("{count} particle temperatures are non-finite at t = {time:e} s")]
@@ -67,13 +84,27 @@ pub enum HeatError {
     },
 }
 
-/// What [`HeatSolver::advance`] did.
+/// What [`HeatSolver::advance`], [`HeatSolver::advance_with`] or
+/// [`HeatSolver::step_implicit`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepReport {
     /// Number of equal sub-steps taken.
     pub steps: u64,
     /// Length of each sub-step, s (0 when no step was taken).
     pub dt: Real,
+    /// Backward Euler only: conjugate-gradient iterations summed over the steps (one
+    /// matrix–vector product each; every step adds two more CSR gathers, for the initial and the
+    /// final true residual). 0 for the explicit scheme.
+    pub cg_iterations: u64,
+    /// Backward Euler only: the largest CG iteration count of one step.
+    pub max_step_iterations: u64,
+    /// Backward Euler only: the largest relative residual ‖b − A T^{n+1}‖₂ / ‖b‖₂ over the
+    /// steps, recomputed from the final temperatures (not the CG recurrence). 0 for explicit.
+    pub max_relative_residual: Real,
+    /// Backward Euler only: the part of the booked boundary input that is the linear solve's
+    /// residual rather than a boundary flux, J per metre of thickness, summed over the steps
+    /// (see [`HeatAccount::solve_defect`]). 0 for explicit.
+    pub solve_defect: Real,
 }
 
 /// Cache key of the prepared CSR and bound.
@@ -116,6 +147,7 @@ pub struct HeatSolver {
     bound: Real,
     stable: Real,
     rebuilds: u64,
+    cg: implicit::CgBuffers,
 }
 
 impl HeatSolver {
@@ -208,17 +240,7 @@ impl HeatSolver {
             return Ok(StepReport::default());
         }
         let stable = self.try_stable_step(state, links)?;
-        let h = sf * stable;
-        let mut n = if h.is_finite() {
-            (duration / h).ceil().max(1.0)
-        } else {
-            1.0
-        };
-        while duration / n > h {
-            n += 1.0;
-        }
-        let dt = duration / n;
-        let steps = n as u64;
+        let (steps, dt) = equal_steps(duration, sf * stable);
         let t0 = state.time;
         for k in 0..steps {
             let t_new = if k + 1 == steps {
@@ -228,7 +250,11 @@ impl HeatSolver {
             };
             self.step_to(state, links, dt, t_new, account, true)?;
         }
-        Ok(StepReport { steps, dt })
+        Ok(StepReport {
+            steps,
+            dt,
+            ..StepReport::default()
+        })
     }
 
     /// Build the CSR (if the topology changed) and the bound (if anything changed).
@@ -533,6 +559,19 @@ impl HeatSolver {
         }
         Ok(())
     }
+}
+
+/// The number n ≥ 1 of equal steps of `duration` with duration / n ≤ `h`, and duration / n.
+pub(crate) fn equal_steps(duration: Real, h: Real) -> (u64, Real) {
+    let mut n = if h.is_finite() {
+        (duration / h).ceil().max(1.0)
+    } else {
+        1.0
+    };
+    while duration / n > h {
+        n += 1.0;
+    }
+    (n as u64, duration / n)
 }
 
 #[cfg(test)]

@@ -174,6 +174,15 @@ pub(crate) fn chunked_heat(temperature: &[Real], capacity: &[Real]) -> Real {
 /// C_p (T_p(t+dt) − T_p(t)) − dt Σ_links Q_into_p, i.e. its own change of stored heat plus what
 /// it gave to its neighbours. Conduction between two particles moves heat without creating it, so
 /// E_now = E_0 + Q_in up to round-off, whatever boundaries are switched on or off between steps.
+///
+/// **Backward-Euler steps** ([`HeatSolver::step_implicit`](crate::HeatSolver::step_implicit))
+/// book Q_in = Σ_p C_p (T_p^{n+1} − T_p^n) + Σ_i C_i (T_i^{n+1} − T_i^n), the change of stored
+/// heat of the prescribed particles p plus that of the conducting particles i. With an exact
+/// solve the second sum equals the heat the prescribed particles gave, dt Σ_p Σ_links
+/// G (T_p − T_q)^{n+1}, so this is the explicit definition evaluated at t^{n+1}; with the inexact
+/// (tolerance-limited) CG solve the two differ by dt Σ_i r_i (r the solve's residual, W/m), and
+/// that difference is kept in [`solve_defect`](Self::solve_defect) so that the account still
+/// balances to round-off and the solver error stays visible.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct HeatAccount {
     /// E_0: total heat when the account started, J/m.
@@ -185,6 +194,12 @@ pub struct HeatAccount {
     pub current: Real,
     /// Steps booked.
     pub steps: u64,
+    /// The part of `boundary_in` that backward-Euler steps booked for the residual of their
+    /// inexact linear solve rather than for a boundary flux, J/m (0 for explicit steps): per
+    /// step, (ΔE over all particles) − Σ_p [C_p ΔT_p − dt Σ_links G (T_q − T_p)]^{n+1}.
+    /// It shrinks with the solver tolerance; see
+    /// [`HeatSolver::step_implicit`](crate::HeatSolver::step_implicit).
+    pub solve_defect: Real,
     started: bool,
 }
 
@@ -197,6 +212,7 @@ impl HeatAccount {
             boundary_in: 0.0,
             current: e,
             steps: 0,
+            solve_defect: 0.0,
             started: true,
         }
     }
@@ -210,6 +226,10 @@ impl HeatAccount {
         if !self.started {
             *self = Self::new(state);
         }
+    }
+
+    pub(crate) fn book_defect(&mut self, defect: Real) {
+        self.solve_defect += defect;
     }
 
     pub(crate) fn book(&mut self, boundary_in: Real, current: Real) {

@@ -200,6 +200,29 @@ mod tests {
     }
 
     #[test]
+    fn heat_and_treatment_sections_parse_and_their_mistakes_are_placed() {
+        let ok = parse_scenario(
+            "(name: \"h\", heat: (conductivity_w_mk: 2.5, expansion: uniform(min: 1e-6, max: 5e-6)),\n treatment: (target_c: 300.0))",
+            Path::new("h.ron"),
+        )
+        .unwrap();
+        assert_eq!(ok.heat.unwrap().conductivity_w_mk, 2.5);
+        assert_eq!(ok.treatment.unwrap().target_c, 300.0);
+        let text = "(\n  name: \"h\",\n  heat: (\n    conductivty_w_mk: 3.0,\n  ),\n)";
+        let msg = parse_scenario(text, Path::new("bad.ron"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("bad.ron:4:"), "{msg}");
+        assert!(msg.contains("conductivity_w_mk"), "{msg}");
+        let text = "(\n  name: \"h\",\n  treatment: (target_c: 600.0),\n)";
+        let msg = parse_scenario(text, Path::new("bad.ron"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("field `treatment`"), "{msg}");
+        assert!(msg.contains("heat"), "{msg}");
+    }
+
+    #[test]
     fn out_of_range_values_are_placed_on_their_line() {
         let text = "(\n  name: \"t\",\n  integration: (\n    safety_factor: 1.5,\n  ),\n)";
         let e = parse_scenario(text, Path::new("bad.ron")).unwrap_err();

@@ -804,4 +804,60 @@ mod tests {
         assert!(fields.contains(&"integration.safety_factor"), "{fields:?}");
         assert!(e[0].to_string().contains("is not allowed"));
     }
+
+    #[test]
+    fn heat_sections_are_checked() {
+        // A treatment or a conductivity test needs heat settings.
+        let mut s = Scenario {
+            treatment: Some(Treatment::default()),
+            ..Default::default()
+        };
+        let fields: Vec<String> = s
+            .validate()
+            .unwrap_err()
+            .into_iter()
+            .map(|e| e.field)
+            .collect();
+        assert_eq!(fields, ["treatment"]);
+        s.heat = Some(HeatSettings::default());
+        assert!(s.validate().is_ok());
+        // Out-of-range heat values are named.
+        if let Some(h) = &mut s.heat {
+            h.safety_factor = 2.0;
+            h.expansion = ExpansionDistribution::TruncatedNormal {
+                mean: 7e-6,
+                sd: 1e-6,
+                min: 1e-7,
+                max: 6e-6,
+            };
+        }
+        if let Some(t) = &mut s.treatment {
+            t.rate_c_per_min = 0.0;
+        }
+        let fields: Vec<String> = s
+            .validate()
+            .unwrap_err()
+            .into_iter()
+            .map(|e| e.field)
+            .collect();
+        assert_eq!(
+            fields,
+            [
+                "heat.safety_factor",
+                "heat.expansion.truncated_normal",
+                "treatment.rate_c_per_min"
+            ]
+        );
+        let c = Scenario {
+            test: LabTest::Conductivity(Conductivity::default()),
+            ..Default::default()
+        };
+        let fields: Vec<String> = c
+            .validate()
+            .unwrap_err()
+            .into_iter()
+            .map(|e| e.field)
+            .collect();
+        assert_eq!(fields, ["heat"]);
+    }
 }
