@@ -152,9 +152,14 @@ pub fn run_conductivity(
     let mut conductivity = None;
     let width = e[2] - e[0];
     for _ in 0..CHUNKS {
-        let rep =
-            th.solver
-                .advance(&mut th.state, &th.links, chunk, &th.params, &mut th.account)?;
+        let rep = th.solver.advance_with(
+            &mut th.state,
+            &th.links,
+            chunk,
+            &th.params,
+            &th.scheme,
+            &mut th.account,
+        )?;
         steps += rep.steps;
         dt = rep.dt;
         let t = &th.state.temperature;

@@ -16,7 +16,7 @@ use crate::CouplerError;
 use hotfrac_core::record::{ParticleFrame, ScalarSeries, ThermalRecord, TreatmentStageReport};
 use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
 use hotfrac_heat::{
-    Boundary, ConductionLinks, HeatAccount, HeatSolver, HeatState, ThermalParameters,
+    Boundary, ConductionLinks, HeatAccount, HeatScheme, HeatSolver, HeatState, ThermalParameters,
 };
 use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Motion};
 use hotfrac_scenario::{HeatSettings, Treatment};
@@ -69,6 +69,8 @@ pub struct ThermalRun {
     pub account: HeatAccount,
     /// Conductivity, capacity and safety factor.
     pub params: ThermalParameters,
+    /// Explicit or implicit stepping.
+    pub scheme: HeatScheme,
 }
 
 impl ThermalRun {
@@ -92,6 +94,7 @@ impl ThermalRun {
             solver: HeatSolver::new(),
             account,
             params,
+            scheme: h.scheme,
         }
     }
 
@@ -268,15 +271,16 @@ impl Treat<'_> {
             self.th.state.set_boundary(i as usize, b);
         }
         let th = &mut *self.th;
-        let rep = th.solver.advance(
+        let rep = th.solver.advance_with(
             &mut th.state,
             &th.links,
             duration,
             &th.params,
+            &th.scheme,
             &mut th.account,
         )?;
         // The temperature change reaches the rock gradually over the first steps of the
-        // relaxation (RAMP_APPLICATIONS applications, RAMP_EVERY steps apart): an instant jump
+        // relaxation (`ramp_applications` applications, RAMP_EVERY steps apart): an instant jump
         // of the radii would overshoot dynamically and damage bonds that a quasi-static path
         // leaves intact, making the result depend on the increment size.
         let t_new = th.state.temperature.clone();

@@ -341,6 +341,10 @@ pub struct HeatSettings {
     pub stiffness_loss_per_k: f64,
     /// Threshold temperature T_th of Eq. 9–11, °C. Default 300.
     pub threshold_c: f64,
+    /// Time integration of the heat: `explicit` (forward Euler at `safety_factor` × the stable
+    /// step) or `implicit(max_step_s: .., tolerance: ..)` (backward Euler solved by conjugate
+    /// gradients; unconditionally stable, exact for quasi-steady ramps). Default `explicit`.
+    pub scheme: hotfrac_heat::HeatScheme,
 }
 
 impl Default for HeatSettings {
@@ -354,6 +358,7 @@ impl Default for HeatSettings {
             strength_gain_per_k: 0.0005,
             stiffness_loss_per_k: 0.0018,
             threshold_c: 300.0,
+            scheme: hotfrac_heat::HeatScheme::Explicit,
         }
     }
 }
@@ -713,6 +718,14 @@ impl Scenario {
                 h.stiffness_loss_per_k,
                 "0 ≤ γ_T2 < 0.01 (1/K)",
             );
+            if let Err(e) = h.scheme.validate() {
+                c.check(
+                    false,
+                    "heat.scheme",
+                    format!("{:?}", h.scheme),
+                    &e.to_string(),
+                );
+            }
             c.check(
                 (25.0..=2000.0).contains(&h.threshold_c),
                 "heat.threshold_c",
