@@ -48,10 +48,11 @@ fn state_hash(w: &MechanicsWorld) -> u64 {
             h.f(x);
         }
     }
-    for s in &w.bonds.state {
+    for (k, s) in w.bonds.state.iter().enumerate() {
+        let (g, q) = (w.bonds.gap0[k], &w.bonds.plastic[k]);
         for x in [
-            s.gap0, s.us, s.theta, s.un_p, s.us_p, s.theta_p, s.fn_, s.fs, s.m, s.un_prev,
-            s.energy, s.damage,
+            g, s.us, s.theta, q.un_p, q.us_p, q.theta_p, s.fn_, s.fs, s.m, s.un_prev, s.energy,
+            s.damage,
         ] {
             h.f(x);
         }

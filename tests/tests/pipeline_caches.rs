@@ -62,6 +62,11 @@ fn assert_same(a: &MechanicsWorld, b: &MechanicsWorld) {
         );
     }
     assert_eq!(a.bonds.state, b.bonds.state, "bond states");
+    assert_eq!(
+        a.bonds.plastic, b.bonds.plastic,
+        "bond plastic displacements"
+    );
+    assert_eq!(a.bonds.gap0, b.bonds.gap0, "bond creation gaps");
     assert_eq!(a.energy, b.energy, "energy account");
     for k in 0..4 {
         assert_eq!(a.walls.walls[k], b.walls.walls[k], "wall {k}");

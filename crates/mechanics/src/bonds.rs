@@ -23,21 +23,17 @@ pub const DAMAGE_REMOVAL: Real = 0.999;
 /// Hot per-bond state, updated together by the bond kernel.
 ///
 /// NOTE PERF: the kernel reads and writes every field of a bond at once, so the mutable state of
-/// one bond is one record (a cache line), while the pair indices stay in their own arrays.
+/// one bond is one record, while the pair indices stay in their own arrays. The creation gap
+/// (read only) and the plastic displacements (zero for most bonds and rarely written, read only
+/// when [`BondState::plastic`] is set) live in arrays of their own ([`BondSet::gap0`],
+/// [`BondSet::plastic`]): the record shrank from 104 to 72 bytes (11.5k bench specimen: 2.4 →
+/// 1.7 MB read and written per step).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BondState {
-    /// Gap at bond creation g0, m (negative = overlap at creation).
-    pub gap0: Real,
     /// Accumulated shear displacement u_s, m.
     pub us: Real,
     /// Accumulated relative rotation θ = θ_j − θ_i, rad.
     pub theta: Real,
-    /// Plastic normal displacement, m.
-    pub un_p: Real,
-    /// Plastic shear displacement, m.
-    pub us_p: Real,
-    /// Plastic rotation, rad.
-    pub theta_p: Real,
     /// Normal force, N/m, tension positive.
     pub fn_: Real,
     /// Shear force on j along t, N/m.
@@ -57,6 +53,20 @@ pub struct BondState {
     /// True once the removal is recorded as a crack (the bond stays stored until the next
     /// compaction).
     pub recorded: bool,
+    /// Whether the bond's plastic displacements ([`BondSet::plastic`]) may differ from +0.0;
+    /// while false the kernel does not read them.
+    pub plastic: bool,
+}
+
+/// Plastic displacements of a bond (zero until its strength cap is first reached).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondPlastic {
+    /// Plastic normal displacement, m.
+    pub un_p: Real,
+    /// Plastic shear displacement, m.
+    pub us_p: Real,
+    /// Plastic rotation, rad.
+    pub theta_p: Real,
 }
 
 /// The bonds: pair indices, creation geometry for crack widths, and hot state.
@@ -68,6 +78,10 @@ pub struct BondSet {
     pub j: Vec<u32>,
     /// Hot state.
     pub state: Vec<BondState>,
+    /// Gap at bond creation g0, m (negative = overlap at creation).
+    pub gap0: Vec<Real>,
+    /// Plastic displacements (read only for bonds with [`BondState::plastic`] set).
+    pub plastic: Vec<BondPlastic>,
     /// Body-frame angle of the bond direction in particle i at creation (crack width, Eq. 28), rad.
     pub angle_i: Vec<Real>,
     /// Body-frame angle of the reverse bond direction in particle j at creation, rad.
@@ -89,8 +103,9 @@ impl BondSet {
             s.j.push(j);
             s.angle_i.push(a - rot[i as usize]);
             s.angle_j.push(a + std::f64::consts::PI - rot[j as usize]);
+            s.gap0.push(g);
+            s.plastic.push(BondPlastic::default());
             s.state.push(BondState {
-                gap0: g,
                 un_prev: 0.0,
                 alive: true,
                 ..Default::default()
@@ -123,6 +138,8 @@ impl BondSet {
                 self.i[w] = self.i[r];
                 self.j[w] = self.j[r];
                 self.state[w] = self.state[r];
+                self.gap0[w] = self.gap0[r];
+                self.plastic[w] = self.plastic[r];
                 self.angle_i[w] = self.angle_i[r];
                 self.angle_j[w] = self.angle_j[r];
                 w += 1;
@@ -131,6 +148,8 @@ impl BondSet {
         self.i.truncate(w);
         self.j.truncate(w);
         self.state.truncate(w);
+        self.gap0.truncate(w);
+        self.plastic.truncate(w);
         self.angle_i.truncate(w);
         self.angle_j.truncate(w);
     }
@@ -171,16 +190,37 @@ pub struct BondConstants {
     pub dt: Real,
 }
 
-/// The per-bond constants of the kernel: everything that depends only on the two radii, the
-/// two strength factors and the material (Eq. 2, 7, 9), not on the motion.
+/// The per-bond constants of the kernel that cost a division: everything else the kernel needs
+/// (Eq. 2, 7, 9) follows from these, the two radii and the pair's strength factor with a few
+/// multiplications, see [`BondGeometry::expand`].
 ///
-/// NOTE PERF: computing these took ≈ 40 instructions and four divisions per bond and step
-/// (callgrind: 21.9 → 21.0 M instructions per step of the 11.5k bench specimen);
-/// the pipeline caches them per bond and recomputes them (with [`BondGeometry::new`], so the
-/// values are bit-identical) only when a radius, a strength factor, the material or the bond
-/// list changes.
+/// NOTE PERF: computing the constants took ≈ 40 instructions and four divisions per bond and
+/// step (callgrind: 21.9 → 21.0 M instructions per step of the 11.5k bench specimen), so the
+/// pipeline caches them per bond and recomputes them (with [`BondGeometry::new`], so the values
+/// are bit-identical) only when a radius, a strength factor, the material or the bond list
+/// changes. The cache first held all 15 constants (120 bytes per bond, 2.8 MB streamed per step
+/// of that specimen); it now holds only the four that need a division (32 bytes, two bonds per
+/// cache line), and [`BondGeometry::expand`] redoes the multiplications of
+/// [`BondGeometry::new`] in the same order, so the constants are bit-identical. Measured with
+/// the hot/cold split of [`BondState`] (fastest of 5 rounds, 1 thread): 100k lattice 23.1–23.3
+/// → 19.6–20.8 ms per step (pairs 17.3 → 14.3–15.0 ms); 11.5k specimen unchanged at 1.57 ms
+/// (its data mostly stay in the 4 MB L2; callgrind +1.4 M instructions per step, LL misses
+/// with a 4 MB LL −14 %).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BondGeometry {
+    /// 1/L, L = r_i + r_j.
+    pub inv_l: Real,
+    /// 1/D, D = 4 r_i r_j/(r_i + r_j).
+    pub inv_dia: Real,
+    /// Undamaged rotational stiffness k_θ = E I/L, I = D³ t/12.
+    pub kt0: Real,
+    /// 1/strength factor.
+    pub inv_strength: Real,
+}
+
+/// All per-bond constants of the kernel (from [`BondGeometry::expand`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondConstantsFull {
     /// L = r_i + r_j, m.
     pub l: Real,
     /// 1/L.
@@ -214,7 +254,8 @@ pub struct BondGeometry {
 }
 
 impl BondGeometry {
-    /// The constants of a bond between radii `ri`, `rj` with the pair's Eq. 9 factor `strength`.
+    /// The cached constants of a bond between radii `ri`, `rj` with the pair's Eq. 9 factor
+    /// `strength`.
     #[inline]
     pub fn new(ri: Real, rj: Real, strength: Real, c: &BondConstants) -> Self {
         // NOTE PERF: reciprocals instead of the divisions of the textbook form.
@@ -222,12 +263,33 @@ impl BondGeometry {
         let inv_l = 1.0 / l;
         let rr = ri * rj;
         let dia = 4.0 * rr * inv_l;
-        let inv_dia = 0.25 * l / rr;
-        let area = dia * THICKNESS;
         let inert = dia * dia * dia * THICKNESS / 12.0;
+        Self {
+            inv_l,
+            inv_dia: 0.25 * l / rr,
+            kt0: c.e * inert * inv_l,
+            inv_strength: 1.0 / strength,
+        }
+    }
+
+    /// All constants of the bond, for the same radii and strength factor as [`Self::new`] was
+    /// given (multiplications only).
+    #[inline(always)]
+    pub fn expand(
+        &self,
+        ri: Real,
+        rj: Real,
+        strength: Real,
+        c: &BondConstants,
+    ) -> BondConstantsFull {
+        let l = ri + rj;
+        let inv_l = self.inv_l;
+        let inv_dia = self.inv_dia;
+        let rr = ri * rj;
+        let dia = 4.0 * rr * inv_l;
+        let area = dia * THICKNESS;
         let kn0 = c.e * area * inv_l;
         let ks0 = c.ratio * kn0;
-        let kt0 = c.e * inert * inv_l;
         let (inv_e, inv_ratio) = (c.inv_e, c.inv_ratio);
         // 1/k of the undamaged springs, and the bending stress per unit moment (D/2)/I = 6/D².
         let inv_kn0 = l * inv_dia * inv_e / THICKNESS;
@@ -235,14 +297,14 @@ impl BondGeometry {
         let inv_kt0 = 12.0 * l * inv_dia * inv_dia * inv_dia * inv_e / THICKNESS;
         let bend_per_m = 6.0 * inv_dia * inv_dia / THICKNESS;
         let inv_area = inv_dia / THICKNESS;
-        Self {
+        BondConstantsFull {
             l,
             inv_l,
             dia,
             area,
             kn0,
             ks0,
-            kt0,
+            kt0: self.kt0,
             inv_kn0,
             inv_ks0,
             inv_kt0,
@@ -250,7 +312,7 @@ impl BondGeometry {
             inv_area,
             sig_c: c.sigma_c * strength,
             tau_c: c.tau_c * strength,
-            inv_strength: 1.0 / strength,
+            inv_strength: self.inv_strength,
         }
     }
 }
@@ -274,6 +336,8 @@ pub struct PairInput {
     pub ri: Real,
     /// Current radius of j.
     pub rj: Real,
+    /// Bond-strength factor of the pair (Eq. 9), the mean of the two particles' factors.
+    pub strength: Real,
     /// Contact mass m_i m_j/(m_i + m_j).
     pub mc: Real,
     /// Contact inertia I_i I_j/(I_i + I_j).
@@ -341,13 +405,17 @@ fn remove(s: &mut BondState, out: &mut PairOut) -> BondEvent {
     ev
 }
 
-/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15). `g` holds the bond's constants (Eq. 2 geometry
+/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15) with hot state `s`, plastic displacements `pl`
+/// and creation gap `gap0`. `g` holds the bond's constants (Eq. 2 geometry
 /// and stiffnesses, Eq. 9 strengths; see [`BondGeometry::new`]), `sigma3_pa` gives the local
 /// minor principal compressive stress on demand (used unless `c.applied_sigma3_mpa ≥ 0`; it is
 /// asked for only when the bond is past its damage onset).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn bond_kernel(
     s: &mut BondState,
+    pl: &mut BondPlastic,
+    gap0: Real,
     p: &PairInput,
     g: &BondGeometry,
     c: &BondConstants,
@@ -365,7 +433,7 @@ pub fn bond_kernel(
     let inv_dist = 1.0 / dist;
     let n = d * inv_dist;
     let t = Vec2::new(-n.y, n.x);
-    let BondGeometry {
+    let BondConstantsFull {
         l,
         inv_l,
         dia,
@@ -381,14 +449,14 @@ pub fn bond_kernel(
         sig_c,
         tau_c,
         inv_strength,
-    } = *g;
+    } = g.expand(p.ri, p.rj, p.strength, c);
 
     // Kinematics (Eq. 1).
     let dv = p.vj - p.vi;
     let vn = dv.dot(n);
     let vs = dv.dot(t) - 0.5 * l * (p.wi + p.wj);
     let vr = p.wj - p.wi;
-    let un = dist - (l + s.gap0);
+    let un = dist - (l + gap0);
     let dun = un - s.un_prev;
     let dus = vs * c.dt;
     let dth = vr * c.dt;
@@ -397,11 +465,18 @@ pub fn bond_kernel(
     s.un_prev = un;
 
     let (fn_old, fs_old, m_old) = (s.fn_, s.fs, s.m);
+    // NOTE PERF: x − (+0.0) = x for every x, so skipping the read of zero plastic displacements
+    // is bit-identical.
+    let (un_p, us_p, theta_p) = if s.plastic {
+        (pl.un_p, pl.us_p, pl.theta_p)
+    } else {
+        (0.0, 0.0, 0.0)
+    };
 
     if c.brittle {
-        let fnv = kn0 * (un - s.un_p);
-        let mv = kt0 * (s.theta - s.theta_p);
-        let fsv = -ks0 * (s.us - s.us_p);
+        let fnv = kn0 * (un - un_p);
+        let mv = kt0 * (s.theta - theta_p);
+        let fsv = -ks0 * (s.us - us_p);
         let sigma = fnv * inv_area + c.moment_factor * mv.abs() * bend_per_m;
         let tau = fsv.abs() * inv_area;
         if sigma >= sig_c || tau >= tau_c {
@@ -440,9 +515,9 @@ pub fn bond_kernel(
         let ks = ks0 * keep;
         let kt = kt0 * keep;
         // Elastic trial forces (Eq. 7 stiffnesses).
-        let mut fnv = kn * (un - s.un_p);
-        let mut mv = kt * (s.theta - s.theta_p);
-        let mut fsv = -ks * (s.us - s.us_p);
+        let mut fnv = kn * (un - un_p);
+        let mut mv = kt * (s.theta - theta_p);
+        let mut fsv = -ks * (s.us - us_p);
         // Tensile cap σ ≤ σ_c,T (1 − D̃) (Eq. 7); compression is not capped.
         let cap_s = sig_c * keep;
         let bend = c.moment_factor * mv.abs() * bend_per_m;
@@ -458,13 +533,21 @@ pub fn bond_kernel(
                 mv = mv.signum() * mabs.min(mv.abs());
             }
             let inv_keep = 1.0 / keep;
-            s.un_p = un - fnv * inv_kn0 * inv_keep;
-            s.theta_p = s.theta - mv * inv_kt0 * inv_keep;
+            if !s.plastic {
+                *pl = BondPlastic::default();
+                s.plastic = true;
+            }
+            pl.un_p = un - fnv * inv_kn0 * inv_keep;
+            pl.theta_p = s.theta - mv * inv_kt0 * inv_keep;
         }
         let cap_t = tau_c * keep * area;
         if fsv.abs() > cap_t {
             fsv = fsv.signum() * cap_t;
-            s.us_p = s.us + fsv * inv_ks0 / keep;
+            if !s.plastic {
+                *pl = BondPlastic::default();
+                s.plastic = true;
+            }
+            pl.us_p = s.us + fsv * inv_ks0 / keep;
         }
         s.fn_ = fnv;
         s.fs = fsv;

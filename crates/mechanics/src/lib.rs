@@ -39,7 +39,7 @@ pub mod timestep;
 pub mod walls;
 pub mod world;
 
-pub use bonds::{BondSet, BondState};
+pub use bonds::{BondPlastic, BondSet, BondState};
 pub use contacts::ContactSet;
 pub use energy::EnergyAccount;
 pub use params::{

@@ -309,6 +309,7 @@ fn pair_input(
         wj: b.w,
         ri: a.r,
         rj: b.r,
+        strength: 0.5 * (a.strength + b.strength),
         mc: if viscous {
             mass[i] * mass[j] / (mass[i] + mass[j])
         } else {
@@ -844,6 +845,8 @@ impl MechanicsPipeline {
         // Bonds and contacts run as two parallel loops joined, one fork–join per step.
         let many_pairs = nb + w.contacts.len() > 8 * CHUNK;
         let bond_state = &mut w.bonds.state;
+        let bond_plastic = &mut w.bonds.plastic;
+        let bond_gap0 = &w.bonds.gap0;
         let contact_state = &mut w.contacts.state;
         let (bi, bj) = (&w.bonds.i, &w.bonds.j);
         let (ci_, cj_) = (&w.contacts.i, &w.contacts.j);
@@ -851,11 +854,12 @@ impl MechanicsPipeline {
         let mut run_bonds = || {
             bond_state
                 .par_chunks_mut(CHUNK)
+                .zip(bond_plastic.par_chunks_mut(CHUNK))
                 .zip(bond_geom.par_chunks_mut(CHUNK))
                 .zip(out_b.par_chunks_mut(CHUNK))
                 .zip(pp_b.par_iter_mut())
                 .enumerate()
-                .for_each(|(ci, (((st, geom), out), part))| {
+                .for_each(|(ci, ((((st, pl), geom), out), part))| {
                     let base = ci * CHUNK;
                     for k in 0..st.len() {
                         let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
@@ -879,8 +883,16 @@ impl MechanicsPipeline {
                             let strength = 0.5 * (kin[i].strength + kin[j].strength);
                             geom[k] = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
                         }
-                        let ev =
-                            bond_kernel(&mut st[k], &input(i, j), &geom[k], &bc, s3, &mut out[k]);
+                        let ev = bond_kernel(
+                            &mut st[k],
+                            &mut pl[k],
+                            bond_gap0[base + k],
+                            &input(i, j),
+                            &geom[k],
+                            &bc,
+                            s3,
+                            &mut out[k],
+                        );
                         part.stored += ev.stored;
                         part.bond += ev.dissipated;
                         part.damping += ev.damping;
@@ -951,7 +963,7 @@ impl MechanicsPipeline {
                         CrackMode::Shear
                     },
                     midpoint: mid,
-                    gap0: s.gap0,
+                    gap0: w.bonds.gap0[b],
                     angle_i: w.bonds.angle_i[b],
                     angle_j: w.bonds.angle_j[b],
                     thermal: w.thermal_phase,
