@@ -861,8 +861,19 @@ impl MechanicsPipeline {
                 .enumerate()
                 .for_each(|(ci, ((((st, pl), geom), out), part))| {
                     let base = ci * CHUNK;
-                    for k in 0..st.len() {
-                        let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
+                    let end = base + st.len();
+                    // NOTE PERF: zipped slices instead of indices drop seven bounds checks per
+                    // bond.
+                    let rows = st
+                        .iter_mut()
+                        .zip(pl.iter_mut())
+                        .zip(geom.iter_mut())
+                        .zip(out.iter_mut())
+                        .zip(&bi[base..end])
+                        .zip(&bj[base..end])
+                        .zip(&bond_gap0[base..end]);
+                    for ((((((st, pl), geom), out), &i), &j), &gap0) in rows {
+                        let (i, j) = (i as usize, j as usize);
                         // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
                         // computed only for bonds past their damage onset.
                         let s3 = || {
@@ -881,18 +892,9 @@ impl MechanicsPipeline {
                         };
                         if refresh_geom {
                             let strength = 0.5 * (kin[i].strength + kin[j].strength);
-                            geom[k] = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
+                            *geom = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
                         }
-                        let ev = bond_kernel(
-                            &mut st[k],
-                            &mut pl[k],
-                            bond_gap0[base + k],
-                            &input(i, j),
-                            &geom[k],
-                            &bc,
-                            s3,
-                            &mut out[k],
-                        );
+                        let ev = bond_kernel(st, pl, gap0, &input(i, j), geom, &bc, s3, out);
                         part.stored += ev.stored;
                         part.bond += ev.dissipated;
                         part.damping += ev.damping;
@@ -908,21 +910,25 @@ impl MechanicsPipeline {
                 .enumerate()
                 .for_each(|(ci, ((st, out), part))| {
                     let base = ci * CHUNK;
-                    for k in 0..st.len() {
-                        let (i, j) = (ci_[base + k] as usize, cj_[base + k] as usize);
+                    let end = base + st.len();
+                    let rows = st
+                        .iter_mut()
+                        .zip(out.iter_mut())
+                        .zip(&ci_[base..end])
+                        .zip(&cj_[base..end]);
+                    for (((st, out), &i), &j) in rows {
+                        let (i, j) = (i as usize, j as usize);
                         // NOTE PERF: about a quarter of the candidates do not touch; they skip
                         // gathering their inputs.
-                        if !crate::contacts::touching(
-                            &st[k], kin[i].x, kin[j].x, kin[i].r, kin[j].r,
-                        ) {
+                        if !crate::contacts::touching(st, kin[i].x, kin[j].x, kin[i].r, kin[j].r) {
                             let mut ev = crate::contacts::ContactEvent::default();
-                            crate::contacts::release(&mut st[k], &mut ev);
-                            out[k] = PairOut::default();
+                            crate::contacts::release(st, &mut ev);
+                            *out = PairOut::default();
                             part.friction += ev.friction;
                             continue;
                         }
                         let sf = 0.5 * (kin[i].stiffness + kin[j].stiffness);
-                        let ev = contact_kernel(&mut st[k], &input(i, j), &cc, sf, &mut out[k]);
+                        let ev = contact_kernel(st, &input(i, j), &cc, sf, out);
                         part.stored += ev.stored;
                         part.friction += ev.friction;
                         part.damping += ev.damping;
