@@ -182,6 +182,11 @@ pub struct BondConstants {
     /// Moment contribution factor β̄ to the bond's tensile stress and normal strain (PFC's
     /// `pb_mcf`; 1 = MODEL §3 as printed).
     pub moment_factor: Real,
+    /// Normal onset strain per unit strength factor, σ_c/E, made smaller by a relative 10⁻⁶
+    /// (a strain below it times the strength factor is certainly below the onset).
+    pub onset_n: Real,
+    /// Shear onset strain per unit strength factor, τ_c/(0.4 E), made smaller likewise.
+    pub onset_s: Real,
     /// Brittle law instead of damage.
     pub brittle: bool,
     /// Viscous damping ratio β (0 = none).
@@ -492,8 +497,19 @@ pub fn bond_kernel(
         let eps_n = (un + c.moment_factor * s.theta.abs() * 0.5 * dia) * inv_l;
         let eps_s = s.us.abs() * inv_l;
         // x = (ε − ε^u)/ε^u = ε/ε^u − 1 with ε_n^u = σ_c,T/E, ε_s^u = τ_c,T/(0.4 E).
-        let xn = (eps_n * c.e * c.inv_sigma_c * inv_strength - 1.0).max(0.0);
-        let xs = (eps_s * c.ratio * c.e * c.inv_tau_c * inv_strength - 1.0).max(0.0);
+        // NOTE PERF: the kernel is bound by its floating-point operations (≈ 150 per bond);
+        // a bond well below both onsets (strains below the onset strains × (1 − 10⁻⁶), which
+        // bounds the rounding of the exact form by far) has x_n = x_s = 0 exactly, and skips
+        // the eleven operations that compute them.
+        let below = eps_n < c.onset_n * p.strength && eps_s < c.onset_s * p.strength;
+        let (xn, xs) = if below {
+            (0.0, 0.0)
+        } else {
+            (
+                (eps_n * c.e * c.inv_sigma_c * inv_strength - 1.0).max(0.0),
+                (eps_s * c.ratio * c.e * c.inv_tau_c * inv_strength - 1.0).max(0.0),
+            )
+        };
         if xn + xs > 0.0 {
             let dmg = 1.0 - (-(xn + xs)).exp();
             let s3 = if c.applied_sigma3_mpa >= 0.0 {

@@ -786,6 +786,9 @@ impl MechanicsPipeline {
                 ConfinementSource::AppliedMpa(s) => s.max(0.0),
             },
             moment_factor: mat.bond_moment_factor,
+            onset_n: (1.0 - 1e-6) / (mat.youngs_modulus_pa / mat.bond_tensile_strength_pa),
+            onset_s: (1.0 - 1e-6)
+                / (mat.stiffness_ratio * mat.youngs_modulus_pa / mat.bond_shear_strength_pa),
             brittle: mat.bond_law == BondLaw::Brittle,
             beta,
             dt,
