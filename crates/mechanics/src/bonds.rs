@@ -195,30 +195,38 @@ pub struct BondConstants {
     pub dt: Real,
 }
 
-/// The per-bond constants of the kernel that cost a division: everything else the kernel needs
-/// (Eq. 2, 7, 9) follows from these, the two radii and the pair's strength factor with a few
-/// multiplications, see [`BondGeometry::expand`].
+/// The cached per-bond constants of the kernel: those that cost a division or several
+/// multiplications. Everything else the kernel needs (Eq. 2, 7, 9) follows from these, the two
+/// radii and the pair's strength factor with a few operations, see [`BondGeometry::expand`].
 ///
 /// NOTE PERF: computing the constants took ≈ 40 instructions and four divisions per bond and
 /// step (callgrind: 21.9 → 21.0 M instructions per step of the 11.5k bench specimen), so the
 /// pipeline caches them per bond and recomputes them (with [`BondGeometry::new`], so the values
 /// are bit-identical) only when a radius, a strength factor, the material or the bond list
 /// changes. The cache first held all 15 constants (120 bytes per bond, 2.8 MB streamed per step
-/// of that specimen); it now holds only the four that need a division (32 bytes, two bonds per
-/// cache line), and [`BondGeometry::expand`] redoes the multiplications of
-/// [`BondGeometry::new`] in the same order, so the constants are bit-identical. Measured with
-/// the hot/cold split of [`BondState`] (fastest of 5 rounds, 1 thread): 100k lattice 23.1–23.3
-/// → 19.6–20.8 ms per step (pairs 17.3 → 14.3–15.0 ms); 11.5k specimen unchanged at 1.57 ms
-/// (its data mostly stay in the 4 MB L2; callgrind +1.4 M instructions per step, LL misses
-/// with a 4 MB LL −14 %).
+/// of that specimen); it now holds eight (64 bytes, one cache line), and
+/// [`BondGeometry::expand`] redoes the remaining multiplications of [`BondGeometry::new`] in the
+/// same order, so the constants are bit-identical. Measured (fastest of 5 rounds, 1 thread,
+/// with the hot/cold split of [`BondState`]): 100k lattice 23.1–23.3 → 19.6–20.8 ms per step;
+/// on the 11.5k specimen, whose data mostly stay in the 4 MB L2, the kernel is bound by its
+/// floating-point operations, and a 32-byte record (four constants, eleven more operations per
+/// bond) was 20 µs per step slower than this one.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BondGeometry {
     /// 1/L, L = r_i + r_j.
     pub inv_l: Real,
     /// 1/D, D = 4 r_i r_j/(r_i + r_j).
     pub inv_dia: Real,
+    /// Undamaged normal stiffness k_n = E A/L.
+    pub kn0: Real,
     /// Undamaged rotational stiffness k_θ = E I/L, I = D³ t/12.
     pub kt0: Real,
+    /// 1/k_n.
+    pub inv_kn0: Real,
+    /// 1/k_θ.
+    pub inv_kt0: Real,
+    /// Bending stress per unit moment (D/2)/I = 6/(D² t).
+    pub bend_per_m: Real,
     /// 1/strength factor.
     pub inv_strength: Real,
 }
@@ -268,17 +276,25 @@ impl BondGeometry {
         let inv_l = 1.0 / l;
         let rr = ri * rj;
         let dia = 4.0 * rr * inv_l;
+        let inv_dia = 0.25 * l / rr;
+        let area = dia * THICKNESS;
         let inert = dia * dia * dia * THICKNESS / 12.0;
+        let inv_e = c.inv_e;
+        // 1/k of the undamaged springs, and the bending stress per unit moment (D/2)/I = 6/D².
         Self {
             inv_l,
-            inv_dia: 0.25 * l / rr,
+            inv_dia,
+            kn0: c.e * area * inv_l,
             kt0: c.e * inert * inv_l,
+            inv_kn0: l * inv_dia * inv_e / THICKNESS,
+            inv_kt0: 12.0 * l * inv_dia * inv_dia * inv_dia * inv_e / THICKNESS,
+            bend_per_m: 6.0 * inv_dia * inv_dia / THICKNESS,
             inv_strength: 1.0 / strength,
         }
     }
 
     /// All constants of the bond, for the same radii and strength factor as [`Self::new`] was
-    /// given (multiplications only).
+    /// given (a few multiplications, in the order of [`Self::new`]'s textbook form).
     #[inline(always)]
     pub fn expand(
         &self,
@@ -288,33 +304,23 @@ impl BondGeometry {
         c: &BondConstants,
     ) -> BondConstantsFull {
         let l = ri + rj;
-        let inv_l = self.inv_l;
-        let inv_dia = self.inv_dia;
         let rr = ri * rj;
-        let dia = 4.0 * rr * inv_l;
-        let area = dia * THICKNESS;
-        let kn0 = c.e * area * inv_l;
-        let ks0 = c.ratio * kn0;
-        let (inv_e, inv_ratio) = (c.inv_e, c.inv_ratio);
-        // 1/k of the undamaged springs, and the bending stress per unit moment (D/2)/I = 6/D².
-        let inv_kn0 = l * inv_dia * inv_e / THICKNESS;
-        let inv_ks0 = inv_kn0 * inv_ratio;
-        let inv_kt0 = 12.0 * l * inv_dia * inv_dia * inv_dia * inv_e / THICKNESS;
-        let bend_per_m = 6.0 * inv_dia * inv_dia / THICKNESS;
-        let inv_area = inv_dia / THICKNESS;
+        let dia = 4.0 * rr * self.inv_l;
+        let kn0 = self.kn0;
+        let inv_kn0 = self.inv_kn0;
         BondConstantsFull {
             l,
-            inv_l,
+            inv_l: self.inv_l,
             dia,
-            area,
+            area: dia * THICKNESS,
             kn0,
-            ks0,
+            ks0: c.ratio * kn0,
             kt0: self.kt0,
             inv_kn0,
-            inv_ks0,
-            inv_kt0,
-            bend_per_m,
-            inv_area,
+            inv_ks0: inv_kn0 * c.inv_ratio,
+            inv_kt0: self.inv_kt0,
+            bend_per_m: self.bend_per_m,
+            inv_area: self.inv_dia / THICKNESS,
             sig_c: c.sigma_c * strength,
             tau_c: c.tau_c * strength,
             inv_strength: self.inv_strength,
