@@ -187,6 +187,8 @@ pub struct BondConstants {
     pub onset_n: Real,
     /// Shear onset strain per unit strength factor, τ_c/(0.4 E), made smaller likewise.
     pub onset_s: Real,
+    /// Whether the kernel may take its elastic shortcut below the damage onset (needs β̄ ≥ 0).
+    pub elastic_shortcut: bool,
     /// Brittle law instead of damage.
     pub brittle: bool,
     /// Viscous damping ratio β (0 = none).
@@ -507,73 +509,87 @@ pub fn bond_kernel(
         // a bond well below both onsets (strains below the onset strains × (1 − 10⁻⁶), which
         // bounds the rounding of the exact form by far) has x_n = x_s = 0 exactly, and skips
         // the eleven operations that compute them.
-        let below = eps_n < c.onset_n * p.strength && eps_s < c.onset_s * p.strength;
-        let (xn, xs) = if below {
-            (0.0, 0.0)
+        let onset_n = c.onset_n * p.strength;
+        let below = eps_n < onset_n && eps_s < c.onset_s * p.strength;
+        // NOTE PERF: an undamaged bond without plastic displacement below both onsets is
+        // elastic: its tensile and shear stresses are E ε_n < σ_c,T and (k_s/k_n) E ε_s < τ_c,T
+        // (the rounding of either side is bounded by far by the 10⁻⁶ margin of the onset test
+        // while the compression stays below 10⁶ onset strains and β̄ ≥ 0), so neither cap
+        // applies and the trial forces are the forces: the same operations as the general path
+        // with D̃ = 0 and zero plastic displacements, without the cap tests (11.5k bench
+        // specimen, fastest of 30 rounds: pairs 1090–1115 → 1030–1065 µs per step).
+        if below && c.elastic_shortcut && s.damage == 0.0 && !s.plastic && un > -1e6 * onset_n * l {
+            s.fn_ = kn0 * un;
+            s.fs = -ks0 * s.us;
+            s.m = kt0 * s.theta;
         } else {
-            (
-                (eps_n * c.e * c.inv_sigma_c * inv_strength - 1.0).max(0.0),
-                (eps_s * c.ratio * c.e * c.inv_tau_c * inv_strength - 1.0).max(0.0),
-            )
-        };
-        if xn + xs > 0.0 {
-            let dmg = 1.0 - (-(xn + xs)).exp();
-            let s3 = if c.applied_sigma3_mpa >= 0.0 {
-                c.applied_sigma3_mpa
+            let (xn, xs) = if below {
+                (0.0, 0.0)
             } else {
-                (sigma3_pa() * 1e-6).max(0.0)
+                (
+                    (eps_n * c.e * c.inv_sigma_c * inv_strength - 1.0).max(0.0),
+                    (eps_s * c.ratio * c.e * c.inv_tau_c * inv_strength - 1.0).max(0.0),
+                )
             };
-            let dt_ = dmg * (-c.n_d * s3).exp();
-            if dt_ > s.damage {
-                s.damage = dt_;
-                s.normal_dominated = xn >= xs;
+            if xn + xs > 0.0 {
+                let dmg = 1.0 - (-(xn + xs)).exp();
+                let s3 = if c.applied_sigma3_mpa >= 0.0 {
+                    c.applied_sigma3_mpa
+                } else {
+                    (sigma3_pa() * 1e-6).max(0.0)
+                };
+                let dt_ = dmg * (-c.n_d * s3).exp();
+                if dt_ > s.damage {
+                    s.damage = dt_;
+                    s.normal_dominated = xn >= xs;
+                }
             }
-        }
-        if s.damage > DAMAGE_REMOVAL {
-            return remove(s, out);
-        }
-        let keep = 1.0 - s.damage;
-        let kn = kn0 * keep;
-        let ks = ks0 * keep;
-        let kt = kt0 * keep;
-        // Elastic trial forces (Eq. 7 stiffnesses).
-        let mut fnv = kn * (un - un_p);
-        let mut mv = kt * (s.theta - theta_p);
-        let mut fsv = -ks * (s.us - us_p);
-        // Tensile cap σ ≤ σ_c,T (1 − D̃) (Eq. 7); compression is not capped.
-        let cap_s = sig_c * keep;
-        let bend = c.moment_factor * mv.abs() * bend_per_m;
-        let sigma = fnv * inv_area + bend;
-        if sigma > cap_s {
-            if fnv > 0.0 {
-                let f = cap_s / sigma;
-                fnv *= f;
-                mv *= f;
-            } else {
-                let mabs =
-                    (cap_s - fnv * inv_area).max(0.0) / (bend_per_m * c.moment_factor.max(1e-12));
-                mv = mv.signum() * mabs.min(mv.abs());
+            if s.damage > DAMAGE_REMOVAL {
+                return remove(s, out);
             }
-            let inv_keep = 1.0 / keep;
-            if !s.plastic {
-                *pl = BondPlastic::default();
-                s.plastic = true;
+            let keep = 1.0 - s.damage;
+            let kn = kn0 * keep;
+            let ks = ks0 * keep;
+            let kt = kt0 * keep;
+            // Elastic trial forces (Eq. 7 stiffnesses).
+            let mut fnv = kn * (un - un_p);
+            let mut mv = kt * (s.theta - theta_p);
+            let mut fsv = -ks * (s.us - us_p);
+            // Tensile cap σ ≤ σ_c,T (1 − D̃) (Eq. 7); compression is not capped.
+            let cap_s = sig_c * keep;
+            let bend = c.moment_factor * mv.abs() * bend_per_m;
+            let sigma = fnv * inv_area + bend;
+            if sigma > cap_s {
+                if fnv > 0.0 {
+                    let f = cap_s / sigma;
+                    fnv *= f;
+                    mv *= f;
+                } else {
+                    let mabs = (cap_s - fnv * inv_area).max(0.0)
+                        / (bend_per_m * c.moment_factor.max(1e-12));
+                    mv = mv.signum() * mabs.min(mv.abs());
+                }
+                let inv_keep = 1.0 / keep;
+                if !s.plastic {
+                    *pl = BondPlastic::default();
+                    s.plastic = true;
+                }
+                pl.un_p = un - fnv * inv_kn0 * inv_keep;
+                pl.theta_p = s.theta - mv * inv_kt0 * inv_keep;
             }
-            pl.un_p = un - fnv * inv_kn0 * inv_keep;
-            pl.theta_p = s.theta - mv * inv_kt0 * inv_keep;
-        }
-        let cap_t = tau_c * keep * area;
-        if fsv.abs() > cap_t {
-            fsv = fsv.signum() * cap_t;
-            if !s.plastic {
-                *pl = BondPlastic::default();
-                s.plastic = true;
+            let cap_t = tau_c * keep * area;
+            if fsv.abs() > cap_t {
+                fsv = fsv.signum() * cap_t;
+                if !s.plastic {
+                    *pl = BondPlastic::default();
+                    s.plastic = true;
+                }
+                pl.us_p = s.us + fsv * inv_ks0 / keep;
             }
-            pl.us_p = s.us + fsv * inv_ks0 / keep;
+            s.fn_ = fnv;
+            s.fs = fsv;
+            s.m = mv;
         }
-        s.fn_ = fnv;
-        s.fs = fsv;
-        s.m = mv;
     }
 
     // Energy account: work done on the bond by the particles (midpoint rule) minus the change

@@ -789,6 +789,7 @@ impl MechanicsPipeline {
             onset_n: (1.0 - 1e-6) / (mat.youngs_modulus_pa / mat.bond_tensile_strength_pa),
             onset_s: (1.0 - 1e-6)
                 / (mat.stiffness_ratio * mat.youngs_modulus_pa / mat.bond_shear_strength_pa),
+            elastic_shortcut: mat.bond_moment_factor >= 0.0,
             brittle: mat.bond_law == BondLaw::Brittle,
             beta,
             dt,
