@@ -67,6 +67,7 @@ fn assert_same(a: &MechanicsWorld, b: &MechanicsWorld) {
         "bond plastic displacements"
     );
     assert_eq!(a.bonds.gap0, b.bonds.gap0, "bond creation gaps");
+    assert_eq!(a.contacts.state, b.contacts.state, "contact states");
     assert_eq!(a.energy, b.energy, "energy account");
     for k in 0..4 {
         assert_eq!(a.walls.walls[k], b.walls.walls[k], "wall {k}");
