@@ -604,20 +604,26 @@ pub fn bond_kernel(
     s.energy = stored;
 
     // Dashpots (Eq. 4–5, with a rotational one, C = 2β√(k m_c)).
-    let (mut fdn, mut fds, mut md) = (0.0, 0.0, 0.0);
     if c.beta > 0.0 {
-        fdn = -2.0 * c.beta * (kn0 * keep * p.mc).sqrt() * vn;
-        fds = -2.0 * c.beta * (ks0 * keep * p.mc).sqrt() * vs;
-        md = -2.0 * c.beta * (kt0 * keep * p.ic).sqrt() * vr;
+        let fdn = -2.0 * c.beta * (kn0 * keep * p.mc).sqrt() * vn;
+        let fds = -2.0 * c.beta * (ks0 * keep * p.mc).sqrt() * vs;
+        let md = -2.0 * c.beta * (kt0 * keep * p.ic).sqrt() * vr;
         ev.damping = -(fdn * vn + fds * vs + md * vr) * c.dt;
+        let f_on_j = n * (-s.fn_ + fdn) + t * (s.fs + fds);
+        let ft = f_on_j.dot(t);
+        *out = PairOut::new(
+            f_on_j,
+            n,
+            -0.5 * l * ft + s.m - md,
+            -0.5 * l * ft - s.m + md,
+        );
+    } else {
+        // NOTE PERF: without dashpots the zero dashpot terms are left out (four operations per
+        // bond). This can change only the sign of a zero in the output record, and the gather
+        // sums start from +0.0, which no signed zero changes, so the results are bit-identical.
+        let f_on_j = n * (-s.fn_) + t * s.fs;
+        let ft = f_on_j.dot(t);
+        *out = PairOut::new(f_on_j, n, -0.5 * l * ft + s.m, -0.5 * l * ft - s.m);
     }
-    let f_on_j = n * (-s.fn_ + fdn) + t * (s.fs + fds);
-    let ft = f_on_j.dot(t);
-    *out = PairOut::new(
-        f_on_j,
-        n,
-        -0.5 * l * ft + s.m - md,
-        -0.5 * l * ft - s.m + md,
-    );
     ev
 }

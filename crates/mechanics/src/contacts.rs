@@ -211,18 +211,22 @@ pub fn contact_kernel(
     s.overlap = overlap;
     s.energy = stored;
 
-    let (mut fdn, mut fds) = (0.0, 0.0);
     if c.beta > 0.0 {
-        fdn = -2.0 * c.beta * (kn * p.mc).sqrt() * vn;
-        fds = -2.0 * c.beta * (ks * p.mc).sqrt() * vs;
+        let mut fdn = -2.0 * c.beta * (kn * p.mc).sqrt() * vn;
+        let fds = -2.0 * c.beta * (ks * p.mc).sqrt() * vs;
         // No tensile total normal force (a dashpot cannot pull a contact together).
         if fn_ + fdn < 0.0 {
             fdn = -fn_;
         }
         ev.damping = -(fdn * vn + fds * vs) * c.dt;
+        let f_on_j = n * (fn_ + fdn) + t * (fs + fds);
+        let ft = fs + fds;
+        *out = PairOut::new(f_on_j, n, -p.ri * ft, -p.rj * ft);
+    } else {
+        // NOTE PERF: without dashpots the zero dashpot terms are left out; as in the bond
+        // kernel, only the sign of a zero in the output can change, which the gather ignores.
+        let f_on_j = n * fn_ + t * fs;
+        *out = PairOut::new(f_on_j, n, -p.ri * fs, -p.rj * fs);
     }
-    let f_on_j = n * (fn_ + fdn) + t * (fs + fds);
-    let ft = fs + fds;
-    *out = PairOut::new(f_on_j, n, -p.ri * ft, -p.rj * ft);
     ev
 }
