@@ -816,19 +816,47 @@ impl MechanicsPipeline {
             self.kin.clear();
             self.kin.resize(p.len(), Kin::default());
         }
-        let mut diff = 0u64;
-        for (i, k) in self.kin.iter_mut().enumerate() {
-            let (r, strength) = (p.radius[i], p.strength_factor[i]);
-            diff |= (k.r.to_bits() ^ r.to_bits()) | (k.strength.to_bits() ^ strength.to_bits());
-            *k = Kin {
-                x: p.pos[i],
-                v: p.vel[i],
-                w: p.ang_vel[i],
-                r,
-                stiffness: p.stiffness_factor[i],
-                strength,
-            };
-        }
+        // NOTE PERF: the refresh runs in parallel chunks on large scenes (it was the only
+        // sequential part of the pair stage; 11.5k bench specimen, 2 threads, fastest of 30
+        // rounds: pairs 703–756 → 649–690 µs, 1 thread unchanged); the change flags are OR-ed,
+        // so the result does not depend on the thread count.
+        let refresh = |ci: usize, ks: &mut [Kin]| -> u64 {
+            let base = ci * CHUNK;
+            let end = base + ks.len();
+            let rows = ks
+                .iter_mut()
+                .zip(&p.radius[base..end])
+                .zip(&p.strength_factor[base..end])
+                .zip(&p.pos[base..end])
+                .zip(&p.vel[base..end])
+                .zip(&p.ang_vel[base..end])
+                .zip(&p.stiffness_factor[base..end]);
+            let mut diff = 0u64;
+            for ((((((k, &r), &strength), &x), &v), &w), &stiffness) in rows {
+                diff |= (k.r.to_bits() ^ r.to_bits()) | (k.strength.to_bits() ^ strength.to_bits());
+                *k = Kin {
+                    x,
+                    v,
+                    w,
+                    r,
+                    stiffness,
+                    strength,
+                };
+            }
+            diff
+        };
+        let diff = if p.len() > 4 * CHUNK {
+            self.kin
+                .par_chunks_mut(CHUNK)
+                .enumerate()
+                .map(|(ci, ks)| refresh(ci, ks))
+                .reduce(|| 0, |a, b| a | b)
+        } else {
+            self.kin
+                .chunks_mut(CHUNK)
+                .enumerate()
+                .fold(0, |a, (ci, ks)| a | refresh(ci, ks))
+        };
         changed |= diff != 0;
         let key = [bc.e, bc.ratio, bc.sigma_c, bc.tau_c].map(Real::to_bits);
         let refresh_geom = changed || self.geom_key != Some(key) || self.bond_geom.len() != nb;
