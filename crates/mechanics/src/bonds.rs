@@ -23,21 +23,17 @@ pub const DAMAGE_REMOVAL: Real = 0.999;
 /// Hot per-bond state, updated together by the bond kernel.
 ///
 /// NOTE PERF: the kernel reads and writes every field of a bond at once, so the mutable state of
-/// one bond is one record (a cache line), while the pair indices stay in their own arrays.
+/// one bond is one record, while the pair indices stay in their own arrays. The creation gap
+/// (read only) and the plastic displacements (zero for most bonds and rarely written, read only
+/// when [`BondState::plastic`] is set) live in arrays of their own ([`BondSet::gap0`],
+/// [`BondSet::plastic`]): the record shrank from 104 to 72 bytes (11.5k bench specimen: 2.4 →
+/// 1.7 MB read and written per step).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BondState {
-    /// Gap at bond creation g0, m (negative = overlap at creation).
-    pub gap0: Real,
     /// Accumulated shear displacement u_s, m.
     pub us: Real,
     /// Accumulated relative rotation θ = θ_j − θ_i, rad.
     pub theta: Real,
-    /// Plastic normal displacement, m.
-    pub un_p: Real,
-    /// Plastic shear displacement, m.
-    pub us_p: Real,
-    /// Plastic rotation, rad.
-    pub theta_p: Real,
     /// Normal force, N/m, tension positive.
     pub fn_: Real,
     /// Shear force on j along t, N/m.
@@ -57,6 +53,20 @@ pub struct BondState {
     /// True once the removal is recorded as a crack (the bond stays stored until the next
     /// compaction).
     pub recorded: bool,
+    /// Whether the bond's plastic displacements ([`BondSet::plastic`]) may differ from +0.0;
+    /// while false the kernel does not read them.
+    pub plastic: bool,
+}
+
+/// Plastic displacements of a bond (zero until its strength cap is first reached).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondPlastic {
+    /// Plastic normal displacement, m.
+    pub un_p: Real,
+    /// Plastic shear displacement, m.
+    pub us_p: Real,
+    /// Plastic rotation, rad.
+    pub theta_p: Real,
 }
 
 /// The bonds: pair indices, creation geometry for crack widths, and hot state.
@@ -68,6 +78,10 @@ pub struct BondSet {
     pub j: Vec<u32>,
     /// Hot state.
     pub state: Vec<BondState>,
+    /// Gap at bond creation g0, m (negative = overlap at creation).
+    pub gap0: Vec<Real>,
+    /// Plastic displacements (read only for bonds with [`BondState::plastic`] set).
+    pub plastic: Vec<BondPlastic>,
     /// Body-frame angle of the bond direction in particle i at creation (crack width, Eq. 28), rad.
     pub angle_i: Vec<Real>,
     /// Body-frame angle of the reverse bond direction in particle j at creation, rad.
@@ -89,8 +103,9 @@ impl BondSet {
             s.j.push(j);
             s.angle_i.push(a - rot[i as usize]);
             s.angle_j.push(a + std::f64::consts::PI - rot[j as usize]);
+            s.gap0.push(g);
+            s.plastic.push(BondPlastic::default());
             s.state.push(BondState {
-                gap0: g,
                 un_prev: 0.0,
                 alive: true,
                 ..Default::default()
@@ -123,6 +138,8 @@ impl BondSet {
                 self.i[w] = self.i[r];
                 self.j[w] = self.j[r];
                 self.state[w] = self.state[r];
+                self.gap0[w] = self.gap0[r];
+                self.plastic[w] = self.plastic[r];
                 self.angle_i[w] = self.angle_i[r];
                 self.angle_j[w] = self.angle_j[r];
                 w += 1;
@@ -131,6 +148,8 @@ impl BondSet {
         self.i.truncate(w);
         self.j.truncate(w);
         self.state.truncate(w);
+        self.gap0.truncate(w);
+        self.plastic.truncate(w);
         self.angle_i.truncate(w);
         self.angle_j.truncate(w);
     }
@@ -163,6 +182,13 @@ pub struct BondConstants {
     /// Moment contribution factor β̄ to the bond's tensile stress and normal strain (PFC's
     /// `pb_mcf`; 1 = MODEL §3 as printed).
     pub moment_factor: Real,
+    /// Normal onset strain per unit strength factor, σ_c/E, made smaller by a relative 10⁻⁶
+    /// (a strain below it times the strength factor is certainly below the onset).
+    pub onset_n: Real,
+    /// Shear onset strain per unit strength factor, τ_c/(0.4 E), made smaller likewise.
+    pub onset_s: Real,
+    /// Whether the kernel may take its elastic shortcut below the damage onset (needs β̄ ≥ 0).
+    pub elastic_shortcut: bool,
     /// Brittle law instead of damage.
     pub brittle: bool,
     /// Viscous damping ratio β (0 = none).
@@ -171,16 +197,45 @@ pub struct BondConstants {
     pub dt: Real,
 }
 
-/// The per-bond constants of the kernel: everything that depends only on the two radii, the
-/// two strength factors and the material (Eq. 2, 7, 9), not on the motion.
+/// The cached per-bond constants of the kernel: those that cost a division or several
+/// multiplications. Everything else the kernel needs (Eq. 2, 7, 9) follows from these, the two
+/// radii and the pair's strength factor with a few operations, see [`BondGeometry::expand`].
 ///
-/// NOTE PERF: computing these took ≈ 40 instructions and four divisions per bond and step
-/// (callgrind: 21.9 → 21.0 M instructions per step of the 11.5k bench specimen);
-/// the pipeline caches them per bond and recomputes them (with [`BondGeometry::new`], so the
-/// values are bit-identical) only when a radius, a strength factor, the material or the bond
-/// list changes.
+/// NOTE PERF: computing the constants took ≈ 40 instructions and four divisions per bond and
+/// step (callgrind: 21.9 → 21.0 M instructions per step of the 11.5k bench specimen), so the
+/// pipeline caches them per bond and recomputes them (with [`BondGeometry::new`], so the values
+/// are bit-identical) only when a radius, a strength factor, the material or the bond list
+/// changes. The cache first held all 15 constants (120 bytes per bond, 2.8 MB streamed per step
+/// of that specimen); it now holds eight (64 bytes, one cache line), and
+/// [`BondGeometry::expand`] redoes the remaining multiplications of [`BondGeometry::new`] in the
+/// same order, so the constants are bit-identical. Measured (fastest of 5 rounds, 1 thread,
+/// with the hot/cold split of [`BondState`]): 100k lattice 23.1–23.3 → 19.6–20.8 ms per step;
+/// on the 11.5k specimen, whose data mostly stay in the 4 MB L2, the kernel is bound by its
+/// floating-point operations, and a 32-byte record (four constants, eleven more operations per
+/// bond) was 20 µs per step slower than this one.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BondGeometry {
+    /// 1/L, L = r_i + r_j.
+    pub inv_l: Real,
+    /// 1/D, D = 4 r_i r_j/(r_i + r_j).
+    pub inv_dia: Real,
+    /// Undamaged normal stiffness k_n = E A/L.
+    pub kn0: Real,
+    /// Undamaged rotational stiffness k_θ = E I/L, I = D³ t/12.
+    pub kt0: Real,
+    /// 1/k_n.
+    pub inv_kn0: Real,
+    /// 1/k_θ.
+    pub inv_kt0: Real,
+    /// Bending stress per unit moment (D/2)/I = 6/(D² t).
+    pub bend_per_m: Real,
+    /// 1/strength factor.
+    pub inv_strength: Real,
+}
+
+/// All per-bond constants of the kernel (from [`BondGeometry::expand`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondConstantsFull {
     /// L = r_i + r_j, m.
     pub l: Real,
     /// 1/L.
@@ -214,7 +269,8 @@ pub struct BondGeometry {
 }
 
 impl BondGeometry {
-    /// The constants of a bond between radii `ri`, `rj` with the pair's Eq. 9 factor `strength`.
+    /// The cached constants of a bond between radii `ri`, `rj` with the pair's Eq. 9 factor
+    /// `strength`.
     #[inline]
     pub fn new(ri: Real, rj: Real, strength: Real, c: &BondConstants) -> Self {
         // NOTE PERF: reciprocals instead of the divisions of the textbook form.
@@ -225,32 +281,51 @@ impl BondGeometry {
         let inv_dia = 0.25 * l / rr;
         let area = dia * THICKNESS;
         let inert = dia * dia * dia * THICKNESS / 12.0;
-        let kn0 = c.e * area * inv_l;
-        let ks0 = c.ratio * kn0;
-        let kt0 = c.e * inert * inv_l;
-        let (inv_e, inv_ratio) = (c.inv_e, c.inv_ratio);
+        let inv_e = c.inv_e;
         // 1/k of the undamaged springs, and the bending stress per unit moment (D/2)/I = 6/D².
-        let inv_kn0 = l * inv_dia * inv_e / THICKNESS;
-        let inv_ks0 = inv_kn0 * inv_ratio;
-        let inv_kt0 = 12.0 * l * inv_dia * inv_dia * inv_dia * inv_e / THICKNESS;
-        let bend_per_m = 6.0 * inv_dia * inv_dia / THICKNESS;
-        let inv_area = inv_dia / THICKNESS;
         Self {
-            l,
             inv_l,
+            inv_dia,
+            kn0: c.e * area * inv_l,
+            kt0: c.e * inert * inv_l,
+            inv_kn0: l * inv_dia * inv_e / THICKNESS,
+            inv_kt0: 12.0 * l * inv_dia * inv_dia * inv_dia * inv_e / THICKNESS,
+            bend_per_m: 6.0 * inv_dia * inv_dia / THICKNESS,
+            inv_strength: 1.0 / strength,
+        }
+    }
+
+    /// All constants of the bond, for the same radii and strength factor as [`Self::new`] was
+    /// given (a few multiplications, in the order of [`Self::new`]'s textbook form).
+    #[inline(always)]
+    pub fn expand(
+        &self,
+        ri: Real,
+        rj: Real,
+        strength: Real,
+        c: &BondConstants,
+    ) -> BondConstantsFull {
+        let l = ri + rj;
+        let rr = ri * rj;
+        let dia = 4.0 * rr * self.inv_l;
+        let kn0 = self.kn0;
+        let inv_kn0 = self.inv_kn0;
+        BondConstantsFull {
+            l,
+            inv_l: self.inv_l,
             dia,
-            area,
+            area: dia * THICKNESS,
             kn0,
-            ks0,
-            kt0,
+            ks0: c.ratio * kn0,
+            kt0: self.kt0,
             inv_kn0,
-            inv_ks0,
-            inv_kt0,
-            bend_per_m,
-            inv_area,
+            inv_ks0: inv_kn0 * c.inv_ratio,
+            inv_kt0: self.inv_kt0,
+            bend_per_m: self.bend_per_m,
+            inv_area: self.inv_dia / THICKNESS,
             sig_c: c.sigma_c * strength,
             tau_c: c.tau_c * strength,
-            inv_strength: 1.0 / strength,
+            inv_strength: self.inv_strength,
         }
     }
 }
@@ -274,6 +349,8 @@ pub struct PairInput {
     pub ri: Real,
     /// Current radius of j.
     pub rj: Real,
+    /// Bond-strength factor of the pair (Eq. 9), the mean of the two particles' factors.
+    pub strength: Real,
     /// Contact mass m_i m_j/(m_i + m_j).
     pub mc: Real,
     /// Contact inertia I_i I_j/(I_i + I_j).
@@ -341,13 +418,17 @@ fn remove(s: &mut BondState, out: &mut PairOut) -> BondEvent {
     ev
 }
 
-/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15). `g` holds the bond's constants (Eq. 2 geometry
+/// Evaluate one bond (Eq. 1, 2, 6, 7, 14, 15) with hot state `s`, plastic displacements `pl`
+/// and creation gap `gap0`. `g` holds the bond's constants (Eq. 2 geometry
 /// and stiffnesses, Eq. 9 strengths; see [`BondGeometry::new`]), `sigma3_pa` gives the local
 /// minor principal compressive stress on demand (used unless `c.applied_sigma3_mpa ≥ 0`; it is
 /// asked for only when the bond is past its damage onset).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn bond_kernel(
     s: &mut BondState,
+    pl: &mut BondPlastic,
+    gap0: Real,
     p: &PairInput,
     g: &BondGeometry,
     c: &BondConstants,
@@ -365,7 +446,7 @@ pub fn bond_kernel(
     let inv_dist = 1.0 / dist;
     let n = d * inv_dist;
     let t = Vec2::new(-n.y, n.x);
-    let BondGeometry {
+    let BondConstantsFull {
         l,
         inv_l,
         dia,
@@ -381,14 +462,14 @@ pub fn bond_kernel(
         sig_c,
         tau_c,
         inv_strength,
-    } = *g;
+    } = g.expand(p.ri, p.rj, p.strength, c);
 
     // Kinematics (Eq. 1).
     let dv = p.vj - p.vi;
     let vn = dv.dot(n);
     let vs = dv.dot(t) - 0.5 * l * (p.wi + p.wj);
     let vr = p.wj - p.wi;
-    let un = dist - (l + s.gap0);
+    let un = dist - (l + gap0);
     let dun = un - s.un_prev;
     let dus = vs * c.dt;
     let dth = vr * c.dt;
@@ -397,11 +478,18 @@ pub fn bond_kernel(
     s.un_prev = un;
 
     let (fn_old, fs_old, m_old) = (s.fn_, s.fs, s.m);
+    // NOTE PERF: x − (+0.0) = x for every x, so skipping the read of zero plastic displacements
+    // is bit-identical.
+    let (un_p, us_p, theta_p) = if s.plastic {
+        (pl.un_p, pl.us_p, pl.theta_p)
+    } else {
+        (0.0, 0.0, 0.0)
+    };
 
     if c.brittle {
-        let fnv = kn0 * (un - s.un_p);
-        let mv = kt0 * (s.theta - s.theta_p);
-        let fsv = -ks0 * (s.us - s.us_p);
+        let fnv = kn0 * (un - un_p);
+        let mv = kt0 * (s.theta - theta_p);
+        let fsv = -ks0 * (s.us - us_p);
         let sigma = fnv * inv_area + c.moment_factor * mv.abs() * bend_per_m;
         let tau = fsv.abs() * inv_area;
         if sigma >= sig_c || tau >= tau_c {
@@ -417,58 +505,91 @@ pub fn bond_kernel(
         let eps_n = (un + c.moment_factor * s.theta.abs() * 0.5 * dia) * inv_l;
         let eps_s = s.us.abs() * inv_l;
         // x = (ε − ε^u)/ε^u = ε/ε^u − 1 with ε_n^u = σ_c,T/E, ε_s^u = τ_c,T/(0.4 E).
-        let xn = (eps_n * c.e * c.inv_sigma_c * inv_strength - 1.0).max(0.0);
-        let xs = (eps_s * c.ratio * c.e * c.inv_tau_c * inv_strength - 1.0).max(0.0);
-        if xn + xs > 0.0 {
-            let dmg = 1.0 - (-(xn + xs)).exp();
-            let s3 = if c.applied_sigma3_mpa >= 0.0 {
-                c.applied_sigma3_mpa
+        // NOTE PERF: the kernel is bound by its floating-point operations (≈ 150 per bond);
+        // a bond well below both onsets (strains below the onset strains × (1 − 10⁻⁶), which
+        // bounds the rounding of the exact form by far) has x_n = x_s = 0 exactly, and skips
+        // the eleven operations that compute them.
+        let onset_n = c.onset_n * p.strength;
+        let below = eps_n < onset_n && eps_s < c.onset_s * p.strength;
+        // NOTE PERF: an undamaged bond without plastic displacement below both onsets is
+        // elastic: its tensile and shear stresses are E ε_n < σ_c,T and (k_s/k_n) E ε_s < τ_c,T
+        // (the rounding of either side is bounded by far by the 10⁻⁶ margin of the onset test
+        // while the compression stays below 10⁶ onset strains and β̄ ≥ 0), so neither cap
+        // applies and the trial forces are the forces: the same operations as the general path
+        // with D̃ = 0 and zero plastic displacements, without the cap tests (11.5k bench
+        // specimen, fastest of 30 rounds: pairs 1090–1115 → 1030–1065 µs per step).
+        if below && c.elastic_shortcut && s.damage == 0.0 && !s.plastic && un > -1e6 * onset_n * l {
+            s.fn_ = kn0 * un;
+            s.fs = -ks0 * s.us;
+            s.m = kt0 * s.theta;
+        } else {
+            let (xn, xs) = if below {
+                (0.0, 0.0)
             } else {
-                (sigma3_pa() * 1e-6).max(0.0)
+                (
+                    (eps_n * c.e * c.inv_sigma_c * inv_strength - 1.0).max(0.0),
+                    (eps_s * c.ratio * c.e * c.inv_tau_c * inv_strength - 1.0).max(0.0),
+                )
             };
-            let dt_ = dmg * (-c.n_d * s3).exp();
-            if dt_ > s.damage {
-                s.damage = dt_;
-                s.normal_dominated = xn >= xs;
+            if xn + xs > 0.0 {
+                let dmg = 1.0 - (-(xn + xs)).exp();
+                let s3 = if c.applied_sigma3_mpa >= 0.0 {
+                    c.applied_sigma3_mpa
+                } else {
+                    (sigma3_pa() * 1e-6).max(0.0)
+                };
+                let dt_ = dmg * (-c.n_d * s3).exp();
+                if dt_ > s.damage {
+                    s.damage = dt_;
+                    s.normal_dominated = xn >= xs;
+                }
             }
-        }
-        if s.damage > DAMAGE_REMOVAL {
-            return remove(s, out);
-        }
-        let keep = 1.0 - s.damage;
-        let kn = kn0 * keep;
-        let ks = ks0 * keep;
-        let kt = kt0 * keep;
-        // Elastic trial forces (Eq. 7 stiffnesses).
-        let mut fnv = kn * (un - s.un_p);
-        let mut mv = kt * (s.theta - s.theta_p);
-        let mut fsv = -ks * (s.us - s.us_p);
-        // Tensile cap σ ≤ σ_c,T (1 − D̃) (Eq. 7); compression is not capped.
-        let cap_s = sig_c * keep;
-        let bend = c.moment_factor * mv.abs() * bend_per_m;
-        let sigma = fnv * inv_area + bend;
-        if sigma > cap_s {
-            if fnv > 0.0 {
-                let f = cap_s / sigma;
-                fnv *= f;
-                mv *= f;
-            } else {
-                let mabs =
-                    (cap_s - fnv * inv_area).max(0.0) / (bend_per_m * c.moment_factor.max(1e-12));
-                mv = mv.signum() * mabs.min(mv.abs());
+            if s.damage > DAMAGE_REMOVAL {
+                return remove(s, out);
             }
-            let inv_keep = 1.0 / keep;
-            s.un_p = un - fnv * inv_kn0 * inv_keep;
-            s.theta_p = s.theta - mv * inv_kt0 * inv_keep;
+            let keep = 1.0 - s.damage;
+            let kn = kn0 * keep;
+            let ks = ks0 * keep;
+            let kt = kt0 * keep;
+            // Elastic trial forces (Eq. 7 stiffnesses).
+            let mut fnv = kn * (un - un_p);
+            let mut mv = kt * (s.theta - theta_p);
+            let mut fsv = -ks * (s.us - us_p);
+            // Tensile cap σ ≤ σ_c,T (1 − D̃) (Eq. 7); compression is not capped.
+            let cap_s = sig_c * keep;
+            let bend = c.moment_factor * mv.abs() * bend_per_m;
+            let sigma = fnv * inv_area + bend;
+            if sigma > cap_s {
+                if fnv > 0.0 {
+                    let f = cap_s / sigma;
+                    fnv *= f;
+                    mv *= f;
+                } else {
+                    let mabs = (cap_s - fnv * inv_area).max(0.0)
+                        / (bend_per_m * c.moment_factor.max(1e-12));
+                    mv = mv.signum() * mabs.min(mv.abs());
+                }
+                let inv_keep = 1.0 / keep;
+                if !s.plastic {
+                    *pl = BondPlastic::default();
+                    s.plastic = true;
+                }
+                pl.un_p = un - fnv * inv_kn0 * inv_keep;
+                pl.theta_p = s.theta - mv * inv_kt0 * inv_keep;
+            }
+            let cap_t = tau_c * keep * area;
+            if fsv.abs() > cap_t {
+                fsv = fsv.signum() * cap_t;
+                if !s.plastic {
+                    *pl = BondPlastic::default();
+                    s.plastic = true;
+                }
+                pl.us_p = s.us + fsv * inv_ks0 / keep;
+            }
+            s.fn_ = fnv;
+            s.fs = fsv;
+            s.m = mv;
         }
-        let cap_t = tau_c * keep * area;
-        if fsv.abs() > cap_t {
-            fsv = fsv.signum() * cap_t;
-            s.us_p = s.us + fsv * inv_ks0 / keep;
-        }
-        s.fn_ = fnv;
-        s.fs = fsv;
-        s.m = mv;
     }
 
     // Energy account: work done on the bond by the particles (midpoint rule) minus the change
@@ -483,20 +604,26 @@ pub fn bond_kernel(
     s.energy = stored;
 
     // Dashpots (Eq. 4–5, with a rotational one, C = 2β√(k m_c)).
-    let (mut fdn, mut fds, mut md) = (0.0, 0.0, 0.0);
     if c.beta > 0.0 {
-        fdn = -2.0 * c.beta * (kn0 * keep * p.mc).sqrt() * vn;
-        fds = -2.0 * c.beta * (ks0 * keep * p.mc).sqrt() * vs;
-        md = -2.0 * c.beta * (kt0 * keep * p.ic).sqrt() * vr;
+        let fdn = -2.0 * c.beta * (kn0 * keep * p.mc).sqrt() * vn;
+        let fds = -2.0 * c.beta * (ks0 * keep * p.mc).sqrt() * vs;
+        let md = -2.0 * c.beta * (kt0 * keep * p.ic).sqrt() * vr;
         ev.damping = -(fdn * vn + fds * vs + md * vr) * c.dt;
+        let f_on_j = n * (-s.fn_ + fdn) + t * (s.fs + fds);
+        let ft = f_on_j.dot(t);
+        *out = PairOut::new(
+            f_on_j,
+            n,
+            -0.5 * l * ft + s.m - md,
+            -0.5 * l * ft - s.m + md,
+        );
+    } else {
+        // NOTE PERF: without dashpots the zero dashpot terms are left out (four operations per
+        // bond). This can change only the sign of a zero in the output record, and the gather
+        // sums start from +0.0, which no signed zero changes, so the results are bit-identical.
+        let f_on_j = n * (-s.fn_) + t * s.fs;
+        let ft = f_on_j.dot(t);
+        *out = PairOut::new(f_on_j, n, -0.5 * l * ft + s.m, -0.5 * l * ft - s.m);
     }
-    let f_on_j = n * (-s.fn_ + fdn) + t * (s.fs + fds);
-    let ft = f_on_j.dot(t);
-    *out = PairOut::new(
-        f_on_j,
-        n,
-        -0.5 * l * ft + s.m - md,
-        -0.5 * l * ft - s.m + md,
-    );
     ev
 }

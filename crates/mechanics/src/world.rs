@@ -309,6 +309,7 @@ fn pair_input(
         wj: b.w,
         ri: a.r,
         rj: b.r,
+        strength: 0.5 * (a.strength + b.strength),
         mc: if viscous {
             mass[i] * mass[j] / (mass[i] + mass[j])
         } else {
@@ -785,6 +786,10 @@ impl MechanicsPipeline {
                 ConfinementSource::AppliedMpa(s) => s.max(0.0),
             },
             moment_factor: mat.bond_moment_factor,
+            onset_n: (1.0 - 1e-6) / (mat.youngs_modulus_pa / mat.bond_tensile_strength_pa),
+            onset_s: (1.0 - 1e-6)
+                / (mat.stiffness_ratio * mat.youngs_modulus_pa / mat.bond_shear_strength_pa),
+            elastic_shortcut: mat.bond_moment_factor >= 0.0,
             brittle: mat.bond_law == BondLaw::Brittle,
             beta,
             dt,
@@ -811,19 +816,47 @@ impl MechanicsPipeline {
             self.kin.clear();
             self.kin.resize(p.len(), Kin::default());
         }
-        let mut diff = 0u64;
-        for (i, k) in self.kin.iter_mut().enumerate() {
-            let (r, strength) = (p.radius[i], p.strength_factor[i]);
-            diff |= (k.r.to_bits() ^ r.to_bits()) | (k.strength.to_bits() ^ strength.to_bits());
-            *k = Kin {
-                x: p.pos[i],
-                v: p.vel[i],
-                w: p.ang_vel[i],
-                r,
-                stiffness: p.stiffness_factor[i],
-                strength,
-            };
-        }
+        // NOTE PERF: the refresh runs in parallel chunks on large scenes (it was the only
+        // sequential part of the pair stage; 11.5k bench specimen, 2 threads, fastest of 30
+        // rounds: pairs 703–756 → 649–690 µs, 1 thread unchanged); the change flags are OR-ed,
+        // so the result does not depend on the thread count.
+        let refresh = |ci: usize, ks: &mut [Kin]| -> u64 {
+            let base = ci * CHUNK;
+            let end = base + ks.len();
+            let rows = ks
+                .iter_mut()
+                .zip(&p.radius[base..end])
+                .zip(&p.strength_factor[base..end])
+                .zip(&p.pos[base..end])
+                .zip(&p.vel[base..end])
+                .zip(&p.ang_vel[base..end])
+                .zip(&p.stiffness_factor[base..end]);
+            let mut diff = 0u64;
+            for ((((((k, &r), &strength), &x), &v), &w), &stiffness) in rows {
+                diff |= (k.r.to_bits() ^ r.to_bits()) | (k.strength.to_bits() ^ strength.to_bits());
+                *k = Kin {
+                    x,
+                    v,
+                    w,
+                    r,
+                    stiffness,
+                    strength,
+                };
+            }
+            diff
+        };
+        let diff = if p.len() > 4 * CHUNK {
+            self.kin
+                .par_chunks_mut(CHUNK)
+                .enumerate()
+                .map(|(ci, ks)| refresh(ci, ks))
+                .reduce(|| 0, |a, b| a | b)
+        } else {
+            self.kin
+                .chunks_mut(CHUNK)
+                .enumerate()
+                .fold(0, |a, (ci, ks)| a | refresh(ci, ks))
+        };
         changed |= diff != 0;
         let key = [bc.e, bc.ratio, bc.sigma_c, bc.tau_c].map(Real::to_bits);
         let refresh_geom = changed || self.geom_key != Some(key) || self.bond_geom.len() != nb;
@@ -844,6 +877,8 @@ impl MechanicsPipeline {
         // Bonds and contacts run as two parallel loops joined, one fork–join per step.
         let many_pairs = nb + w.contacts.len() > 8 * CHUNK;
         let bond_state = &mut w.bonds.state;
+        let bond_plastic = &mut w.bonds.plastic;
+        let bond_gap0 = &w.bonds.gap0;
         let contact_state = &mut w.contacts.state;
         let (bi, bj) = (&w.bonds.i, &w.bonds.j);
         let (ci_, cj_) = (&w.contacts.i, &w.contacts.j);
@@ -851,14 +886,26 @@ impl MechanicsPipeline {
         let mut run_bonds = || {
             bond_state
                 .par_chunks_mut(CHUNK)
+                .zip(bond_plastic.par_chunks_mut(CHUNK))
                 .zip(bond_geom.par_chunks_mut(CHUNK))
                 .zip(out_b.par_chunks_mut(CHUNK))
                 .zip(pp_b.par_iter_mut())
                 .enumerate()
-                .for_each(|(ci, (((st, geom), out), part))| {
+                .for_each(|(ci, ((((st, pl), geom), out), part))| {
                     let base = ci * CHUNK;
-                    for k in 0..st.len() {
-                        let (i, j) = (bi[base + k] as usize, bj[base + k] as usize);
+                    let end = base + st.len();
+                    // NOTE PERF: zipped slices instead of indices drop seven bounds checks per
+                    // bond.
+                    let rows = st
+                        .iter_mut()
+                        .zip(pl.iter_mut())
+                        .zip(geom.iter_mut())
+                        .zip(out.iter_mut())
+                        .zip(&bi[base..end])
+                        .zip(&bj[base..end])
+                        .zip(&bond_gap0[base..end]);
+                    for ((((((st, pl), geom), out), &i), &j), &gap0) in rows {
+                        let (i, j) = (i as usize, j as usize);
                         // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
                         // computed only for bonds past their damage onset.
                         let s3 = || {
@@ -877,10 +924,9 @@ impl MechanicsPipeline {
                         };
                         if refresh_geom {
                             let strength = 0.5 * (kin[i].strength + kin[j].strength);
-                            geom[k] = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
+                            *geom = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
                         }
-                        let ev =
-                            bond_kernel(&mut st[k], &input(i, j), &geom[k], &bc, s3, &mut out[k]);
+                        let ev = bond_kernel(st, pl, gap0, &input(i, j), geom, &bc, s3, out);
                         part.stored += ev.stored;
                         part.bond += ev.dissipated;
                         part.damping += ev.damping;
@@ -896,21 +942,25 @@ impl MechanicsPipeline {
                 .enumerate()
                 .for_each(|(ci, ((st, out), part))| {
                     let base = ci * CHUNK;
-                    for k in 0..st.len() {
-                        let (i, j) = (ci_[base + k] as usize, cj_[base + k] as usize);
+                    let end = base + st.len();
+                    let rows = st
+                        .iter_mut()
+                        .zip(out.iter_mut())
+                        .zip(&ci_[base..end])
+                        .zip(&cj_[base..end]);
+                    for (((st, out), &i), &j) in rows {
+                        let (i, j) = (i as usize, j as usize);
                         // NOTE PERF: about a quarter of the candidates do not touch; they skip
                         // gathering their inputs.
-                        if !crate::contacts::touching(
-                            &st[k], kin[i].x, kin[j].x, kin[i].r, kin[j].r,
-                        ) {
+                        if !crate::contacts::touching(st, kin[i].x, kin[j].x, kin[i].r, kin[j].r) {
                             let mut ev = crate::contacts::ContactEvent::default();
-                            crate::contacts::release(&mut st[k], &mut ev);
-                            out[k] = PairOut::default();
+                            crate::contacts::release(st, &mut ev);
+                            *out = PairOut::default();
                             part.friction += ev.friction;
                             continue;
                         }
                         let sf = 0.5 * (kin[i].stiffness + kin[j].stiffness);
-                        let ev = contact_kernel(&mut st[k], &input(i, j), &cc, sf, &mut out[k]);
+                        let ev = contact_kernel(st, &input(i, j), &cc, sf, out);
                         part.stored += ev.stored;
                         part.friction += ev.friction;
                         part.damping += ev.damping;
@@ -951,7 +1001,7 @@ impl MechanicsPipeline {
                         CrackMode::Shear
                     },
                     midpoint: mid,
-                    gap0: s.gap0,
+                    gap0: w.bonds.gap0[b],
                     angle_i: w.bonds.angle_i[b],
                     angle_j: w.bonds.angle_j[b],
                     thermal: w.thermal_phase,
