@@ -108,6 +108,41 @@ fn a_run_repeated_on_the_same_pool_is_bit_identical() {
     assert_identical(&a, &b);
 }
 
+#[test]
+fn a_thermal_treatment_is_bit_identical_at_one_and_two_threads() {
+    // Heat (the implicit scheme of the treated scenes; both schemes are thread-tested in
+    // crates/heat), the ramped temperature laws, the relaxations and the loading after them;
+    // the big specimen spans several chunks.
+    {
+        let scheme = hotfrac_heat::HeatScheme::implicit(2000.0);
+        let mut s = big(quick_ucs(600));
+        s.name = "treated".into();
+        s.heat = Some(hotfrac_scenario::HeatSettings {
+            scheme,
+            ..Default::default()
+        });
+        s.treatment = Some(hotfrac_scenario::Treatment {
+            target_c: 225.0,
+            rate_c_per_min: 20.0,
+            increment_c: 100.0,
+            relax_max_steps: 200,
+            ..Default::default()
+        });
+        let p = big_packing();
+        let a = run_at(1, &s, p);
+        let b = run_at(2, &s, p);
+        assert_identical(&a, &b);
+        let (ta, tb) = (a.thermal.as_ref().unwrap(), b.thermal.as_ref().unwrap());
+        assert_eq!(ta.series.rows.len(), tb.series.rows.len());
+        for (ra, rb) in ta.series.rows.iter().zip(&tb.series.rows) {
+            let bits = |r: &Vec<f64>| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(ra), bits(rb), "thermal series differs");
+        }
+        assert_eq!(ta.frames, tb.frames, "temperature frames differ");
+        assert_eq!(ta.stages, tb.stages);
+    }
+}
+
 fn assert_same_packing(a: &Packing, b: &Packing) {
     assert_eq!(a.len(), b.len());
     for (x, y) in a.pos.iter().zip(&b.pos) {
