@@ -88,6 +88,34 @@ fn uniform_expansion_of_a_free_specimen_gives_no_force_and_strain_alpha_dt() {
 }
 
 #[test]
+fn the_affine_application_of_a_uniform_expansion_is_already_in_equilibrium() {
+    // apply_affine dilates the centres with the grains: a uniform expansion of a free specimen
+    // needs no relaxation at all, and puts no energy into the springs.
+    let (mut w, mut pipe, mut laws) = lattice([WallControl::Absent; 4]);
+    pipe.step(&mut w).unwrap();
+    let l0 = bond_lengths(&w);
+    let f0 = max_pair_force(&w);
+    let t = vec![ROOM_TEMPERATURE_C + 500.0; w.particles.len()];
+    let work = laws.apply_affine(&t, &mut w);
+    pipe.step(&mut w).unwrap();
+    let f = max_pair_force(&w);
+    assert!(
+        f <= f0 + 1e-6,
+        "pair force {f} N/m after the dilation (before {f0})"
+    );
+    // 525 °C is above T_th: Eq. 11 gives α̃ = α + k_t (T − T_th).
+    let expect = (ALPHA + 0.75e-8 * 225.0) * 500.0;
+    for (a, b) in l0.iter().zip(bond_lengths(&w)) {
+        let strain = b / a - 1.0;
+        assert!(
+            (strain - expect).abs() < 1e-6 * expect,
+            "strain {strain:e}, expected {expect:e}"
+        );
+    }
+    assert!(work.abs() < 1e-9, "spring work {work} J/m");
+}
+
+#[test]
 fn uniform_expansion_in_a_rigid_box_gives_a_compressive_stress_linear_in_dt() {
     let (mut w, mut pipe, mut laws) = lattice([WallControl::Fixed; 4]);
     let mut stress = Vec::new();

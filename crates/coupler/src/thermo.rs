@@ -122,6 +122,41 @@ impl ThermoLaws {
     /// stiffness changes go through `MechanicsWorld::update_geometry`, which books their work in
     /// the energy account. Returns that work, J/m.
     pub fn apply(&mut self, t: &[Real], w: &mut MechanicsWorld) -> Real {
+        let (radius, stiffness) = self.prepare(t, w);
+        w.update_geometry(&radius, &stiffness)
+    }
+
+    /// As [`apply`](Self::apply), and move the particles by the affine part of the expansion:
+    /// positions are dilated about the centroid by the area-weighted mean radius change, the
+    /// exact quasi-static displacement of a uniform expansion of a free specimen. Only the
+    /// mismatch between grains is then left for the mechanics to relax, so a free specimen
+    /// expands without the inertial waves a sudden size change sends through it (used by the
+    /// furnace treatment, where the walls are absent).
+    pub fn apply_affine(&mut self, t: &[Real], w: &mut MechanicsWorld) -> Real {
+        let (radius, stiffness) = self.prepare(t, w);
+        let p = &w.particles;
+        let (mut a, mut num) = (0.0, 0.0);
+        let mut c = hotfrac_core::Vec2::ZERO;
+        for i in 0..p.len() {
+            let r0 = p.radius[i];
+            let wgt = r0 * r0;
+            a += wgt;
+            num += wgt * (radius[i] / r0 - 1.0);
+            c += p.pos[i] * wgt;
+        }
+        if a <= 0.0 {
+            return w.update_geometry(&radius, &stiffness);
+        }
+        let (strain, c) = (num / a, c / a);
+        let pos: Vec<hotfrac_core::Vec2> = p
+            .pos
+            .iter()
+            .map(|&x| c + (x - c) * (1.0 + strain))
+            .collect();
+        w.update_geometry_moved(Some(&pos), &radius, &stiffness)
+    }
+
+    fn prepare(&mut self, t: &[Real], w: &mut MechanicsWorld) -> (Vec<Real>, Vec<Real>) {
         let p = &mut w.particles;
         assert_eq!(t.len(), p.len(), "one temperature per particle");
         let mut radius = Vec::with_capacity(t.len());
@@ -133,7 +168,7 @@ impl ThermoLaws {
             p.strength_factor[i] = self.strength_factor(peak);
             stiffness.push(self.stiffness_factor(peak));
         }
-        w.update_geometry(&radius, &stiffness)
+        (radius, stiffness)
     }
 }
 

@@ -294,7 +294,7 @@ impl Treat<'_> {
                 .zip(&t_new)
                 .map(|(o, n)| o + (n - o) * f)
                 .collect();
-            th.laws.apply(&t, self.w);
+            th.laws.apply_affine(&t, self.w);
             for _ in 0..RAMP_EVERY {
                 self.pipe.step(self.w)?;
             }

@@ -5,16 +5,18 @@
 //! moving, so [`MechanicsWorld::update_geometry`] books it as work done on the system
 //! (`EnergyAccount::external_work`), keeping the energy balance closed:
 //!
-//! - bond: the normal displacement u_n = d − (r_i + r_j + g0) jumps by −Δl (Δl the change of
-//!   r_i + r_j); the work is the midpoint rule ½ (F_old + F_new)(−Δl), F_new = F_old − k_n Δl
-//!   (k_n with its damage, Eq. 7), tension positive;
+//! - bond: the normal displacement u_n = d − (r_i + r_j + g0) jumps by Δd − Δl (Δl the change
+//!   of r_i + r_j, Δd that of the centre distance when particles are moved too); the work is the
+//!   midpoint rule ½ (F_old + F_new) Δu_n, F_new = F_old + k_n Δu_n (k_n with its damage,
+//!   Eq. 7), tension positive (a uniform dilation moves pairs apart along their normal only, so
+//!   the shear springs and moments are untouched);
 //! - contact: the stored ½ k_n δ² + ½ F_s²/k_s at the new overlap and stiffness minus the old
 //!   (δ = r_i + r_j − g − d, Eq. 3);
 //! - wall: ½ k_w ov² at the new overlap and stiffness minus the old.
 
 use crate::world::MechanicsWorld;
 use crate::WallControl;
-use hotfrac_core::{Real, THICKNESS};
+use hotfrac_core::{Real, Vec2, THICKNESS};
 
 impl MechanicsWorld {
     /// Set every particle's radius and contact-stiffness factor, booking the elastic energy
@@ -22,7 +24,22 @@ impl MechanicsWorld {
     /// that work, J/m. The neighbour lists follow on the next step (the Verlet list watches
     /// growth); call `MechanicsPipeline::invalidate_neighbors` to rebuild them at once.
     pub fn update_geometry(&mut self, radius: &[Real], stiffness_factor: &[Real]) -> Real {
+        self.update_geometry_moved(None, radius, stiffness_factor)
+    }
+
+    /// As [`update_geometry`](Self::update_geometry), and move every particle to `pos` at the
+    /// same time (a prescribed, kinematic displacement, e.g. the affine part of a uniform
+    /// thermal expansion); the elastic energy the move and the size change put into the springs
+    /// is booked as external work. Returns that work, J/m.
+    pub fn update_geometry_moved(
+        &mut self,
+        pos: Option<&[Vec2]>,
+        radius: &[Real],
+        stiffness_factor: &[Real],
+    ) -> Real {
         let p = &self.particles;
+        let new_pos: &[Vec2] = pos.unwrap_or(&p.pos);
+        assert_eq!(new_pos.len(), p.len(), "one position per particle");
         assert_eq!(radius.len(), p.len(), "one radius per particle");
         assert_eq!(
             stiffness_factor.len(),
@@ -41,13 +58,16 @@ impl MechanicsWorld {
             let (i, j) = (self.bonds.i[k] as usize, self.bonds.j[k] as usize);
             let l_old = p.radius[i] + p.radius[j];
             let dl = radius[i] + radius[j] - l_old;
-            if dl == 0.0 {
+            let dd = (new_pos[j] - new_pos[i]).length() - (p.pos[j] - p.pos[i]).length();
+            // Change of u_n = d − (r_i + r_j + g0), tension positive.
+            let dun = dd - dl;
+            if dun == 0.0 {
                 continue;
             }
             let dia = 4.0 * p.radius[i] * p.radius[j] / l_old;
             let kn = e * dia * THICKNESS / l_old * (1.0 - s.damage);
-            let f_new = s.fn_ - kn * dl;
-            work += 0.5 * (s.fn_ + f_new) * (-dl);
+            let f_new = s.fn_ + kn * dun;
+            work += 0.5 * (s.fn_ + f_new) * dun;
         }
         // Contacts.
         let kn_of = |ri: Real, rj: Real, sf: Real| {
@@ -57,9 +77,10 @@ impl MechanicsWorld {
         for k in 0..self.contacts.len() {
             let (i, j) = (self.contacts.i[k] as usize, self.contacts.j[k] as usize);
             let s = &self.contacts.state[k];
-            let d = (p.pos[j] - p.pos[i]).length();
-            let ov_old = (p.radius[i] + p.radius[j] - s.gap - d).max(0.0);
-            let ov_new = (radius[i] + radius[j] - s.gap - d).max(0.0);
+            let d_old = (p.pos[j] - p.pos[i]).length();
+            let d_new = (new_pos[j] - new_pos[i]).length();
+            let ov_old = (p.radius[i] + p.radius[j] - s.gap - d_old).max(0.0);
+            let ov_new = (radius[i] + radius[j] - s.gap - d_new).max(0.0);
             if ov_old == 0.0 && ov_new == 0.0 {
                 continue;
             }
@@ -79,18 +100,18 @@ impl MechanicsWorld {
                 continue;
             }
             for i in 0..p.len() {
-                let c = if wall.side.is_horizontal() {
-                    p.pos[i].y
-                } else {
-                    p.pos[i].x
-                };
-                let dist = (c - wall.position) * wall.side.inward();
-                let ov_old = (p.radius[i] - dist).max(0.0);
-                let ov_new = (radius[i] - dist).max(0.0);
+                let coord = |x: Vec2| if wall.side.is_horizontal() { x.y } else { x.x };
+                let dist_old = (coord(p.pos[i]) - wall.position) * wall.side.inward();
+                let dist_new = (coord(new_pos[i]) - wall.position) * wall.side.inward();
+                let ov_old = (p.radius[i] - dist_old).max(0.0);
+                let ov_new = (radius[i] - dist_new).max(0.0);
                 let kw_old = 2.0 * e * THICKNESS * p.stiffness_factor[i];
                 let kw_new = 2.0 * e * THICKNESS * stiffness_factor[i];
                 work += 0.5 * (kw_new * ov_new * ov_new - kw_old * ov_old * ov_old);
             }
+        }
+        if let Some(x) = pos {
+            self.particles.pos.copy_from_slice(x);
         }
         self.particles.radius.copy_from_slice(radius);
         self.particles
