@@ -16,6 +16,7 @@
 //! displacement. The bond is removed when D̃ > 0.999 (MODEL §3.6).
 
 use hotfrac_core::{Real, Vec2, THICKNESS};
+use wide::f64x2;
 
 /// Damage above which a bond is removed (MODEL §3.6).
 pub const DAMAGE_REMOVAL: Real = 0.999;
@@ -626,4 +627,181 @@ pub fn bond_kernel(
         *out = PairOut::new(f_on_j, n, -0.5 * l * ft + s.m, -0.5 * l * ft - s.m);
     }
     ev
+}
+
+/// The per-particle inputs of two bonds, lane k for bond k (as [`PairInput`], without the
+/// contact mass and inertia, which only the dashpots use).
+///
+/// NOTE PERF: gathered straight from the particle records into the lanes; building two
+/// [`PairInput`]s on the stack and loading lanes from them stalled on store forwarding (pairs
+/// 1.00 → 1.23 ms per step on the 11.5k specimen).
+#[derive(Clone, Copy, Debug)]
+pub struct PairInput2 {
+    /// Centre of i, [x, y].
+    pub xi: [f64x2; 2],
+    /// Centre of j, [x, y].
+    pub xj: [f64x2; 2],
+    /// Velocity of i, [x, y].
+    pub vi: [f64x2; 2],
+    /// Velocity of j, [x, y].
+    pub vj: [f64x2; 2],
+    /// Angular velocity of i.
+    pub wi: f64x2,
+    /// Angular velocity of j.
+    pub wj: f64x2,
+    /// Current radius of i.
+    pub ri: f64x2,
+    /// Current radius of j.
+    pub rj: f64x2,
+    /// Bond-strength factor of the pair, ½ (s_i + s_j).
+    pub strength: f64x2,
+}
+
+/// One bond of a [`bond_kernel_pair`] evaluation: its state, gap at creation, inputs, cached
+/// geometry and output record.
+pub struct BondLane<'a> {
+    /// Hot state.
+    pub s: &'a mut BondState,
+    /// Gap at creation g0, m.
+    pub gap0: Real,
+    /// Cached per-bond constants.
+    pub g: &'a BondGeometry,
+    /// Output record.
+    pub out: &'a mut PairOut,
+}
+
+/// Whether [`bond_kernel_pair`] may be used at all with the constants `c`: the damage law
+/// with the elastic shortcut and without dashpots.
+#[inline]
+// `!(β > 0)` is the scalar kernel's no-dashpot branch exactly, NaN included.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub fn pair_kernel_applies(c: &BondConstants) -> bool {
+    !c.brittle && c.elastic_shortcut && !(c.beta > 0.0)
+}
+
+/// Two bonds at once in 2-lane SIMD when both take [`bond_kernel`]'s elastic shortcut (alive,
+/// undamaged, not plastic, below both onsets, compression within bounds) and `c` passes
+/// [`pair_kernel_applies`]: the same IEEE operations in the same order per bond as the scalar
+/// kernel, so the results are bit-identical. Returns `None`, having written nothing, when
+/// either bond is not on that path; the caller then runs [`bond_kernel`] on both.
+///
+/// NOTE PERF: the pair kernels are bound by floating-point operations; two bonds per SSE2
+/// instruction (11.5k bench specimen, fastest of 15 rounds, 1 thread: pairs 1000–1010 →
+/// 840–860 µs per step, whole step 1.40–1.43 → 1.24–1.26 ms; callgrind 18.0 → 15.7 M
+/// instructions per step).
+#[inline]
+pub fn bond_kernel_pair<'a>(
+    a: &mut BondLane<'a>,
+    b: &mut BondLane<'a>,
+    p: &PairInput2,
+    c: &BondConstants,
+) -> Option<[BondEvent; 2]> {
+    let quick = |s: &BondState| s.alive && s.damage == 0.0 && !s.plastic;
+    if !quick(a.s) || !quick(b.s) {
+        return None;
+    }
+    let v = |x: Real, y: Real| f64x2::new([x, y]);
+    let splat = f64x2::splat;
+    let dx = p.xj[0] - p.xi[0];
+    let dy = p.xj[1] - p.xi[1];
+    let dist = (dx * dx + dy * dy).sqrt();
+    let inv_dist = splat(1.0) / dist;
+    let nx = dx * inv_dist;
+    let ny = dy * inv_dist;
+    let (tx, ty) = (-ny, nx);
+    // The constants of `BondGeometry::expand` that the elastic path uses.
+    let (ri, rj) = (p.ri, p.rj);
+    let l = ri + rj;
+    let rr = ri * rj;
+    let inv_l = v(a.g.inv_l, b.g.inv_l);
+    let dia = splat(4.0) * rr * inv_l;
+    let kn0 = v(a.g.kn0, b.g.kn0);
+    let ks0 = splat(c.ratio) * kn0;
+    let kt0 = v(a.g.kt0, b.g.kt0);
+    let inv_kn0 = v(a.g.inv_kn0, b.g.inv_kn0);
+    let inv_ks0 = inv_kn0 * splat(c.inv_ratio);
+    let inv_kt0 = v(a.g.inv_kt0, b.g.inv_kt0);
+    let strength = p.strength;
+
+    // Kinematics (Eq. 1).
+    let dvx = p.vj[0] - p.vi[0];
+    let dvy = p.vj[1] - p.vi[1];
+    let vs = (dvx * tx + dvy * ty) - splat(0.5) * l * (p.wi + p.wj);
+    let vr = p.wj - p.wi;
+    let un = dist - (l + v(a.gap0, b.gap0));
+    let dun = un - v(a.s.un_prev, b.s.un_prev);
+    let dt = splat(c.dt);
+    let dus = vs * dt;
+    let dth = vr * dt;
+    let us = v(a.s.us, b.s.us) + dus;
+    let theta = v(a.s.theta, b.s.theta) + dth;
+    let eps_n = (un + splat(c.moment_factor) * theta.abs() * splat(0.5) * dia) * inv_l;
+    let eps_s = us.abs() * inv_l;
+    let onset_n = splat(c.onset_n) * strength;
+    let onset_s = splat(c.onset_s) * strength;
+    let floor = splat(-1e6) * onset_n * l;
+    let (en, es, on, os, u, fl) = (
+        eps_n.to_array(),
+        eps_s.to_array(),
+        onset_n.to_array(),
+        onset_s.to_array(),
+        un.to_array(),
+        floor.to_array(),
+    );
+    let elastic = |k: usize| en[k] < on[k] && es[k] < os[k] && u[k] > fl[k];
+    if !elastic(0) || !elastic(1) {
+        return None;
+    }
+    let fn_ = kn0 * un;
+    let fs = -ks0 * us;
+    let m = kt0 * theta;
+
+    // Energy account as in `bond_kernel`; 1 − D̃ = 1 exactly, and x/1 = x.
+    let half = splat(0.5);
+    let stored = half * (fn_ * fn_ * inv_kn0 + fs * fs * inv_ks0 + m * m * inv_kt0);
+    let fn_old = v(a.s.fn_, b.s.fn_);
+    let fs_old = v(a.s.fs, b.s.fs);
+    let m_old = v(a.s.m, b.s.m);
+    let work = half * (fn_old + fn_) * dun - half * (fs_old + fs) * dus + half * (m_old + m) * dth;
+    let dissipated = work - (stored - v(a.s.energy, b.s.energy));
+
+    // Output without dashpots.
+    let fx = nx * -fn_ + tx * fs;
+    let fy = ny * -fn_ + ty * fs;
+    let ft = fx * tx + fy * ty;
+    let lt = splat(-0.5) * l * ft;
+    let ti = lt + m;
+    let tj = lt - m;
+    let sxx = nx * fx;
+    let syy = ny * fy;
+    let sxy = half * (nx * fy + ny * fx);
+
+    // NOTE PERF: `[…].map(f64x2::to_array)` was not inlined (a call and a copy through the
+    // stack per pair of bonds).
+    let (un, us, theta) = (un.to_array(), us.to_array(), theta.to_array());
+    let (fn_, fs, m) = (fn_.to_array(), fs.to_array(), m.to_array());
+    let (stored, dissipated) = (stored.to_array(), dissipated.to_array());
+    let (fx, fy, ti, tj) = (fx.to_array(), fy.to_array(), ti.to_array(), tj.to_array());
+    let (sxx, syy, sxy) = (sxx.to_array(), syy.to_array(), sxy.to_array());
+    for (k, lane) in [a, b].into_iter().enumerate() {
+        let s = &mut *lane.s;
+        s.us = us[k];
+        s.theta = theta[k];
+        s.un_prev = un[k];
+        s.fn_ = fn_[k];
+        s.fs = fs[k];
+        s.m = m[k];
+        s.energy = stored[k];
+        *lane.out = PairOut {
+            f: Vec2::new(fx[k], fy[k]),
+            t: [ti[k], tj[k]],
+            s: [sxx[k], syy[k], sxy[k]],
+        };
+    }
+    let ev = |k: usize| BondEvent {
+        stored: stored[k],
+        dissipated: dissipated[k],
+        ..BondEvent::default()
+    };
+    Some([ev(0), ev(1)])
 }

@@ -16,7 +16,10 @@
 //! Because every sum has a fixed order and chunks have a fixed size, results are bit-identical
 //! at any thread count.
 
-use crate::bonds::{bond_kernel, BondConstants, BondGeometry, BondSet, PairInput, PairOut};
+use crate::bonds::{
+    bond_kernel, bond_kernel_pair, BondConstants, BondGeometry, BondLane, BondSet, PairInput,
+    PairInput2, PairOut,
+};
 use crate::contacts::{contact_kernel, pair_key, ContactConstants, ContactSet, GapList};
 use crate::energy::EnergyAccount;
 use crate::params::{
@@ -286,6 +289,26 @@ struct Kin {
     r: Real,
     stiffness: Real,
     strength: Real,
+}
+
+/// The inputs of the bonds (i[0], j[0]) and (i[1], j[1]) in two SIMD lanes, without the contact
+/// mass and inertia.
+#[inline(always)]
+fn pair_input2(kin: &[Kin], i: [usize; 2], j: [usize; 2]) -> PairInput2 {
+    let (a0, b0, a1, b1) = (&kin[i[0]], &kin[j[0]], &kin[i[1]], &kin[j[1]]);
+    let v = |x: Real, y: Real| wide::f64x2::new([x, y]);
+    PairInput2 {
+        xi: [v(a0.x.x, a1.x.x), v(a0.x.y, a1.x.y)],
+        xj: [v(b0.x.x, b1.x.x), v(b0.x.y, b1.x.y)],
+        vi: [v(a0.v.x, a1.v.x), v(a0.v.y, a1.v.y)],
+        vj: [v(b0.v.x, b1.v.x), v(b0.v.y, b1.v.y)],
+        wi: v(a0.w, a1.w),
+        wj: v(b0.w, b1.w),
+        ri: v(a0.r, a1.r),
+        rj: v(b0.r, b1.r),
+        strength: wide::f64x2::splat(0.5)
+            * (v(a0.strength, a1.strength) + v(b0.strength, b1.strength)),
+    }
 }
 
 /// The inputs of the pair (i, j) from the particle records; the contact mass and inertia only
@@ -874,6 +897,7 @@ impl MechanicsPipeline {
         // below is forced inline.
         let input = |i: usize, j: usize| pair_input(kin, mass, inertia, viscous, i, j);
         let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
+        let pair_simd = crate::bonds::pair_kernel_applies(&bc);
         // Bonds and contacts run as two parallel loops joined, one fork–join per step.
         let many_pairs = nb + w.contacts.len() > 8 * CHUNK;
         let bond_state = &mut w.bonds.state;
@@ -894,18 +918,26 @@ impl MechanicsPipeline {
                 .for_each(|(ci, ((((st, pl), geom), out), part))| {
                     let base = ci * CHUNK;
                     let end = base + st.len();
-                    // NOTE PERF: zipped slices instead of indices drop seven bounds checks per
-                    // bond.
-                    let rows = st
-                        .iter_mut()
-                        .zip(pl.iter_mut())
-                        .zip(geom.iter_mut())
-                        .zip(out.iter_mut())
-                        .zip(&bi[base..end])
-                        .zip(&bj[base..end])
-                        .zip(&bond_gap0[base..end]);
-                    for ((((((st, pl), geom), out), &i), &j), &gap0) in rows {
-                        let (i, j) = (i as usize, j as usize);
+                    let (bi, bj, gap0) = (&bi[base..end], &bj[base..end], &bond_gap0[base..end]);
+                    let refresh = |geom: &mut BondGeometry, i: usize, j: usize| {
+                        if refresh_geom {
+                            let strength = 0.5 * (kin[i].strength + kin[j].strength);
+                            *geom = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
+                        }
+                    };
+                    let add = |part: &mut PairPartial, ev: crate::bonds::BondEvent| {
+                        part.stored += ev.stored;
+                        part.bond += ev.dissipated;
+                        part.damping += ev.damping;
+                        part.broke += ev.broke as u32;
+                    };
+                    let scalar = |st: &mut crate::bonds::BondState,
+                                  pl: &mut crate::bonds::BondPlastic,
+                                  geom: &BondGeometry,
+                                  out: &mut PairOut,
+                                  i: usize,
+                                  j: usize,
+                                  gap0: Real| {
                         // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
                         // computed only for bonds past their damage onset.
                         let s3 = || {
@@ -922,15 +954,65 @@ impl MechanicsPipeline {
                                 0.0
                             }
                         };
-                        if refresh_geom {
-                            let strength = 0.5 * (kin[i].strength + kin[j].strength);
-                            *geom = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
+                        bond_kernel(st, pl, gap0, &input(i, j), geom, &bc, s3, out)
+                    };
+                    // NOTE PERF: zipped slices instead of indices drop seven bounds checks per
+                    // bond; bonds go two at a time through the SIMD kernel when both are on
+                    // its elastic path.
+                    let mut k = 0;
+                    if pair_simd {
+                        let pairs = st
+                            .chunks_exact_mut(2)
+                            .zip(pl.chunks_exact_mut(2))
+                            .zip(geom.chunks_exact_mut(2))
+                            .zip(out.chunks_exact_mut(2))
+                            .zip(bi.chunks_exact(2))
+                            .zip(bj.chunks_exact(2))
+                            .zip(gap0.chunks_exact(2));
+                        for ((((((st, pl), geom), out), bi), bj), gap0) in pairs {
+                            let (ia, ja) = (bi[0] as usize, bj[0] as usize);
+                            let (ib, jb) = (bi[1] as usize, bj[1] as usize);
+                            let [ga, gb] = geom else { unreachable!() };
+                            refresh(ga, ia, ja);
+                            refresh(gb, ib, jb);
+                            let [sa, sb] = st else { unreachable!() };
+                            let [oa, ob] = out else { unreachable!() };
+                            let p2 = pair_input2(kin, [ia, ib], [ja, jb]);
+                            let mut la = BondLane {
+                                s: &mut *sa,
+                                gap0: gap0[0],
+                                g: ga,
+                                out: &mut *oa,
+                            };
+                            let mut lb = BondLane {
+                                s: &mut *sb,
+                                gap0: gap0[1],
+                                g: gb,
+                                out: &mut *ob,
+                            };
+                            if let Some([ea, eb]) = bond_kernel_pair(&mut la, &mut lb, &p2, &bc) {
+                                add(part, ea);
+                                add(part, eb);
+                            } else {
+                                let [pa, pb] = pl else { unreachable!() };
+                                add(part, scalar(sa, pa, ga, oa, ia, ja, gap0[0]));
+                                add(part, scalar(sb, pb, gb, ob, ib, jb, gap0[1]));
+                            }
                         }
-                        let ev = bond_kernel(st, pl, gap0, &input(i, j), geom, &bc, s3, out);
-                        part.stored += ev.stored;
-                        part.bond += ev.dissipated;
-                        part.damping += ev.damping;
-                        part.broke += ev.broke as u32;
+                        k = st.len() / 2 * 2;
+                    }
+                    let rows = st[k..]
+                        .iter_mut()
+                        .zip(pl[k..].iter_mut())
+                        .zip(geom[k..].iter_mut())
+                        .zip(out[k..].iter_mut())
+                        .zip(&bi[k..])
+                        .zip(&bj[k..])
+                        .zip(&gap0[k..]);
+                    for ((((((st, pl), geom), out), &i), &j), &gap0) in rows {
+                        let (i, j) = (i as usize, j as usize);
+                        refresh(geom, i, j);
+                        add(part, scalar(st, pl, geom, out, i, j, gap0));
                     }
                 });
         };
