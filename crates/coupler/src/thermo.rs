@@ -137,12 +137,11 @@ impl ThermoLaws {
         let p = &w.particles;
         let (mut a, mut num) = (0.0, 0.0);
         let mut c = hotfrac_core::Vec2::ZERO;
-        for i in 0..p.len() {
-            let r0 = p.radius[i];
+        for ((&r0, &r), &x) in p.radius.iter().zip(&radius).zip(&p.pos) {
             let wgt = r0 * r0;
             a += wgt;
-            num += wgt * (radius[i] / r0 - 1.0);
-            c += p.pos[i] * wgt;
+            num += wgt * (r / r0 - 1.0);
+            c += x * wgt;
         }
         if a <= 0.0 {
             return w.update_geometry(&radius, &stiffness);
