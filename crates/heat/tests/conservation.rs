@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{granite_capacity, random_network};
+use common::{granite_capacity, prescribe_balance_boundaries, random_network};
 use hotfrac_core::Real;
 use hotfrac_heat::*;
 
@@ -54,25 +54,7 @@ fn account_balances_with_prescribed_particles() {
     let c = granite_capacity(1e-3);
     let (_, mut s, links) = random_network(40, 30, c, 3.0, 11);
     let params = ThermalParameters::default();
-    s.set_boundary(0, Boundary::Fixed(500.0));
-    s.set_boundary(
-        17,
-        Boundary::Ramp {
-            from: 25.0,
-            to: 400.0,
-            rate_c_per_s: 2.0,
-            start_s: 5.0,
-        },
-    );
-    s.set_boundary(
-        900,
-        Boundary::Ramp {
-            from: 300.0,
-            to: 0.0,
-            rate_c_per_s: -1.0,
-            start_s: 0.0,
-        },
-    );
+    prescribe_balance_boundaries(&mut s, 2.0, 1.0);
     let mut solver = HeatSolver::new();
     let mut acc = HeatAccount::default();
     let e_start = s.total_heat();

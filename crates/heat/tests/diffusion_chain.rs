@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::granite_capacity;
+use common::erfc_chain_constants;
 use hotfrac_core::Real;
 use hotfrac_heat::analytic::semi_infinite_step;
 use hotfrac_heat::*;
@@ -15,12 +15,7 @@ use hotfrac_heat::*;
 #[test]
 fn chain_matches_erfc_profile() {
     let params = ThermalParameters::default();
-    let r = 1e-3;
-    let h = 2.0 * r;
-    let n = 400;
-    let c = granite_capacity(r);
-    let g = params.conductance(r, r, h, true);
-    let kappa = g * h * h / c;
+    let (_, h, n, c, g, kappa) = erfc_chain_constants(&params);
     let mut s = HeatState::new(vec![25.0; n], vec![c; n]);
     s.set_boundary(0, Boundary::Fixed(100.0));
     s.apply_boundaries();

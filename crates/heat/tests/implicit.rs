@@ -3,7 +3,10 @@
 
 mod common;
 
-use common::{granite_capacity, random_network};
+use common::{
+    erfc_chain_constants, granite_capacity, prescribe_balance_boundaries, random_network,
+    thread_test_network,
+};
 use hotfrac_core::Real;
 use hotfrac_heat::analytic::semi_infinite_step;
 use hotfrac_heat::*;
@@ -189,12 +192,7 @@ fn ramp_quasi_steady_profile_at_100x_explicit_step() {
 #[test]
 fn fixed_end_matches_erfc_for_small_enough_dt() {
     let params = ThermalParameters::default();
-    let r = 1e-3;
-    let h = 2.0 * r;
-    let n = 400;
-    let c = granite_capacity(r);
-    let g = params.conductance(r, r, h, true);
-    let kappa = g * h * h / c;
+    let (r, h, n, c, g, kappa) = erfc_chain_constants(&params);
     let t = (20.0 * h) * (20.0 * h) / kappa;
     let mut errors = Vec::new();
     for dt in [40.0, 20.0, 5.0] {
@@ -244,25 +242,7 @@ fn heat_balance_to_round_off_with_prescribed_particles() {
     let mut defects = Vec::new();
     for tolerance in [1e-6, 1e-12] {
         let (_, mut s, links) = random_network(40, 30, c, 3.0, 11);
-        s.set_boundary(0, Boundary::Fixed(500.0));
-        s.set_boundary(
-            17,
-            Boundary::Ramp {
-                from: 25.0,
-                to: 400.0,
-                rate_c_per_s: 0.3,
-                start_s: 5.0,
-            },
-        );
-        s.set_boundary(
-            900,
-            Boundary::Ramp {
-                from: 300.0,
-                to: 0.0,
-                rate_c_per_s: -0.2,
-                start_s: 0.0,
-            },
-        );
+        prescribe_balance_boundaries(&mut s, 0.3, 0.2);
         let mut solver = HeatSolver::new();
         let mut acc = HeatAccount::default();
         let scheme = HeatScheme::Implicit {
@@ -357,18 +337,7 @@ fn run_threads(threads: usize) -> (Vec<u64>, [u64; 4], StepReport) {
         .build()
         .unwrap();
     pool.install(|| {
-        let (_, mut s, links) = random_network(150, 140, granite_capacity(1e-3), 3.0, 3);
-        s.set_boundary(0, Boundary::Fixed(400.0));
-        s.set_boundary(
-            20_999,
-            Boundary::Ramp {
-                from: 25.0,
-                to: 600.0,
-                rate_c_per_s: 0.5,
-                start_s: 0.0,
-            },
-        );
-        assert!(s.len() > 16 * CHUNK && links.len() > 40 * CHUNK);
+        let (mut s, links) = thread_test_network(0.5);
         let mut solver = HeatSolver::new();
         let mut acc = HeatAccount::new(&s);
         let scheme = HeatScheme::Implicit {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{granite_capacity, random_network};
+use common::thread_test_network;
 use hotfrac_heat::*;
 
 fn run(threads: usize) -> (Vec<u64>, [u64; 3], u64) {
@@ -11,18 +11,7 @@ fn run(threads: usize) -> (Vec<u64>, [u64; 3], u64) {
         .build()
         .unwrap();
     pool.install(|| {
-        let (_, mut s, links) = random_network(150, 140, granite_capacity(1e-3), 3.0, 3);
-        s.set_boundary(0, Boundary::Fixed(400.0));
-        s.set_boundary(
-            20_999,
-            Boundary::Ramp {
-                from: 25.0,
-                to: 600.0,
-                rate_c_per_s: 5.0,
-                start_s: 0.0,
-            },
-        );
-        assert!(s.len() > 16 * CHUNK && links.len() > 40 * CHUNK);
+        let (mut s, links) = thread_test_network(5.0);
         let mut solver = HeatSolver::new();
         let mut acc = HeatAccount::new(&s);
         let p = ThermalParameters::default();
