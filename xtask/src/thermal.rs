@@ -4,7 +4,7 @@
 use crate::checks::{crack_alignment, report, spearman, Suite};
 use anyhow::Result;
 use hotfrac_core::record::{CrackMode, RunRecord};
-use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, LinePlot};
+use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, Curve, LinePlot};
 use hotfrac_scenario::Scenario;
 
 /// Treatment temperatures of Fig. 4 and Fig. 5, °C.
@@ -73,6 +73,23 @@ fn initial_nonlinearity(r: &RunRecord) -> f64 {
     1.0 - e_start / e_mid
 }
 
+/// A family of uniaxial stress–strain curves in one PNG.
+fn stress_strain_png(path: &std::path::Path, title: String, curves: Vec<Curve>) -> Result<()> {
+    line_plot_png(
+        path,
+        &LinePlot {
+            title,
+            x_label: "axial strain (%)".into(),
+            y_label: "axial stress (MPa, compression positive)".into(),
+            curves,
+            log_x: false,
+            log_y: false,
+            points: false,
+        },
+    )?;
+    Ok(())
+}
+
 fn fmt_list(v: &[f64], digits: usize) -> String {
     let s: Vec<String> = v.iter().map(|x| format!("{x:.digits$}")).collect();
     format!("[{}]", s.join(", "))
@@ -118,18 +135,10 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
         .zip(TEMPERATURES)
         .map(|(r, t)| stress_strain_curve(r, &format!("{t} °C")))
         .collect();
-    line_plot_png(
+    stress_strain_png(
         &suite.out.join("fig4_stress_strain.png"),
-        &LinePlot {
-            title: "Fig. 4: uniaxial compression after heating to T at 0.45 °C/min and cooling"
-                .into(),
-            x_label: "axial strain (%)".into(),
-            y_label: "axial stress (MPa, compression positive)".into(),
-            curves,
-            log_x: false,
-            log_y: false,
-            points: false,
-        },
+        "Fig. 4: uniaxial compression after heating to T at 0.45 °C/min and cooling".into(),
+        curves,
     )?;
     let ucs: Vec<f64> = runs
         .iter()
@@ -259,19 +268,12 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
             .zip(RATES)
             .map(|(r, rate)| stress_strain_curve(r, &format!("{rate} °C/min")))
             .collect();
-        line_plot_png(
+        stress_strain_png(
             &suite
                 .out
                 .join(format!("fig19_rates_{:03}c.png", target as u32)),
-            &LinePlot {
-                title: format!("Fig. 19: heated to {target} °C at three rates, cooled, UCS"),
-                x_label: "axial strain (%)".into(),
-                y_label: "axial stress (MPa, compression positive)".into(),
-                curves,
-                log_x: false,
-                log_y: false,
-                points: false,
-            },
+            format!("Fig. 19: heated to {target} °C at three rates, cooled, UCS"),
+            curves,
         )?;
         let get = |f: &dyn Fn(&RunRecord) -> Option<f64>| -> Vec<f64> {
             runs.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect()
