@@ -70,6 +70,9 @@ pub struct ThermoLaws {
     pub loss: Real,
     /// T_th, °C.
     pub threshold: Real,
+    /// Reused buffers of the new radii, stiffness factors and positions (no allocation per
+    /// application once sized).
+    scratch: (Vec<Real>, Vec<Real>, Vec<hotfrac_core::Vec2>),
 }
 
 impl ThermoLaws {
@@ -82,6 +85,7 @@ impl ThermoLaws {
             gain: h.strength_gain_per_k,
             loss: h.stiffness_loss_per_k,
             threshold: h.threshold_c,
+            scratch: Default::default(),
         }
     }
 
@@ -122,8 +126,11 @@ impl ThermoLaws {
     /// stiffness changes go through `MechanicsWorld::update_geometry`, which books their work in
     /// the energy account. Returns that work, J/m.
     pub fn apply(&mut self, t: &[Real], w: &mut MechanicsWorld) -> Real {
-        let (radius, stiffness) = self.prepare(t, w);
-        w.update_geometry(&radius, &stiffness)
+        self.prepare(t, w);
+        let (radius, stiffness, pos) = std::mem::take(&mut self.scratch);
+        let work = w.update_geometry(&radius, &stiffness);
+        self.scratch = (radius, stiffness, pos);
+        work
     }
 
     /// As [`apply`](Self::apply), and move the particles by the affine part of the expansion:
@@ -133,7 +140,8 @@ impl ThermoLaws {
     /// expands without the inertial waves a sudden size change sends through it (used by the
     /// furnace treatment, where the walls are absent).
     pub fn apply_affine(&mut self, t: &[Real], w: &mut MechanicsWorld) -> Real {
-        let (radius, stiffness) = self.prepare(t, w);
+        self.prepare(t, w);
+        let (radius, stiffness, mut pos) = std::mem::take(&mut self.scratch);
         let p = &w.particles;
         let (mut a, mut num) = (0.0, 0.0);
         let mut c = hotfrac_core::Vec2::ZERO;
@@ -143,23 +151,26 @@ impl ThermoLaws {
             num += wgt * (r / r0 - 1.0);
             c += x * wgt;
         }
-        if a <= 0.0 {
-            return w.update_geometry(&radius, &stiffness);
-        }
-        let (strain, c) = (num / a, c / a);
-        let pos: Vec<hotfrac_core::Vec2> = p
-            .pos
-            .iter()
-            .map(|&x| c + (x - c) * (1.0 + strain))
-            .collect();
-        w.update_geometry_moved(Some(&pos), &radius, &stiffness)
+        let work = if a <= 0.0 {
+            w.update_geometry(&radius, &stiffness)
+        } else {
+            let (strain, c) = (num / a, c / a);
+            pos.clear();
+            pos.extend(p.pos.iter().map(|&x| c + (x - c) * (1.0 + strain)));
+            w.update_geometry_moved(Some(&pos), &radius, &stiffness)
+        };
+        self.scratch = (radius, stiffness, pos);
+        work
     }
 
-    fn prepare(&mut self, t: &[Real], w: &mut MechanicsWorld) -> (Vec<Real>, Vec<Real>) {
+    /// Update the peak temperatures and strength factors, and fill the radius and stiffness
+    /// buffers for temperatures `t`.
+    fn prepare(&mut self, t: &[Real], w: &mut MechanicsWorld) {
         let p = &mut w.particles;
         assert_eq!(t.len(), p.len(), "one temperature per particle");
-        let mut radius = Vec::with_capacity(t.len());
-        let mut stiffness = Vec::with_capacity(t.len());
+        let (mut radius, mut stiffness, pos) = std::mem::take(&mut self.scratch);
+        radius.clear();
+        stiffness.clear();
         for (i, &ti) in t.iter().enumerate() {
             let peak = self.peak_temperature[i].max(ti);
             self.peak_temperature[i] = peak;
@@ -167,7 +178,7 @@ impl ThermoLaws {
             p.strength_factor[i] = self.strength_factor(peak);
             stiffness.push(self.stiffness_factor(peak));
         }
-        (radius, stiffness)
+        self.scratch = (radius, stiffness, pos);
     }
 }
 
