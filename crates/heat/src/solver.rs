@@ -229,14 +229,7 @@ impl HeatSolver {
                 allowed: "0 < safety_factor ≤ 1",
             });
         }
-        if !(duration >= 0.0 && duration.is_finite()) {
-            return Err(HeatError::BadParameter {
-                field: "duration",
-                value: duration,
-                allowed: "a finite duration ≥ 0 s",
-            });
-        }
-        if duration == 0.0 {
+        if !check_duration(duration)? {
             return Ok(StepReport::default());
         }
         let stable = self.try_stable_step(state, links)?;
@@ -562,6 +555,19 @@ impl HeatSolver {
 }
 
 /// The number n ≥ 1 of equal steps of `duration` with duration / n ≤ `h`, and duration / n.
+/// Whether there is anything to advance: `Ok(false)` for a zero duration, an error for a
+/// negative or non-finite one.
+pub(crate) fn check_duration(duration: Real) -> Result<bool, HeatError> {
+    if !(duration >= 0.0 && duration.is_finite()) {
+        return Err(HeatError::BadParameter {
+            field: "duration",
+            value: duration,
+            allowed: "a finite duration ≥ 0 s",
+        });
+    }
+    Ok(duration > 0.0)
+}
+
 pub(crate) fn equal_steps(duration: Real, h: Real) -> (u64, Real) {
     let mut n = if h.is_finite() {
         (duration / h).ceil().max(1.0)

@@ -214,16 +214,9 @@ mod tests {
             .collect()
     }
 
-    /// Asserts `path` starts with the PNG signature and is not tiny.
+    /// Asserts `path` is a PNG and not tiny.
     fn assert_png(path: &Path) {
-        let bytes = std::fs::read(path).unwrap();
-        assert_eq!(
-            &bytes[..8],
-            b"\x89PNG\r\n\x1a\n",
-            "{} is not a PNG",
-            path.display()
-        );
-        assert!(bytes.len() > 10_000, "{} is tiny", path.display());
+        crate::test_support::check_png(path, 10_000);
     }
 
     #[test]

@@ -861,28 +861,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_support::{sample_cracks, sample_frame, test_dir};
-
-    /// Asserts `path` is a PNG of at least `min_bytes` and returns its pixel size.
-    fn check_png(path: &Path, min_bytes: usize) -> (u32, u32) {
-        let bytes = std::fs::read(path).unwrap();
-        assert_eq!(
-            &bytes[..8],
-            b"\x89PNG\r\n\x1a\n",
-            "{} is not a PNG",
-            path.display()
-        );
-        assert!(
-            bytes.len() >= min_bytes,
-            "{} has only {} bytes",
-            path.display(),
-            bytes.len()
-        );
-        // IHDR: width and height, big endian, at bytes 16..24.
-        let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
-        let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
-        (w, h)
-    }
+    use crate::test_support::{check_png, sample_cracks, sample_frame, test_dir};
 
     fn stress_strain_family() -> LinePlot {
         let curves = [25.0, 200.0, 400.0, 600.0]

@@ -252,3 +252,24 @@ pub(crate) fn sample_heated_record() -> RunRecord {
         ..sample_record()
     }
 }
+
+/// Asserts `path` is a PNG of at least `min_bytes` and returns its pixel size.
+pub(crate) fn check_png(path: &Path, min_bytes: usize) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
+    assert!(
+        bytes.len() >= min_bytes,
+        "{} has only {} bytes",
+        path.display(),
+        bytes.len()
+    );
+    // IHDR: width and height, big endian, at bytes 16..24.
+    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    (w, h)
+}

@@ -17,7 +17,7 @@
 //! writing only its own chunk and reducing per-chunk partial sums in chunk order, so every dot
 //! product — and so every iterate — is bit-identical at any thread count.
 
-use super::{equal_steps, HeatError, HeatSolver, StepReport, CHUNK, PARALLEL_MIN};
+use super::{check_duration, equal_steps, HeatError, HeatSolver, StepReport, CHUNK, PARALLEL_MIN};
 use crate::links::ConductionLinks;
 use crate::params::ThermalParameters;
 use crate::state::{HeatAccount, HeatState};
@@ -185,14 +185,7 @@ impl HeatSolver {
             return self.advance(state, links, duration, params, account);
         };
         scheme.validate()?;
-        if !(duration >= 0.0 && duration.is_finite()) {
-            return Err(HeatError::BadParameter {
-                field: "duration",
-                value: duration,
-                allowed: "a finite duration ≥ 0 s",
-            });
-        }
-        if duration == 0.0 {
+        if !check_duration(duration)? {
             return Ok(StepReport::default());
         }
         let (steps, dt) = equal_steps(duration, max_step_s);
