@@ -898,8 +898,7 @@ impl MechanicsPipeline {
         let input = |i: usize, j: usize| pair_input(kin, mass, inertia, viscous, i, j);
         let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
         let pair_simd = crate::bonds::pair_kernel_applies(&bc);
-        // Bonds and contacts run as two parallel loops joined, one fork–join per step.
-        let many_pairs = nb + w.contacts.len() > 8 * CHUNK;
+        // Bonds and contacts run as two parallel loops, one after the other.
         let bond_state = &mut w.bonds.state;
         let bond_plastic = &mut w.bonds.plastic;
         let bond_gap0 = &w.bonds.gap0;
@@ -1049,13 +1048,12 @@ impl MechanicsPipeline {
                     }
                 });
         };
-        // NOTE PERF: a fork–join costs microseconds; small scenes run both loops in turn.
-        if many_pairs {
-            rayon::join(run_bonds, run_contacts);
-        } else {
-            run_bonds();
-            run_contacts();
-        }
+        // NOTE PERF: one parallel loop after the other, not `rayon::join` of the two: nested in
+        // a join, each loop's chunks interleave on both threads and the pair stage scaled
+        // poorly (11.5k bench specimen, 2 threads, fastest of 20 rounds: 0.887 → 0.750 ms per
+        // step; bonds 173 µs and contacts 224 µs in turn against 537 µs joined).
+        run_bonds();
+        run_contacts();
         self.counters.pair_seconds += t0.elapsed().as_secs_f64();
     }
 
