@@ -47,7 +47,7 @@ fn describe(label: &str, base: &MechanicsWorld, steps: usize) {
     let per = |s: f64| 1e6 * s / steps as f64;
     println!(
         "{label}: {} particles, {} bonds, {} contact candidates, dt = {:.3e} s; \
-         1 thread per step: neighbours {:.1} µs ({} rebuilds), pairs {:.1} µs, particles {:.1} µs",
+         1 thread per step: neighbours {:.1} µs ({} rebuilds), sweep {:.1} µs, deferred particles {:.1} µs",
         w.particles.len(),
         w.bonds.len(),
         w.contacts.len(),

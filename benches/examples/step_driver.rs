@@ -153,7 +153,7 @@ fn main() {
             }
         }
         println!(
-            "best of {rounds} rounds: {:.3} ms/step (pairs {:.0} µs, particles {:.0} µs)",
+            "best of {rounds} rounds: {:.3} ms/step (sweep {:.0} µs, deferred particles {:.0} µs)",
             1e3 * best.0,
             1e6 * best.1,
             1e6 * best.2
@@ -162,7 +162,7 @@ fn main() {
     let c = &pipe.counters;
     let per = |s: f64| 1e6 * s / steps as f64;
     println!(
-        "{spec}: {} particles, {} bonds ({} alive), {} contacts, {} cracks, {steps} steps on {threads} threads: {:.3} ms/step (pairs {:.0} µs, particles {:.0} µs, neighbours {:.0} µs); hash {:016x}",
+        "{spec}: {} particles, {} bonds ({} alive), {} contacts, {} cracks, {steps} steps on {threads} threads: {:.3} ms/step (sweep {:.0} µs, deferred particles {:.0} µs, neighbours {:.0} µs); hash {:016x}",
         w.particles.len(),
         w.bonds.len(),
         w.bonds.alive_count(),

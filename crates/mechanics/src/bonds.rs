@@ -92,11 +92,15 @@ pub struct BondSet {
 }
 
 impl BondSet {
-    /// Bonds between the given pairs, created at the current positions with gaps `gap0`.
+    /// Bonds between the given pairs, created at the current positions with gaps `gap0`. The
+    /// bonds are stored sorted by (i, j), whatever the order of `pairs` (the step sweeps the
+    /// pairs in the order of their first particle).
     pub fn new(pairs: &[(u32, u32)], gap0: &[Real], pos: &[Vec2], rot: &[Real]) -> Self {
         assert_eq!(pairs.len(), gap0.len());
+        let mut order: Vec<usize> = (0..pairs.len()).collect();
+        order.sort_by_key(|&k| crate::contacts::pair_key(pairs[k].0, pairs[k].1));
         let mut s = Self::default();
-        for (&(i, j), &g) in pairs.iter().zip(gap0) {
+        for (&(i, j), &g) in order.iter().map(|&k| (&pairs[k], &gap0[k])) {
             assert!(i < j, "bond pairs must have i < j");
             let d = pos[j as usize] - pos[i as usize];
             let a = d.y.atan2(d.x);
@@ -129,6 +133,34 @@ impl BondSet {
     /// Number of intact (alive) bonds.
     pub fn alive_count(&self) -> usize {
         self.state.iter().filter(|s| s.alive).count()
+    }
+
+    /// Whether the bonds are sorted by (i, j), as [`BondSet::new`] stores them.
+    pub fn is_sorted(&self) -> bool {
+        self.i
+            .iter()
+            .zip(&self.j)
+            .map(|(&i, &j)| crate::contacts::pair_key(i, j))
+            .is_sorted()
+    }
+
+    /// Sort the bonds by (i, j) (for a set whose fields were filled by hand).
+    pub fn sort(&mut self) {
+        if self.is_sorted() {
+            return;
+        }
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by_key(|&k| crate::contacts::pair_key(self.i[k], self.j[k]));
+        fn permute<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            *v = order.iter().map(|&k| v[k]).collect();
+        }
+        permute(&mut self.i, &order);
+        permute(&mut self.j, &order);
+        permute(&mut self.state, &order);
+        permute(&mut self.gap0, &order);
+        permute(&mut self.plastic, &order);
+        permute(&mut self.angle_i, &order);
+        permute(&mut self.angle_j, &order);
     }
 
     /// Drop removed bonds (keeps order, so lists stay sorted).

@@ -35,6 +35,7 @@ pub mod energy;
 pub mod geometry;
 pub mod params;
 pub mod particles;
+mod sweep;
 pub mod timestep;
 pub mod walls;
 pub mod world;

@@ -6,39 +6,38 @@
 //! 1. walls set their velocities (servo law);
 //! 2. the Verlet list is refreshed if some particle moved more than half the skin, and then the
 //!    contact candidates and the particle→pair incidence (CSR) are rebuilt;
-//! 3. the bond and contact kernels run over fixed-size chunks of pairs in parallel, each pair
-//!    writing its own output slot;
-//! 4. each particle gathers its pairs' outputs in a fixed order (CSR), adds wall and external
-//!    forces and damping, and is integrated: v(t+dt/2) = v(t−dt/2) + dt F/m, x(t+dt) = x(t) +
-//!    dt v(t+dt/2);
-//! 5. walls move; energies are accumulated from per-chunk partial sums in chunk order.
+//! 3. one sweep over blocks of particles (`crate::sweep`) runs the bond and contact kernels of
+//!    the pairs whose first particle lies in the block, each pair writing its own output slot,
+//!    and then integrates the block's particles: each gathers its pairs' outputs in a fixed
+//!    order, adds wall and external forces and damping, and moves: v(t+dt/2) = v(t−dt/2) +
+//!    dt F/m, x(t+dt) = x(t) + dt v(t+dt/2). Segments of blocks run in parallel; the few
+//!    particles with a pair in an earlier segment are integrated after the sweep;
+//! 4. walls move; energies are accumulated from per-block partial sums in block order.
 //!
-//! Because every sum has a fixed order and chunks have a fixed size, results are bit-identical
-//! at any thread count.
+//! Because every sum has a fixed order and the blocks are fixed by the particle count, results
+//! are bit-identical at any thread count.
 
-use crate::bonds::{
-    bond_kernel, bond_kernel_pair, BondConstants, BondGeometry, BondLane, BondSet, PairInput,
-    PairInput2, PairOut,
-};
-use crate::contacts::{contact_kernel, pair_key, ContactConstants, ContactSet, GapList};
+use crate::bonds::{BondConstants, BondGeometry, BondSet, PairOut};
+use crate::contacts::{pair_key, ContactConstants, ContactSet, GapList};
 use crate::energy::EnergyAccount;
 use crate::params::{
     BondLaw, ConfinementSource, DampingModel, IntegrationParameters, MaterialParameters,
 };
-use crate::particles::{Motion, ParticleSet};
+use crate::particles::ParticleSet;
+use crate::sweep::{
+    run_deferred, Kin, OutView, PairCtx, PairPartial, ParticleCtx, ParticleMut, ParticlePartial,
+    Segments, SweepLayout,
+};
 use crate::timestep::StepEstimator;
-use crate::walls::{Wall, WallControl, WallSet};
+use crate::walls::{WallControl, WallSet};
 use hotfrac_core::record::CrackMode;
-use hotfrac_core::{Real, Vec2, THICKNESS};
+use hotfrac_core::{Real, Vec2};
 use hotfrac_neighbors::{BroadPhase, VerletList};
 use rayon::prelude::*;
 use std::time::Instant;
 
 /// Fixed chunk length of the parallel loops (results do not depend on the thread count).
 pub const CHUNK: usize = 1024;
-
-/// Sign of a pair's force on side 0 (particle i) and side 1 (particle j) of a CSR item.
-const SIDE_SIGN: [Real; 2] = [-1.0, 1.0];
 
 /// A removed bond (MODEL §3.6).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -237,10 +236,6 @@ impl MechanicsWorld {
 /// NOTE PERF: branch-free; the signs of the velocities are random, and the branchy form
 /// mispredicted about half the time (three calls per particle and step).
 #[inline(always)]
-fn sgn(x: Real) -> Real {
-    Real::from(x > 0.0) - Real::from(x < 0.0)
-}
-
 fn check_positive(field: &'static str, v: Real) -> Result<(), MechanicsError> {
     if v > 0.0 && v.is_finite() {
         Ok(())
@@ -253,97 +248,14 @@ fn check_positive(field: &'static str, v: Real) -> Result<(), MechanicsError> {
     }
 }
 
-/// Per-chunk partial sums of the pair kernels.
-#[derive(Clone, Copy, Debug, Default)]
-struct PairPartial {
-    stored: Real,
-    friction: Real,
-    bond: Real,
-    damping: Real,
-    broke: u32,
-}
-
-/// Per-chunk partial sums of the particle pass.
-#[derive(Clone, Copy, Debug, Default)]
-struct ParticlePartial {
-    kinetic: Real,
-    local_damping: Real,
-    wall_force: [Real; 4],
-    wall_contacts: [u32; 4],
-    wall_stiffness: [Real; 4],
-    wall_energy: Real,
-    prescribed_work: Real,
-    external_work: Real,
-    nonfinite: u32,
-}
-
-/// The per-particle values a pair kernel reads, packed into one 64-byte record.
-///
-/// NOTE PERF: a pair reads two of these (two cache lines) instead of six scattered arrays per
-/// particle; the records are refreshed from the particle set at the start of every pair stage.
-#[derive(Clone, Copy, Debug, Default)]
-struct Kin {
-    x: Vec2,
-    v: Vec2,
-    w: Real,
-    r: Real,
-    stiffness: Real,
-    strength: Real,
-}
-
-/// The inputs of the bonds (i[0], j[0]) and (i[1], j[1]) in two SIMD lanes, without the contact
-/// mass and inertia.
-#[inline(always)]
-fn pair_input2(kin: &[Kin], i: [usize; 2], j: [usize; 2]) -> PairInput2 {
-    let (a0, b0, a1, b1) = (&kin[i[0]], &kin[j[0]], &kin[i[1]], &kin[j[1]]);
-    let v = |x: Real, y: Real| wide::f64x2::new([x, y]);
-    PairInput2 {
-        xi: [v(a0.x.x, a1.x.x), v(a0.x.y, a1.x.y)],
-        xj: [v(b0.x.x, b1.x.x), v(b0.x.y, b1.x.y)],
-        vi: [v(a0.v.x, a1.v.x), v(a0.v.y, a1.v.y)],
-        vj: [v(b0.v.x, b1.v.x), v(b0.v.y, b1.v.y)],
-        wi: v(a0.w, a1.w),
-        wj: v(b0.w, b1.w),
-        ri: v(a0.r, a1.r),
-        rj: v(b0.r, b1.r),
-        strength: wide::f64x2::splat(0.5)
-            * (v(a0.strength, a1.strength) + v(b0.strength, b1.strength)),
-    }
-}
-
-/// The inputs of the pair (i, j) from the particle records; the contact mass and inertia only
-/// with dashpots.
-#[inline(always)]
-fn pair_input(
-    kin: &[Kin],
-    mass: &[Real],
-    inertia: &[Real],
+/// The constants and switches of one step's pair kernels.
+struct PairConfig {
+    bc: BondConstants,
+    cc: ContactConstants,
     viscous: bool,
-    i: usize,
-    j: usize,
-) -> PairInput {
-    let (a, b) = (&kin[i], &kin[j]);
-    PairInput {
-        xi: a.x,
-        xj: b.x,
-        vi: a.v,
-        vj: b.v,
-        wi: a.w,
-        wj: b.w,
-        ri: a.r,
-        rj: b.r,
-        strength: 0.5 * (a.strength + b.strength),
-        mc: if viscous {
-            mass[i] * mass[j] / (mass[i] + mass[j])
-        } else {
-            0.0
-        },
-        ic: if viscous {
-            inertia[i] * inertia[j] / (inertia[i] + inertia[j])
-        } else {
-            0.0
-        },
-    }
+    need_s3: bool,
+    pair_simd: bool,
+    refresh_geom: bool,
 }
 
 /// Always-on counters of the pipeline.
@@ -353,9 +265,10 @@ pub struct Counters {
     pub rebuilds: u64,
     /// Seconds in the neighbour search and list rebuilds.
     pub neighbor_seconds: f64,
-    /// Seconds in the pair kernels.
+    /// Seconds in the pair stage: the particle records' refresh and the sweep of pairs fused
+    /// with the particle updates (see the module docs).
     pub pair_seconds: f64,
-    /// Seconds in the particle pass.
+    /// Seconds in the particle updates after the sweep (deferred particles).
     pub particle_seconds: f64,
     /// Steps.
     pub steps: u64,
@@ -367,11 +280,19 @@ pub struct MechanicsPipeline {
     verlet: VerletList,
     out: Vec<PairOut>,
     kin: Vec<Kin>,
-    pair_partials: Vec<PairPartial>,
-    particle_partials: Vec<ParticlePartial>,
-    csr_offsets: Vec<u32>,
-    csr_items: Vec<u32>,
-    csr_fill: Vec<u32>,
+    pub(crate) layout: SweepLayout,
+    /// Pair partial sums per block, bonds and contacts.
+    pp_b: Vec<PairPartial>,
+    pp_c: Vec<PairPartial>,
+    /// Particle partial sums per block, and per segment for deferred particles.
+    pp_part: Vec<ParticlePartial>,
+    pp_def: Vec<ParticlePartial>,
+    /// The stresses the step writes (swapped with the particle set's after the step).
+    stress_next: Vec<[Real; 3]>,
+    /// Tests only: run all pairs first and then all particles (the order the fused sweep must
+    /// reproduce bit for bit).
+    #[cfg(test)]
+    pub(crate) unfused: bool,
     /// Particles that may touch a wall (sorted), see [`MechanicsPipeline::refresh_wall_list`].
     wall_near: Vec<u32>,
     /// Wall positions when `wall_near` was built (`None`: absent), or `None` for all when the
@@ -405,11 +326,14 @@ impl MechanicsPipeline {
             verlet: VerletList::new(skin),
             out: Vec::new(),
             kin: Vec::new(),
-            pair_partials: Vec::new(),
-            particle_partials: Vec::new(),
-            csr_offsets: Vec::new(),
-            csr_items: Vec::new(),
-            csr_fill: Vec::new(),
+            layout: SweepLayout::default(),
+            pp_b: Vec::new(),
+            pp_c: Vec::new(),
+            pp_part: Vec::new(),
+            pp_def: Vec::new(),
+            stress_next: Vec::new(),
+            #[cfg(test)]
+            unfused: false,
             wall_near: Vec::new(),
             wall_ref: None,
             bond_geom: Vec::new(),
@@ -471,6 +395,8 @@ impl MechanicsPipeline {
             if w.bonds.alive_count() != w.bonds.len() {
                 w.bonds.compact();
             }
+            // The sweep needs the bonds sorted by (i, j) (BondSet::new stores them so).
+            w.bonds.sort();
             self.rebuild_csr(n, &w.bonds, &w.contacts);
             self.wall_ref = None;
             // Compaction renumbers bonds: recompute the cached bond constants.
@@ -482,39 +408,9 @@ impl MechanicsPipeline {
     }
 
     fn rebuild_csr(&mut self, n: usize, bonds: &BondSet, contacts: &ContactSet) {
-        let nb = bonds.len();
-        let np = nb + contacts.len();
-        self.out.resize(np, PairOut::default());
-        self.csr_offsets.clear();
-        self.csr_offsets.resize(n + 1, 0);
-        let pair = |p: usize| -> (u32, u32) {
-            if p < nb {
-                (bonds.i[p], bonds.j[p])
-            } else {
-                (contacts.i[p - nb], contacts.j[p - nb])
-            }
-        };
-        for p in 0..np {
-            let (i, j) = pair(p);
-            self.csr_offsets[i as usize + 1] += 1;
-            self.csr_offsets[j as usize + 1] += 1;
-        }
-        for k in 0..n {
-            self.csr_offsets[k + 1] += self.csr_offsets[k];
-        }
-        self.csr_items.clear();
-        self.csr_items.resize(self.csr_offsets[n] as usize, 0);
-        self.csr_fill.clear();
-        self.csr_fill.extend_from_slice(&self.csr_offsets[..n]);
-        for p in 0..np {
-            let (i, j) = pair(p);
-            let a = &mut self.csr_fill[i as usize];
-            self.csr_items[*a as usize] = (p as u32) << 1;
-            *a += 1;
-            let b = &mut self.csr_fill[j as usize];
-            self.csr_items[*b as usize] = ((p as u32) << 1) | 1;
-            *b += 1;
-        }
+        self.out
+            .resize(bonds.len() + contacts.len(), PairOut::default());
+        self.layout.rebuild(n, bonds, contacts);
     }
 
     /// Keep the list of particles that may touch a wall current.
@@ -568,6 +464,7 @@ impl MechanicsPipeline {
                 self.wall_near.push(i as u32);
             }
         }
+        self.layout.set_wall_flags(&self.wall_near);
         self.wall_ref = Some(now);
     }
 
@@ -579,159 +476,137 @@ impl MechanicsPipeline {
         let dt = w.dt;
         w.walls.control(dt);
         self.refresh_neighbors(w, false);
-
-        self.pair_kernels(w);
-        let nbc = w.bonds.len().div_ceil(CHUNK);
-
-        // Record cracks (rare; sequential in bond order).
-        let broke: u32 = self.pair_partials[..nbc].iter().map(|q| q.broke).sum();
-        if broke > 0 {
-            self.record_cracks(w, nbc);
-        }
-
-        // Particle pass.
-        let t1 = Instant::now();
         self.refresh_wall_list(w);
-        let wall_near = &self.wall_near;
+
+        // Pairs and particles in one sweep (crate::sweep), then the deferred particles.
+        let t0 = Instant::now();
+        let cfg = self.prepare_pairs(w);
+        let n = w.particles.len();
+        self.stress_next.resize(n, [0.0; 3]);
+        let nseg = self.layout.n_segments();
+        self.pp_def.clear();
+        self.pp_def.resize(nseg, ParticlePartial::default());
         let alpha = match w.integration.damping {
             DampingModel::Local { coefficient } => coefficient,
             _ => 0.0,
         };
-        let e_mod = w.material.youngs_modulus_pa;
-        let walls = w.walls.walls;
-        let np = w.particles.len();
-        self.particle_partials.clear();
-        self.particle_partials
-            .resize(np.div_ceil(CHUNK), ParticlePartial::default());
-        let out = &self.out;
-        let offs = &self.csr_offsets;
-        let items = &self.csr_items;
         let ps = &mut w.particles;
-        let area_factor = std::f64::consts::PI / (1.0 - ps.porosity).max(1e-6);
-        let (radius, mass, inertia, ext, motion, stiff) = (
-            &ps.radius,
-            &ps.mass,
-            &ps.inertia,
-            &ps.external_force,
-            &ps.motion,
-            &ps.stiffness_factor,
-        );
-        ps.pos
-            .par_chunks_mut(CHUNK)
-            .zip(ps.vel.par_chunks_mut(CHUNK))
-            .zip(ps.rot.par_chunks_mut(CHUNK))
-            .zip(ps.ang_vel.par_chunks_mut(CHUNK))
-            .zip(ps.force.par_chunks_mut(CHUNK))
-            .zip(ps.torque.par_chunks_mut(CHUNK))
-            .zip(ps.stress.par_chunks_mut(CHUNK))
-            .zip(self.particle_partials.par_iter_mut())
-            .enumerate()
-            .for_each(
-                |(ci, (((((((pos, vel), rot), av), frc), tq), stress), part))| {
-                    let base = ci * CHUNK;
-                    let near_lo = wall_near.partition_point(|&q| (q as usize) < base);
-                    let mut near = wall_near[near_lo..].iter().copied().peekable();
-                    for k in 0..pos.len() {
-                        let i = base + k;
-                        let r = radius[i];
-                        let mut f = Vec2::ZERO;
-                        let mut t = 0.0;
-                        let mut s = [0.0; 3];
-                        for &it in &items[offs[i] as usize..offs[i + 1] as usize] {
-                            let o = &out[(it >> 1) as usize];
-                            // NOTE PERF: branch-free: side 0 is i (−f, t_i), side 1 is j (+f,
-                            // t_j); the stress term n ⊗ F is the same for both sides (x_c = ±r n,
-                            // f_c = ∓F) and comes precomputed.
-                            let side = (it & 1) as usize;
-                            f += o.f * SIDE_SIGN[side];
-                            t += o.t[side];
-                            s[0] += o.s[0];
-                            s[1] += o.s[1];
-                            s[2] += o.s[2];
-                        }
-                        // Walls (frictionless, k_w = 2 E t), for listed particles only.
-                        let near_wall = near.next_if_eq(&(i as u32)).is_some();
-                        let walls_here: &[Wall] = if near_wall { &walls } else { &[] };
-                        for (wk, wall) in walls_here.iter().enumerate() {
-                            if wall.control == WallControl::Absent {
-                                continue;
-                            }
-                            let coord = if wall.side.is_horizontal() {
-                                pos[k].y
-                            } else {
-                                pos[k].x
-                            };
-                            let dist = (coord - wall.position) * wall.side.inward();
-                            let ov = r - dist;
-                            if ov > 0.0 {
-                                let kw = 2.0 * e_mod * THICKNESS * stiff[i];
-                                let fw = kw * ov;
-                                let fv = fw * wall.side.inward();
-                                if wall.side.is_horizontal() {
-                                    f.y += fv;
-                                    s[1] += fw;
-                                } else {
-                                    f.x += fv;
-                                    s[0] += fw;
-                                }
-                                part.wall_force[wk] += fw;
-                                part.wall_contacts[wk] += 1;
-                                part.wall_stiffness[wk] += kw;
-                                part.wall_energy += 0.5 * fw * ov;
-                            }
-                        }
-                        let ap = area_factor * r * r;
-                        // The pair terms above lack the branch length r: σ = (r/A_p) Σ n ⊗ F.
-                        let scale = r / ap;
-                        stress[k] = [s[0] * scale, s[1] * scale, s[2] * scale];
-                        // Wall terms were added as force; they need r/A_p too, which `scale` did.
-                        f += ext[i];
-                        part.external_work += ext[i].dot(vel[k]) * dt;
-                        let v_old = vel[k];
-                        let w_old = av[k];
-                        match motion[i] {
-                            Motion::Free => {
-                                let mut fd = Vec2::ZERO;
-                                let mut td = 0.0;
-                                if alpha > 0.0 {
-                                    fd = Vec2::new(
-                                        -alpha * f.x.abs() * sgn(vel[k].x),
-                                        -alpha * f.y.abs() * sgn(vel[k].y),
-                                    );
-                                    td = -alpha * t.abs() * sgn(av[k]);
-                                }
-                                vel[k] += (f + fd) * (dt / mass[i]);
-                                av[k] += (t + td) * (dt / inertia[i]);
-                                // Dissipation of local damping: −F_d · v at mid-step.
-                                part.local_damping -= (fd.dot(0.5 * (v_old + vel[k]))
-                                    + td * 0.5 * (w_old + av[k]))
-                                    * dt;
-                                pos[k] += vel[k] * dt;
-                                rot[k] += av[k] * dt;
-                            }
-                            Motion::Prescribed => {
-                                // The grip supplies −f to keep its velocity.
-                                part.prescribed_work -= f.dot(vel[k]) * dt;
-                                pos[k] += vel[k] * dt;
-                            }
-                        }
-                        frc[k] = f;
-                        tq[k] = t;
-                        // Kinetic energy at time t, from the mean of the two half-step
-                        // velocities, to match the stored energy at the positions x(t).
-                        let vm = 0.5 * (v_old + vel[k]);
-                        let wm = 0.5 * (w_old + av[k]);
-                        let ke = 0.5 * mass[i] * vm.length_squared() + 0.5 * inertia[i] * wm * wm;
-                        if !ke.is_finite() || !pos[k].is_finite() {
-                            part.nonfinite += 1;
-                        }
-                        part.kinetic += ke;
-                    }
+        let pairs = PairCtx {
+            kin: &self.kin,
+            mass: &ps.mass,
+            inertia: &ps.inertia,
+            stress: &ps.stress,
+            bc: cfg.bc,
+            cc: cfg.cc,
+            viscous: cfg.viscous,
+            need_s3: cfg.need_s3,
+            pair_simd: cfg.pair_simd,
+            refresh_geom: cfg.refresh_geom,
+            bi: &w.bonds.i,
+            bj: &w.bonds.j,
+            gap0: &w.bonds.gap0,
+            ci: &w.contacts.i,
+            cj: &w.contacts.j,
+        };
+        let pctx = ParticleCtx {
+            radius: &ps.radius,
+            mass: &ps.mass,
+            inertia: &ps.inertia,
+            ext: &ps.external_force,
+            motion: &ps.motion,
+            stiff: &ps.stiffness_factor,
+            walls: w.walls.walls,
+            alpha,
+            e_mod: w.material.youngs_modulus_pa,
+            dt,
+            area_factor: std::f64::consts::PI / (1.0 - ps.porosity).max(1e-6),
+            layout: &self.layout,
+        };
+        if nseg > 0 {
+            let segs = Segments {
+                s0: 0,
+                s1: nseg,
+                pm: ParticleMut {
+                    first: 0,
+                    pos: &mut ps.pos,
+                    vel: &mut ps.vel,
+                    rot: &mut ps.rot,
+                    av: &mut ps.ang_vel,
+                    frc: &mut ps.force,
+                    tq: &mut ps.torque,
+                    stress: &mut self.stress_next,
                 },
-            );
+                b_first: 0,
+                bst: &mut w.bonds.state,
+                bpl: &mut w.bonds.plastic,
+                bgeom: &mut self.bond_geom,
+                c_first: 0,
+                cst: &mut w.contacts.state,
+                o_first: 0,
+                out: &mut self.out,
+                ppb: &mut self.pp_b,
+                ppc: &mut self.pp_c,
+                ppart: &mut self.pp_part,
+            };
+            #[cfg(test)]
+            let fused = !self.unfused;
+            #[cfg(not(test))]
+            let fused = true;
+            segs.run(&pairs, fused.then_some(&pctx), &self.layout);
+            #[cfg(test)]
+            if !fused {
+                crate::sweep::run_all(
+                    &pctx,
+                    &mut ParticleMut {
+                        first: 0,
+                        pos: &mut ps.pos,
+                        vel: &mut ps.vel,
+                        rot: &mut ps.rot,
+                        av: &mut ps.ang_vel,
+                        frc: &mut ps.force,
+                        tq: &mut ps.torque,
+                        stress: &mut self.stress_next,
+                    },
+                    &OutView {
+                        out: &self.out,
+                        first: 0,
+                    },
+                    &self.layout,
+                    &mut self.pp_part,
+                );
+            }
+        }
+        let t1 = Instant::now();
+        self.counters.pair_seconds += (t1 - t0).as_secs_f64();
+        run_deferred(
+            &pctx,
+            &mut ParticleMut {
+                first: 0,
+                pos: &mut ps.pos,
+                vel: &mut ps.vel,
+                rot: &mut ps.rot,
+                av: &mut ps.ang_vel,
+                frc: &mut ps.force,
+                tq: &mut ps.torque,
+                stress: &mut self.stress_next,
+            },
+            &OutView {
+                out: &self.out,
+                first: 0,
+            },
+            &self.layout,
+            &mut self.pp_def,
+        );
+        std::mem::swap(&mut ps.stress, &mut self.stress_next);
         self.counters.particle_seconds += t1.elapsed().as_secs_f64();
 
-        // Reductions in chunk order.
+        // Record cracks (rare; sequential in bond order).
+        let broke: u32 = self.pp_b.iter().map(|q| q.broke).sum();
+        if broke > 0 {
+            self.record_cracks(w);
+        }
+
+        // Reductions in block order (then the deferred particles in segment order).
         let mut kinetic = 0.0;
         let mut local = 0.0;
         let mut wall_energy = 0.0;
@@ -740,7 +615,7 @@ impl MechanicsPipeline {
         let mut wf = [0.0; 4];
         let mut wc = [0u32; 4];
         let mut wkk = [0.0; 4];
-        for q in &self.particle_partials {
+        for q in self.pp_part.iter().chain(&self.pp_def) {
             kinetic += q.kinetic;
             local += q.local_damping;
             wall_energy += q.wall_energy;
@@ -764,7 +639,7 @@ impl MechanicsPipeline {
         let mut friction = 0.0;
         let mut bond = 0.0;
         let mut damping = local;
-        for q in &self.pair_partials {
+        for q in self.pp_b.iter().chain(&self.pp_c) {
             stored += q.stored;
             friction += q.friction;
             bond += q.bond;
@@ -785,13 +660,10 @@ impl MechanicsPipeline {
         Ok(())
     }
 
-    /// Run the bond and contact kernels once at the current state (Eq. 1–7, 14–15): every
-    /// pair's force, torques and energy terms land in the pipeline's output slots. `step` calls
-    /// this; it is public so that benchmarks can time the kernels alone. The neighbour lists
-    /// must be current (call after at least one `step`).
-    pub fn pair_kernels(&mut self, w: &mut MechanicsWorld) {
+    /// Refresh the particle records and the cached bond constants, size the partial sums, and
+    /// return the constants of this step's pair kernels.
+    fn prepare_pairs(&mut self, w: &MechanicsWorld) -> PairConfig {
         let dt = w.dt;
-        let t0 = Instant::now();
         let mat = &w.material;
         let beta = w.integration.damping.viscous_ratio();
         let bc = BondConstants {
@@ -825,12 +697,13 @@ impl MechanicsPipeline {
             dt,
         };
         let nb = w.bonds.len();
-        let nbc = nb.div_ceil(CHUNK);
-        let ncc = w.contacts.len().div_ceil(CHUNK);
-        self.pair_partials.clear();
-        self.pair_partials.resize(nbc + ncc, PairPartial::default());
-        let (out_b, out_c) = self.out.split_at_mut(nb);
-        let (pp_b, pp_c) = self.pair_partials.split_at_mut(nbc);
+        let nblk = self.layout.n_blocks();
+        for v in [&mut self.pp_b, &mut self.pp_c] {
+            v.clear();
+            v.resize(nblk, PairPartial::default());
+        }
+        self.pp_part.clear();
+        self.pp_part.resize(nblk, ParticlePartial::default());
         let p = &w.particles;
         // Refresh the particle records, noting whether a radius or strength factor changed
         // since the last call (the cached bond constants depend on them).
@@ -887,190 +760,90 @@ impl MechanicsPipeline {
             self.bond_geom.resize(nb, BondGeometry::default());
         }
         self.geom_key = Some(key);
-        let kin = &self.kin;
-        // NOTE PERF: the contact mass and inertia cost two divisions per pair and are used by
-        // the dashpots only.
-        let viscous = beta > 0.0;
-        let (mass, inertia) = (&p.mass, &p.inertia);
-        // NOTE PERF: a plain closure here was not inlined (≈ 30 instructions per pair of call
-        // and copy overhead; callgrind 21.0 → 20.5 M instructions per step); the function
-        // below is forced inline.
-        let input = |i: usize, j: usize| pair_input(kin, mass, inertia, viscous, i, j);
-        let need_s3 = bc.applied_sigma3_mpa < 0.0 && !bc.brittle;
-        let pair_simd = crate::bonds::pair_kernel_applies(&bc);
-        // Bonds and contacts run as two parallel loops, one after the other.
-        let bond_state = &mut w.bonds.state;
-        let bond_plastic = &mut w.bonds.plastic;
-        let bond_gap0 = &w.bonds.gap0;
-        let contact_state = &mut w.contacts.state;
-        let (bi, bj) = (&w.bonds.i, &w.bonds.j);
-        let (ci_, cj_) = (&w.contacts.i, &w.contacts.j);
-        let bond_geom = &mut self.bond_geom;
-        let mut run_bonds = || {
-            bond_state
-                .par_chunks_mut(CHUNK)
-                .zip(bond_plastic.par_chunks_mut(CHUNK))
-                .zip(bond_geom.par_chunks_mut(CHUNK))
-                .zip(out_b.par_chunks_mut(CHUNK))
-                .zip(pp_b.par_iter_mut())
-                .enumerate()
-                .for_each(|(ci, ((((st, pl), geom), out), part))| {
-                    let base = ci * CHUNK;
-                    let end = base + st.len();
-                    let (bi, bj, gap0) = (&bi[base..end], &bj[base..end], &bond_gap0[base..end]);
-                    let refresh = |geom: &mut BondGeometry, i: usize, j: usize| {
-                        if refresh_geom {
-                            let strength = 0.5 * (kin[i].strength + kin[j].strength);
-                            *geom = BondGeometry::new(kin[i].r, kin[j].r, strength, &bc);
-                        }
-                    };
-                    let add = |part: &mut PairPartial, ev: crate::bonds::BondEvent| {
-                        part.stored += ev.stored;
-                        part.bond += ev.dissipated;
-                        part.damping += ev.damping;
-                        part.broke += ev.broke as u32;
-                    };
-                    let scalar = |st: &mut crate::bonds::BondState,
-                                  pl: &mut crate::bonds::BondPlastic,
-                                  geom: &BondGeometry,
-                                  out: &mut PairOut,
-                                  i: usize,
-                                  j: usize,
-                                  gap0: Real| {
-                        // NOTE PERF: σ3 of the pair's mean stress needs a square root; it is
-                        // computed only for bonds past their damage onset.
-                        let s3 = || {
-                            if need_s3 {
-                                let a = p.stress[i];
-                                let b = p.stress[j];
-                                crate::particles::principal([
-                                    0.5 * (a[0] + b[0]),
-                                    0.5 * (a[1] + b[1]),
-                                    0.5 * (a[2] + b[2]),
-                                ])
-                                .1
-                            } else {
-                                0.0
-                            }
-                        };
-                        bond_kernel(st, pl, gap0, &input(i, j), geom, &bc, s3, out)
-                    };
-                    // NOTE PERF: zipped slices instead of indices drop seven bounds checks per
-                    // bond; bonds go two at a time through the SIMD kernel when both are on
-                    // its elastic path.
-                    let mut k = 0;
-                    if pair_simd {
-                        let pairs = st
-                            .chunks_exact_mut(2)
-                            .zip(pl.chunks_exact_mut(2))
-                            .zip(geom.chunks_exact_mut(2))
-                            .zip(out.chunks_exact_mut(2))
-                            .zip(bi.chunks_exact(2))
-                            .zip(bj.chunks_exact(2))
-                            .zip(gap0.chunks_exact(2));
-                        for ((((((st, pl), geom), out), bi), bj), gap0) in pairs {
-                            let (ia, ja) = (bi[0] as usize, bj[0] as usize);
-                            let (ib, jb) = (bi[1] as usize, bj[1] as usize);
-                            let [ga, gb] = geom else { unreachable!() };
-                            refresh(ga, ia, ja);
-                            refresh(gb, ib, jb);
-                            let [sa, sb] = st else { unreachable!() };
-                            let [oa, ob] = out else { unreachable!() };
-                            let p2 = pair_input2(kin, [ia, ib], [ja, jb]);
-                            let mut la = BondLane {
-                                s: &mut *sa,
-                                gap0: gap0[0],
-                                g: ga,
-                                out: &mut *oa,
-                            };
-                            let mut lb = BondLane {
-                                s: &mut *sb,
-                                gap0: gap0[1],
-                                g: gb,
-                                out: &mut *ob,
-                            };
-                            if let Some([ea, eb]) = bond_kernel_pair(&mut la, &mut lb, &p2, &bc) {
-                                add(part, ea);
-                                add(part, eb);
-                            } else {
-                                let [pa, pb] = pl else { unreachable!() };
-                                add(part, scalar(sa, pa, ga, oa, ia, ja, gap0[0]));
-                                add(part, scalar(sb, pb, gb, ob, ib, jb, gap0[1]));
-                            }
-                        }
-                        k = st.len() / 2 * 2;
-                    }
-                    let rows = st[k..]
-                        .iter_mut()
-                        .zip(pl[k..].iter_mut())
-                        .zip(geom[k..].iter_mut())
-                        .zip(out[k..].iter_mut())
-                        .zip(&bi[k..])
-                        .zip(&bj[k..])
-                        .zip(&gap0[k..]);
-                    for ((((((st, pl), geom), out), &i), &j), &gap0) in rows {
-                        let (i, j) = (i as usize, j as usize);
-                        refresh(geom, i, j);
-                        add(part, scalar(st, pl, geom, out, i, j, gap0));
-                    }
-                });
+        PairConfig {
+            bc,
+            cc,
+            viscous: beta > 0.0,
+            need_s3: bc.applied_sigma3_mpa < 0.0 && !bc.brittle,
+            pair_simd: crate::bonds::pair_kernel_applies(&bc),
+            refresh_geom,
+        }
+    }
+
+    /// Run the bond and contact kernels once at the current state (Eq. 1–7, 14–15): every
+    /// pair's force, torques and energy terms land in the pipeline's output slots. `step` runs
+    /// the same kernels fused with the particle updates; this is public so that benchmarks can
+    /// time the kernels alone. The neighbour lists must be current (call after at least one
+    /// `step`).
+    pub fn pair_kernels(&mut self, w: &mut MechanicsWorld) {
+        let t0 = Instant::now();
+        let cfg = self.prepare_pairs(w);
+        let nseg = self.layout.n_segments();
+        self.stress_next.resize(w.particles.len(), [0.0; 3]);
+        let ps = &mut w.particles;
+        let pairs = PairCtx {
+            kin: &self.kin,
+            mass: &ps.mass,
+            inertia: &ps.inertia,
+            stress: &ps.stress,
+            bc: cfg.bc,
+            cc: cfg.cc,
+            viscous: cfg.viscous,
+            need_s3: cfg.need_s3,
+            pair_simd: cfg.pair_simd,
+            refresh_geom: cfg.refresh_geom,
+            bi: &w.bonds.i,
+            bj: &w.bonds.j,
+            gap0: &w.bonds.gap0,
+            ci: &w.contacts.i,
+            cj: &w.contacts.j,
         };
-        let mut run_contacts = || {
-            contact_state
-                .par_chunks_mut(CHUNK)
-                .zip(out_c.par_chunks_mut(CHUNK))
-                .zip(pp_c.par_iter_mut())
-                .enumerate()
-                .for_each(|(ci, ((st, out), part))| {
-                    let base = ci * CHUNK;
-                    let end = base + st.len();
-                    let rows = st
-                        .iter_mut()
-                        .zip(out.iter_mut())
-                        .zip(&ci_[base..end])
-                        .zip(&cj_[base..end]);
-                    for (((st, out), &i), &j) in rows {
-                        let (i, j) = (i as usize, j as usize);
-                        // NOTE PERF: about a quarter of the candidates do not touch; they skip
-                        // gathering their inputs.
-                        if !crate::contacts::touching(st, kin[i].x, kin[j].x, kin[i].r, kin[j].r) {
-                            let mut ev = crate::contacts::ContactEvent::default();
-                            crate::contacts::release(st, &mut ev);
-                            *out = PairOut::default();
-                            part.friction += ev.friction;
-                            continue;
-                        }
-                        let sf = 0.5 * (kin[i].stiffness + kin[j].stiffness);
-                        let ev = contact_kernel(st, &input(i, j), &cc, sf, out);
-                        part.stored += ev.stored;
-                        part.friction += ev.friction;
-                        part.damping += ev.damping;
-                    }
-                });
-        };
-        // NOTE PERF: one parallel loop after the other, not `rayon::join` of the two: nested in
-        // a join, each loop's chunks interleave on both threads and the pair stage scaled
-        // poorly (11.5k bench specimen, 2 threads, fastest of 20 rounds: 0.887 → 0.750 ms per
-        // step; bonds 173 µs and contacts 224 µs in turn against 537 µs joined).
-        run_bonds();
-        run_contacts();
+        if nseg > 0 {
+            let segs = Segments {
+                s0: 0,
+                s1: nseg,
+                pm: ParticleMut {
+                    first: 0,
+                    pos: &mut ps.pos,
+                    vel: &mut ps.vel,
+                    rot: &mut ps.rot,
+                    av: &mut ps.ang_vel,
+                    frc: &mut ps.force,
+                    tq: &mut ps.torque,
+                    stress: &mut self.stress_next,
+                },
+                b_first: 0,
+                bst: &mut w.bonds.state,
+                bpl: &mut w.bonds.plastic,
+                bgeom: &mut self.bond_geom,
+                c_first: 0,
+                cst: &mut w.contacts.state,
+                o_first: 0,
+                out: &mut self.out,
+                ppb: &mut self.pp_b,
+                ppc: &mut self.pp_c,
+                ppart: &mut self.pp_part,
+            };
+            segs.run(&pairs, None, &self.layout);
+        }
         self.counters.pair_seconds += t0.elapsed().as_secs_f64();
     }
 
-    fn record_cracks(&mut self, w: &mut MechanicsWorld, nbc: usize) {
-        for c in 0..nbc {
-            if self.pair_partials[c].broke == 0 {
+    fn record_cracks(&mut self, w: &mut MechanicsWorld) {
+        for (c, q) in self.pp_b.iter().enumerate() {
+            if q.broke == 0 {
                 continue;
             }
-            let end = ((c + 1) * CHUNK).min(w.bonds.len());
-            for b in c * CHUNK..end {
+            let (b0, b1) = (self.layout.block_bond(c), self.layout.block_bond(c + 1));
+            for b in b0..b1 {
                 let s = &mut w.bonds.state[b];
                 if s.alive || s.recorded {
                     continue;
                 }
                 let (i, j) = (w.bonds.i[b], w.bonds.j[b]);
                 let p = &w.particles;
-                let mid = 0.5 * (p.pos[i as usize] + p.pos[j as usize]);
+                // The positions at which the bond broke (the step's snapshot).
+                let mid = 0.5 * (self.kin[i as usize].x + self.kin[j as usize].x);
                 w.cracks.push(Crack {
                     time: w.time,
                     i,
