@@ -168,15 +168,32 @@ pub fn contact_kernel(
     out: &mut PairOut,
 ) -> ContactEvent {
     let d = p.xj - p.xi;
-    let l = p.ri + p.rj;
-    let reach = l - s.gap;
+    let reach = p.ri + p.rj - s.gap;
     let d2 = d.length_squared();
-    let mut ev = ContactEvent::default();
     if d2 >= reach * reach {
+        let mut ev = ContactEvent::default();
         release(s, &mut ev);
         *out = PairOut::default();
         return ev;
     }
+    contact_kernel_touching(s, p, c, stiffness, out, d, d2)
+}
+
+/// [`contact_kernel`] for a pair known to touch, given d = x_j − x_i and d² = |d|² (as
+/// [`touching`] computed them).
+#[inline(always)]
+pub fn contact_kernel_touching(
+    s: &mut ContactState,
+    p: &PairInput,
+    c: &ContactConstants,
+    stiffness: Real,
+    out: &mut PairOut,
+    d: Vec2,
+    d2: Real,
+) -> ContactEvent {
+    let l = p.ri + p.rj;
+    let reach = l - s.gap;
+    let mut ev = ContactEvent::default();
     // NOTE PERF: two reciprocals replace the divisions of the textbook form.
     let dist = d2.sqrt();
     let n = d * (1.0 / dist);

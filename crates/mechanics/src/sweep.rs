@@ -23,7 +23,7 @@ use crate::bonds::{
     BondSet, BondState, PairInput, PairInput2, PairOut,
 };
 use crate::contacts::{
-    contact_kernel, release, touching, ContactConstants, ContactEvent, ContactSet, ContactState,
+    contact_kernel_touching, release, ContactConstants, ContactEvent, ContactSet, ContactState,
 };
 use crate::particles::Motion;
 use crate::walls::{Wall, WallControl};
@@ -453,16 +453,22 @@ impl PairCtx<'_> {
         for (((st, out), &i), &j) in rows {
             let (i, j) = (i as usize, j as usize);
             // NOTE PERF: about a quarter of the candidates do not touch; they skip gathering
-            // their inputs.
-            if !touching(st, kin[i].x, kin[j].x, kin[i].r, kin[j].r) {
-                let mut ev = ContactEvent::default();
-                release(st, &mut ev);
-                *out = PairOut::default();
-                part.friction += ev.friction;
+            // their inputs, and those already released the step before (all zero: their
+            // output slot is zero too: the slots are zeroed at every list rebuild) skip writing.
+            let d = kin[j].x - kin[i].x;
+            let reach = kin[i].r + kin[j].r - st.gap;
+            let d2 = d.length_squared();
+            if d2 >= reach * reach {
+                if st.overlap != 0.0 || st.fs != 0.0 || st.energy != 0.0 {
+                    let mut ev = ContactEvent::default();
+                    release(st, &mut ev);
+                    *out = PairOut::default();
+                    part.friction += ev.friction;
+                }
                 continue;
             }
             let sf = 0.5 * (kin[i].stiffness + kin[j].stiffness);
-            let ev = contact_kernel(st, &self.input(i, j), &self.cc, sf, out);
+            let ev = contact_kernel_touching(st, &self.input(i, j), &self.cc, sf, out, d, d2);
             part.stored += ev.stored;
             part.friction += ev.friction;
             part.damping += ev.damping;

@@ -408,6 +408,8 @@ impl MechanicsPipeline {
     }
 
     fn rebuild_csr(&mut self, n: usize, bonds: &BondSet, contacts: &ContactSet) {
+        // All slots zero: a contact candidate that has never touched writes nothing to its slot.
+        self.out.clear();
         self.out
             .resize(bonds.len() + contacts.len(), PairOut::default());
         self.layout.rebuild(n, bonds, contacts);
