@@ -5,13 +5,16 @@
 //! blocks. Within a segment the sweep runs, block by block, first the pairs whose i lies in the
 //! block and then the particles of the block: every pair of a particle p has its i ≤ p, so once
 //! the pairs of p's block ran, p's force is complete, unless one of its pairs has i in an earlier
-//! segment. Those few particles (the first rows of each segment) are *deferred* and integrated
-//! after all segments ran. Segments run in parallel; the pair kernels read the particles only
-//! through the step's snapshot ([`Kin`]) and the previous step's stress, so integrating a block
-//! early changes nothing they see.
+//! segment. Those few particles (the first rows of each segment) are *deferred*. Segments run in
+//! parallel halves (`rayon::join`); once both halves of a split ran, the deferred particles of
+//! the segment at the split are integrated, and the rare ones with a pair outside that split
+//! wait for the end of the sweep. The pair kernels read the particles only through the step's
+//! snapshot ([`Kin`]) and the previous step's stress, so integrating a block early changes
+//! nothing they see.
 //!
 //! NOTE PERF: the pair outputs a block writes are gathered while still in cache, instead of a
-//! second pass over all 53k outputs (3 MB) after all pairs ran.
+//! second pass over all 53k outputs (3 MB) after all pairs ran, and the step has one parallel
+//! region less (docs/ARCHITECTURE.md, "Speed of the mechanical step", pass 4).
 //!
 //! Results do not depend on the thread count: every pair runs once with the same inputs, every
 //! particle gathers its pairs in the same order (bonds, then contacts, each in list order), and
@@ -100,8 +103,16 @@ pub(crate) struct SweepLayout {
     pub items: Vec<u32>,
     /// Particles with a pair whose i lies in an earlier segment, sorted.
     pub deferred: Vec<u32>,
-    /// Start of each segment's deferred particles in `deferred`, and their count.
+    /// Start of each segment's deferred particles in `deferred`, and their count. Each
+    /// segment's list holds first those integrated in the join tree (`..seg_tail[s]`), then
+    /// those left for after the sweep (`seg_tail[s]..`).
     pub seg_deferred: Vec<u32>,
+    /// See `seg_deferred`.
+    pub seg_tail: Vec<u32>,
+    /// First output slot of each segment, and the slot count.
+    seg_slots: Vec<u32>,
+    /// First segment of the join-tree node that splits at each segment (unused for 0).
+    node_s0: Vec<u32>,
     /// [`DEFERRED`] and [`NEAR_WALL`] per particle.
     pub flags: Vec<u8>,
     fill: Vec<u32>,
@@ -201,26 +212,58 @@ impl SweepLayout {
             }
         }
 
-        // Deferred particles: some pair's i lies before p's segment.
+        // Deferred particles: some pair's i lies before p's segment. The node of
+        // `Segments::run` that splits at p's segment s integrates p once both halves ran, if
+        // all of p's pairs lie in segments of that node; the others wait for the end.
+        let nseg = self.n_segments();
+        self.seg_slots.clear();
+        for s in 0..=nseg {
+            let slot = self.seg_slot(s) as u32;
+            self.seg_slots.push(slot);
+        }
+        self.node_s0.clear();
+        self.node_s0.resize(nseg, 0);
+        fn visit(s0: usize, s1: usize, node_s0: &mut [u32]) {
+            if s1 - s0 > 1 {
+                let m = (s0 + s1) / 2;
+                node_s0[m] = s0 as u32;
+                visit(s0, m, node_s0);
+                visit(m, s1, node_s0);
+            }
+        }
+        visit(0, nseg, &mut self.node_s0);
         self.flags.clear();
         self.flags.resize(n, 0);
         self.deferred.clear();
         self.seg_deferred.clear();
-        for s in 0..self.n_segments() {
+        self.seg_tail.clear();
+        for s in 0..nseg {
             self.seg_deferred.push(self.deferred.len() as u32);
             let (p0, p1) = (
                 self.blocks[self.seg_block(s)],
                 self.blocks[self.seg_block(s + 1)],
             );
-            let s0 = self.seg_slot(s) as u32;
-            for p in p0..p1 {
-                let pu = p as usize;
-                let early = self.items[self.off[pu] as usize..self.off[pu + 1] as usize]
-                    .iter()
-                    .any(|&it| (it >> 1) < s0);
-                if early {
-                    self.deferred.push(p);
-                    self.flags[pu] |= DEFERRED;
+            let s0 = self.seg_slots[s];
+            for at_node in [true, false] {
+                if !at_node {
+                    self.seg_tail.push(self.deferred.len() as u32);
+                }
+                for p in p0..p1 {
+                    let pu = p as usize;
+                    let first = self.items[self.off[pu] as usize..self.off[pu + 1] as usize]
+                        .iter()
+                        .map(|&it| it >> 1)
+                        .min()
+                        .unwrap_or(s0);
+                    if first >= s0 {
+                        continue;
+                    }
+                    // The segment of p's earliest pair.
+                    let dep = self.seg_slots.partition_point(|&x| x <= first) - 1;
+                    if (dep >= self.node_s0[s] as usize) == at_node {
+                        self.deferred.push(p);
+                        self.flags[pu] |= DEFERRED;
+                    }
                 }
             }
         }
@@ -507,9 +550,9 @@ pub(crate) struct ParticleMut<'a> {
     pub stress: &'a mut [[Real; 3]],
 }
 
-impl<'a> ParticleMut<'a> {
+impl ParticleMut<'_> {
     /// Split at particle `at` (absolute index).
-    pub fn split(self, at: usize) -> (Self, Self) {
+    pub fn split(&mut self, at: usize) -> (ParticleMut<'_>, ParticleMut<'_>) {
         let k = at - self.first;
         let (pos, pos2) = self.pos.split_at_mut(k);
         let (vel, vel2) = self.vel.split_at_mut(k);
@@ -519,7 +562,7 @@ impl<'a> ParticleMut<'a> {
         let (tq, tq2) = self.tq.split_at_mut(k);
         let (stress, stress2) = self.stress.split_at_mut(k);
         (
-            Self {
+            ParticleMut {
                 first: self.first,
                 pos,
                 vel,
@@ -529,7 +572,7 @@ impl<'a> ParticleMut<'a> {
                 tq,
                 stress,
             },
-            Self {
+            ParticleMut {
                 first: at,
                 pos: pos2,
                 vel: vel2,
@@ -691,10 +734,12 @@ pub(crate) struct Segments<'a> {
     pub ppb: &'a mut [PairPartial],
     pub ppc: &'a mut [PairPartial],
     pub ppart: &'a mut [ParticlePartial],
+    /// Per segment from `s0` (deferred particles).
+    pub pdef: &'a mut [ParticlePartial],
 }
 
-impl<'a> Segments<'a> {
-    fn split(self, l: &SweepLayout, s: usize) -> (Self, Self) {
+impl Segments<'_> {
+    fn split(&mut self, l: &SweepLayout, s: usize) -> (Segments<'_>, Segments<'_>) {
         let blk = l.seg_block(s);
         let blk0 = l.seg_block(self.s0);
         let (p, b, c, o) = (
@@ -714,8 +759,9 @@ impl<'a> Segments<'a> {
         let (ppb, ppb2) = self.ppb.split_at_mut(kk);
         let (ppc, ppc2) = self.ppc.split_at_mut(kk);
         let (ppart, ppart2) = self.ppart.split_at_mut(kk);
+        let (pdef, pdef2) = self.pdef.split_at_mut(s - self.s0);
         (
-            Self {
+            Segments {
                 s0: self.s0,
                 s1: s,
                 pm,
@@ -730,8 +776,9 @@ impl<'a> Segments<'a> {
                 ppb,
                 ppc,
                 ppart,
+                pdef,
             },
-            Self {
+            Segments {
                 s0: s,
                 s1: self.s1,
                 pm: pm2,
@@ -746,22 +793,40 @@ impl<'a> Segments<'a> {
                 ppb: ppb2,
                 ppc: ppc2,
                 ppart: ppart2,
+                pdef: pdef2,
             },
         )
     }
 
-    /// Run the segments, in parallel halves; `particles` = None runs the pairs only.
-    pub fn run(self, pairs: &PairCtx, particles: Option<&ParticleCtx>, l: &SweepLayout) {
-        if self.s1 - self.s0 > 1 {
-            let mid = (self.s0 + self.s1) / 2;
-            let (a, b) = self.split(l, mid);
-            rayon::join(|| a.run(pairs, particles, l), || b.run(pairs, particles, l));
+    /// Run the segments, in parallel halves; `particles` = None runs the pairs only. Once both
+    /// halves ran, the deferred particles of the middle segment whose pairs all lie in this
+    /// run are integrated.
+    ///
+    /// NOTE PERF: so that the deferred particles do not wait for a sequential pass after the
+    /// sweep (≈ 20 µs per step on the 11.5k bench specimen).
+    pub fn run(&mut self, pairs: &PairCtx, particles: Option<&ParticleCtx>, l: &SweepLayout) {
+        if self.s1 - self.s0 <= 1 {
+            self.run_one(pairs, particles, l);
             return;
         }
-        self.run_one(pairs, particles, l);
+        let mid = (self.s0 + self.s1) / 2;
+        {
+            let (mut a, mut b) = self.split(l, mid);
+            rayon::join(|| a.run(pairs, particles, l), || b.run(pairs, particles, l));
+        }
+        if let Some(pc) = particles {
+            let view = OutView {
+                out: self.out,
+                first: self.o_first,
+            };
+            let part = &mut self.pdef[mid - self.s0];
+            for &p in &l.deferred[l.seg_deferred[mid] as usize..l.seg_tail[mid] as usize] {
+                pc.update(p as usize, &mut self.pm, &view, part);
+            }
+        }
     }
 
-    fn run_one(mut self, pairs: &PairCtx, particles: Option<&ParticleCtx>, l: &SweepLayout) {
+    fn run_one(&mut self, pairs: &PairCtx, particles: Option<&ParticleCtx>, l: &SweepLayout) {
         let blk0 = l.seg_block(self.s0);
         let blk1 = l.seg_block(self.s1);
         // This segment's slots: its bonds, then its contacts.
@@ -805,8 +870,9 @@ impl<'a> Segments<'a> {
     }
 }
 
-/// Integrate the deferred particles after all segments ran (sequentially: they are a few rows
-/// per segment), their partial sums per segment.
+/// Integrate the deferred particles left for after the sweep (those with a pair outside the
+/// join-tree node of their segment; none on a row-ordered specimen), their partial sums per
+/// segment.
 pub(crate) fn run_deferred(
     pc: &ParticleCtx,
     pm: &mut ParticleMut,
@@ -815,13 +881,14 @@ pub(crate) fn run_deferred(
     parts: &mut [ParticlePartial],
 ) {
     for (s, part) in parts.iter_mut().enumerate() {
-        for &p in &l.deferred[l.seg_deferred[s] as usize..l.seg_deferred[s + 1] as usize] {
+        for &p in &l.deferred[l.seg_tail[s] as usize..l.seg_deferred[s + 1] as usize] {
             pc.update(p as usize, pm, out, part);
         }
     }
 }
 
-/// Tests only: integrate every non-deferred particle after all pairs ran, in block order.
+/// Tests only: integrate every particle but those left for `run_deferred` after all pairs
+/// ran: the non-deferred ones in block order, then the deferred ones of the join tree.
 #[cfg(test)]
 pub(crate) fn run_all(
     pc: &ParticleCtx,
@@ -829,12 +896,18 @@ pub(crate) fn run_all(
     out: &OutView,
     l: &SweepLayout,
     parts: &mut [ParticlePartial],
+    pdef: &mut [ParticlePartial],
 ) {
     for (b, part) in parts.iter_mut().enumerate() {
         for p in l.blocks[b] as usize..l.blocks[b + 1] as usize {
             if l.flags[p] & DEFERRED == 0 {
                 pc.update(p, pm, out, part);
             }
+        }
+    }
+    for (s, part) in pdef.iter_mut().enumerate() {
+        for &p in &l.deferred[l.seg_deferred[s] as usize..l.seg_tail[s] as usize] {
+            pc.update(p as usize, pm, out, part);
         }
     }
 }
@@ -846,7 +919,9 @@ mod tests {
 
     /// A jittered hexagonal patch of ~`n` discs with bonds between near neighbours, kicked
     /// hard enough to damage and break bonds.
-    fn kicked_patch(nx: usize, ny: usize) -> MechanicsWorld {
+    /// With `long`, a few bonds also join particles ~4 000 indices apart, so that some
+    /// deferred particles depend on segments outside their join-tree node.
+    fn kicked_patch(nx: usize, ny: usize, long: bool) -> MechanicsWorld {
         let r = 2.5e-4;
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         let mut rnd = move || {
@@ -875,13 +950,21 @@ mod tests {
                 }
             }
         }
+        let mut gaps = vec![0.0; pairs.len()];
+        if long {
+            for a in (0..pos.len().saturating_sub(4100)).step_by(97) {
+                let b = a + 4000 + a % 100;
+                pairs.push((a as u32, b as u32));
+                gaps.push((pos[b] - pos[a]).length() - rad[a] - rad[b]);
+            }
+        }
         pairs.reverse();
+        gaps.reverse();
         let mut p = ParticleSet::new(pos, rad, 2630.0, 0.1);
         for (k, v) in p.vel.iter_mut().enumerate() {
             *v = Vec2::new(rnd(), rnd()) * 0.3 + Vec2::new(0.0, if k % 7 == 0 { 0.5 } else { 0.0 });
         }
-        let g = vec![0.0; pairs.len()];
-        let bonds = BondSet::new(&pairs, &g, &p.pos, &p.rot);
+        let bonds = BondSet::new(&pairs, &gaps, &p.pos, &p.rot);
         assert!(bonds.is_sorted());
         let walls = WallSet::new(
             [-2.0 * r, -2.0 * r, 2.0 * r * nx as f64, 2.0 * r * ny as f64],
@@ -925,13 +1008,13 @@ mod tests {
         v
     }
 
-    fn run(threads: usize, unfused: bool) -> (Vec<u64>, usize, usize) {
+    fn run(threads: usize, unfused: bool, long: bool) -> (Vec<u64>, usize, usize) {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let mut w = kicked_patch(80, 90);
+            let mut w = kicked_patch(80, 90, long);
             let mut pipe = MechanicsPipeline::new(&w);
             pipe.unfused = unfused;
             for _ in 0..300 {
@@ -940,7 +1023,9 @@ mod tests {
             (
                 state(&w),
                 pipe.layout.n_segments(),
-                pipe.layout.deferred.len(),
+                (0..pipe.layout.n_segments())
+                    .map(|s| (pipe.layout.seg_deferred[s + 1] - pipe.layout.seg_tail[s]) as usize)
+                    .sum::<usize>(),
             )
         })
     }
@@ -950,30 +1035,38 @@ mod tests {
     /// patch of several segments with deferred particles and broken bonds.
     #[test]
     fn fused_sweep_equals_pairs_then_particles() {
-        let (reference, nseg, ndef) = run(1, true);
-        assert!(nseg >= 3, "{nseg} segments");
-        assert!(ndef > 0);
-        let (fused1, ..) = run(1, false);
-        let (fused2, ..) = run(2, false);
-        assert!(
-            *reference.last().unwrap() > 0,
-            "the kick should break bonds"
-        );
-        assert!(
-            reference == fused1,
-            "fused sweep at 1 thread differs from the reference"
-        );
-        assert!(
-            reference == fused2,
-            "fused sweep at 2 threads differs from the reference"
-        );
+        for long in [false, true] {
+            let (reference, nseg, ntail) = run(1, true, long);
+            assert!(nseg >= 3, "{nseg} segments");
+            // Row-ordered lattice: every deferred particle is integrated in the join tree;
+            // with the long bonds some wait for the end.
+            assert_eq!(
+                ntail > 0,
+                long,
+                "{ntail} deferred particles left for the end"
+            );
+            let (fused1, ..) = run(1, false, long);
+            let (fused2, ..) = run(2, false, long);
+            assert!(
+                *reference.last().unwrap() > 0,
+                "the kick should break bonds"
+            );
+            assert!(
+                reference == fused1,
+                "fused sweep at 1 thread differs (long {long})"
+            );
+            assert!(
+                reference == fused2,
+                "fused sweep at 2 threads differs (long {long})"
+            );
+        }
     }
 
     /// Layout invariants: a particle that is not deferred reads only slots of its own segment,
     /// written by blocks up to its own.
     #[test]
     fn non_deferred_particles_read_only_finished_slots() {
-        let mut w = kicked_patch(60, 70);
+        let mut w = kicked_patch(60, 70, true);
         let mut pipe = MechanicsPipeline::new(&w);
         pipe.step(&mut w).unwrap();
         let l = &pipe.layout;

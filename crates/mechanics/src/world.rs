@@ -268,7 +268,8 @@ pub struct Counters {
     /// Seconds in the pair stage: the particle records' refresh and the sweep of pairs fused
     /// with the particle updates (see the module docs).
     pub pair_seconds: f64,
-    /// Seconds in the particle updates after the sweep (deferred particles).
+    /// Seconds in the particle updates after the sweep (deferred particles with a pair outside
+    /// their join-tree node; none on row-ordered specimens).
     pub particle_seconds: f64,
     /// Steps.
     pub steps: u64,
@@ -486,8 +487,6 @@ impl MechanicsPipeline {
         let n = w.particles.len();
         self.stress_next.resize(n, [0.0; 3]);
         let nseg = self.layout.n_segments();
-        self.pp_def.clear();
-        self.pp_def.resize(nseg, ParticlePartial::default());
         let alpha = match w.integration.damping {
             DampingModel::Local { coefficient } => coefficient,
             _ => 0.0,
@@ -525,7 +524,7 @@ impl MechanicsPipeline {
             layout: &self.layout,
         };
         if nseg > 0 {
-            let segs = Segments {
+            let mut segs = Segments {
                 s0: 0,
                 s1: nseg,
                 pm: ParticleMut {
@@ -549,6 +548,7 @@ impl MechanicsPipeline {
                 ppb: &mut self.pp_b,
                 ppc: &mut self.pp_c,
                 ppart: &mut self.pp_part,
+                pdef: &mut self.pp_def,
             };
             #[cfg(test)]
             let fused = !self.unfused;
@@ -575,6 +575,7 @@ impl MechanicsPipeline {
                     },
                     &self.layout,
                     &mut self.pp_part,
+                    &mut self.pp_def,
                 );
             }
         }
@@ -706,6 +707,9 @@ impl MechanicsPipeline {
         }
         self.pp_part.clear();
         self.pp_part.resize(nblk, ParticlePartial::default());
+        self.pp_def.clear();
+        self.pp_def
+            .resize(self.layout.n_segments(), ParticlePartial::default());
         let p = &w.particles;
         // Refresh the particle records, noting whether a radius or strength factor changed
         // since the last call (the cached bond constants depend on them).
@@ -801,7 +805,7 @@ impl MechanicsPipeline {
             cj: &w.contacts.j,
         };
         if nseg > 0 {
-            let segs = Segments {
+            let mut segs = Segments {
                 s0: 0,
                 s1: nseg,
                 pm: ParticleMut {
@@ -825,6 +829,7 @@ impl MechanicsPipeline {
                 ppb: &mut self.pp_b,
                 ppc: &mut self.pp_c,
                 ppart: &mut self.pp_part,
+                pdef: &mut self.pp_def,
             };
             segs.run(&pairs, None, &self.layout);
         }
