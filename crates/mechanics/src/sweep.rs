@@ -115,6 +115,12 @@ pub(crate) struct SweepLayout {
     node_s0: Vec<u32>,
     /// [`DEFERRED`] and [`NEAR_WALL`] per particle.
     pub flags: Vec<u8>,
+    /// The contacts of each block in the order the sweep evaluates them: those that touched
+    /// at the last [`SweepLayout::order_contacts`] first.
+    pub c_order: Vec<u32>,
+    /// Rebuilds so far, and the rebuild `c_order` was made after.
+    generation: u64,
+    order_generation: Option<u64>,
     fill: Vec<u32>,
 }
 
@@ -171,6 +177,7 @@ impl SweepLayout {
     /// Allocation-free once the buffers are warm.
     pub fn rebuild(&mut self, n: usize, bonds: &BondSet, contacts: &ContactSet) {
         debug_assert!(bonds.i.is_sorted() && contacts.i.is_sorted());
+        self.generation += 1;
         self.blocks.clear();
         self.blocks.extend((0..n).step_by(BLOCK).map(|p| p as u32));
         self.blocks.push(n as u32);
@@ -268,6 +275,32 @@ impl SweepLayout {
             }
         }
         self.seg_deferred.push(self.deferred.len() as u32);
+    }
+
+    /// Whether `c_order` belongs to the current lists.
+    pub fn order_current(&self) -> bool {
+        self.order_generation == Some(self.generation)
+    }
+
+    /// Order each block's contacts: those touching now (overlap of the last step > 0) first,
+    /// then the others, each in list order.
+    ///
+    /// NOTE PERF: whether a candidate touches is a coin toss along the list (a quarter do
+    /// not), and that branch was mispredicted about 30 % of the time (cachegrind's branch
+    /// simulation); grouped, it is mispredicted only where a contact opened or closed since.
+    pub fn order_contacts(&mut self, st: &[ContactState]) {
+        self.order_generation = Some(self.generation);
+        self.c_order.clear();
+        for b in 0..self.n_blocks() {
+            let (c0, c1) = (self.block_contact(b), self.block_contact(b + 1));
+            for touching in [true, false] {
+                self.c_order.extend(
+                    (c0..c1)
+                        .filter(|&c| (st[c].overlap > 0.0) == touching)
+                        .map(|c| c as u32),
+                );
+            }
+        }
     }
 
     /// Mark the particles of `near` (sorted) as [`NEAR_WALL`], and no others.
@@ -478,23 +511,20 @@ impl PairCtx<'_> {
         }
     }
 
-    /// The contacts `first..first + st.len()` (Eq. 3–5).
+    /// The contacts `first..first + st.len()` (Eq. 3–5), in the order `order` (their indices).
     pub fn contacts(
         &self,
         first: usize,
+        order: &[u32],
         st: &mut [ContactState],
         out: &mut [PairOut],
         part: &mut PairPartial,
     ) {
-        let end = first + st.len();
         let kin = self.kin;
-        let rows = st
-            .iter_mut()
-            .zip(out.iter_mut())
-            .zip(&self.ci[first..end])
-            .zip(&self.cj[first..end]);
-        for (((st, out), &i), &j) in rows {
-            let (i, j) = (i as usize, j as usize);
+        for &c in order {
+            let k = c as usize - first;
+            let (st, out) = (&mut st[k], &mut out[k]);
+            let (i, j) = (self.ci[c as usize] as usize, self.cj[c as usize] as usize);
             // NOTE PERF: about a quarter of the candidates do not touch; they skip gathering
             // their inputs, and those already released the step before (all zero: their
             // output slot is zero too: the slots are zeroed at every list rebuild) skip writing.
@@ -852,6 +882,7 @@ impl Segments<'_> {
             );
             pairs.contacts(
                 self.c_first + c0,
+                &l.c_order[self.c_first + c0..self.c_first + c1],
                 &mut self.cst[c0..c1],
                 &mut out_c[c0..c1],
                 &mut self.ppc[kk],
@@ -1068,7 +1099,10 @@ mod tests {
     fn non_deferred_particles_read_only_finished_slots() {
         let mut w = kicked_patch(60, 70, true);
         let mut pipe = MechanicsPipeline::new(&w);
-        pipe.step(&mut w).unwrap();
+        for _ in 0..3 {
+            pipe.step(&mut w).unwrap();
+        }
+        pipe.layout.order_contacts(&w.contacts.state);
         let l = &pipe.layout;
         let mut checked = 0;
         for s in 0..l.n_segments() {
@@ -1097,6 +1131,29 @@ mod tests {
             }
         }
         assert!(checked > 10_000);
+        // The contact order is, block by block, a permutation of the block's contacts with
+        // the touching ones first.
+        let mut n_touching = 0;
+        for b in 0..l.n_blocks() {
+            let (c0, c1) = (l.block_contact(b), l.block_contact(b + 1));
+            let mut got: Vec<usize> = l.c_order[c0..c1].iter().map(|&c| c as usize).collect();
+            let touching: Vec<bool> = got
+                .iter()
+                .map(|&c| w.contacts.state[c].overlap > 0.0)
+                .collect();
+            assert!(
+                touching.windows(2).all(|t| t[0] >= t[1]),
+                "block {b}: touching first"
+            );
+            n_touching += touching.iter().filter(|&&t| t).count();
+            got.sort_unstable();
+            assert_eq!(got, (c0..c1).collect::<Vec<_>>(), "block {b}");
+        }
+        assert!(
+            n_touching > 1000 && n_touching < w.contacts.len(),
+            "{n_touching} of {} touch",
+            w.contacts.len()
+        );
     }
 
     /// Bonds given out of order are stored sorted, and `sort` restores the order of a set

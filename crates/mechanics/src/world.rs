@@ -36,6 +36,9 @@ use hotfrac_neighbors::{BroadPhase, VerletList};
 use rayon::prelude::*;
 use std::time::Instant;
 
+/// Steps between re-orderings of the contacts by touching state (`SweepLayout::order_contacts`).
+const ORDER_EVERY: u64 = 256;
+
 /// Fixed chunk length of the parallel loops (results do not depend on the thread count).
 pub const CHUNK: usize = 1024;
 
@@ -479,6 +482,9 @@ impl MechanicsPipeline {
         let dt = w.dt;
         w.walls.control(dt);
         self.refresh_neighbors(w, false);
+        if !self.layout.order_current() || w.step % ORDER_EVERY == 0 {
+            self.layout.order_contacts(&w.contacts.state);
+        }
         self.refresh_wall_list(w);
 
         // Pairs and particles in one sweep (crate::sweep), then the deferred particles.
