@@ -1,8 +1,8 @@
 //! The fused pair-and-particle sweep of one step (see [`crate::MechanicsPipeline::step`]).
 //!
 //! Bonds and contacts are stored sorted by their first particle i (i < j). The particles are cut
-//! into blocks of [`BLOCK`] consecutive indices, and the blocks into segments of [`SEG_BLOCKS`]
-//! blocks. Within a segment the sweep runs, block by block, first the pairs whose i lies in the
+//! into blocks of [`BLOCK`] consecutive indices, and the blocks into at most [`MAX_SEGMENTS`]
+//! segments of at least [`SEG_BLOCKS`] blocks. Within a segment the sweep runs, block by block, first the pairs whose i lies in the
 //! block and then the particles of the block: every pair of a particle p has its i ≤ p, so once
 //! the pairs of p's block ran, p's force is complete, unless one of its pairs has i in an earlier
 //! segment. Those few particles (the first rows of each segment) are *deferred*. Segments run in
@@ -34,8 +34,14 @@ use hotfrac_core::{Real, Vec2, THICKNESS};
 
 /// Particles per block.
 pub const BLOCK: usize = 256;
-/// Blocks per segment (the unit of parallel work).
+/// Least blocks per segment (the unit of parallel work).
 pub const SEG_BLOCKS: usize = 8;
+/// Most segments; larger scenes get longer segments, so that the share of deferred particles
+/// (about one row of the specimen per segment) stays small.
+///
+/// NOTE PERF: with 8 blocks per segment the 100k lattice (rows of 316 discs) deferred 15 % of
+/// its particles, whose gathers then missed the cache.
+pub const MAX_SEGMENTS: usize = 16;
 
 /// The per-particle values a pair kernel reads, packed into one 64-byte record.
 ///
@@ -93,6 +99,8 @@ pub(crate) const NEAR_WALL: u8 = 2;
 pub(crate) struct SweepLayout {
     /// First particle of each block, and the particle count (blocks + 1 entries).
     pub blocks: Vec<u32>,
+    /// Blocks per segment (fixed by the particle count).
+    pub seg_blocks: usize,
     /// First bond whose i ≥ p, for every particle p and p = n.
     pub b_start: Vec<u32>,
     /// First contact whose i ≥ p, for every particle p and p = n.
@@ -144,12 +152,12 @@ impl SweepLayout {
 
     /// Number of segments.
     pub fn n_segments(&self) -> usize {
-        self.n_blocks().div_ceil(SEG_BLOCKS)
+        self.n_blocks().div_ceil(self.seg_blocks)
     }
 
     /// First block of segment `s` (or the block count for `s` = the segment count).
     pub fn seg_block(&self, s: usize) -> usize {
-        (s * SEG_BLOCKS).min(self.n_blocks())
+        (s * self.seg_blocks).min(self.n_blocks())
     }
 
     /// First bond of block `b` (or the bond count).
@@ -169,8 +177,8 @@ impl SweepLayout {
     }
 
     /// Segment of particle `p`.
-    fn segment_of(p: u32) -> usize {
-        p as usize / BLOCK / SEG_BLOCKS
+    fn segment_of(&self, p: u32) -> usize {
+        p as usize / BLOCK / self.seg_blocks
     }
 
     /// Rebuild for `n` particles and the current bond and contact lists, both sorted by (i, j).
@@ -181,6 +189,7 @@ impl SweepLayout {
         self.blocks.clear();
         self.blocks.extend((0..n).step_by(BLOCK).map(|p| p as u32));
         self.blocks.push(n as u32);
+        self.seg_blocks = SEG_BLOCKS.max(self.n_blocks().div_ceil(MAX_SEGMENTS));
         starts(n, &bonds.i, &mut self.b_start);
         starts(n, &contacts.i, &mut self.c_start);
 
@@ -205,7 +214,7 @@ impl SweepLayout {
             .enumerate()
         {
             for (k, (&i, &j)) in is.iter().zip(js).enumerate() {
-                let seg = Self::segment_of(i);
+                let seg = self.segment_of(i);
                 let slot = if list == 0 {
                     k + self.block_contact(self.seg_block(seg))
                 } else {
