@@ -6,7 +6,8 @@
 //! `hexN` for an N-disc jittered lattice), multiplies the velocities by KICK (1 = the bench's
 //! loading; ≈ 30 damages and breaks bonds), runs STEPS steps on a pool of THREADS threads and
 //! prints a hash of the whole state (positions, velocities, forces, stresses, bond and contact
-//! states, cracks, energies). Equal hashes mean bit-identical results. Under
+//! states, cracks, energies). Equal hashes mean bit-identical results; with
+//! `HOTFRAC_STATE_HASH=1` the energies are left out of the hash. Under
 //! `valgrind --tool=callgrind --toggle-collect=*run_steps*` only the steps are counted.
 
 use hotfrac_benches::{granite_specimen, jittered_hex_specimen, loaded_world, pool};
@@ -66,6 +67,11 @@ fn state_hash(w: &MechanicsWorld) -> u64 {
     for c in &w.cracks {
         h.f(c.time);
         h.u((c.i as u64) << 32 | c.j as u64);
+    }
+    // HOTFRAC_STATE_HASH=1: the state alone, without the energy account (whose sums may be
+    // grouped differently by a change that leaves the state bit-identical).
+    if std::env::var_os("HOTFRAC_STATE_HASH").is_some() {
+        return h.0;
     }
     let e = &w.energy;
     for x in [
