@@ -235,7 +235,8 @@ impl Default for Biaxial {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Tension {
-    /// Speed at which the top grip moves up, m/s (the bottom grip is fixed). Default 0.02.
+    /// Speed at which the top grip moves up, m/s (the bottom grip is fixed). Default 0.005
+    /// (faster grips break the 50 × 100 mm specimen at two heights, docs/calibration.md).
     pub velocity_m_s: f64,
     /// Height of each grip band as a fraction of the specimen height. Default 0.08.
     pub grip_fraction: f64,
@@ -244,7 +245,7 @@ pub struct Tension {
 impl Default for Tension {
     fn default() -> Self {
         Self {
-            velocity_m_s: 0.02,
+            velocity_m_s: 0.005,
             grip_fraction: 0.08,
         }
     }
