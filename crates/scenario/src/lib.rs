@@ -336,7 +336,7 @@ pub struct HeatSettings {
     pub expansion_slope_per_k2: f64,
     /// γ_T1 of Eq. 9 (bond strength gain per °C up to T_th), 1/K. Default 0.0005.
     pub strength_gain_per_k: f64,
-    /// γ_T2 of Eq. 10 (contact stiffness loss per °C above T_th), 1/K. Default 0.0018
+    /// γ_T2 of Eq. 10 (contact stiffness loss per °C above T_th), 1/K. Default 0.003
     /// (*calibrated*, docs/calibration.md).
     pub stiffness_loss_per_k: f64,
     /// Threshold temperature T_th of Eq. 9–11, °C. Default 300.
@@ -356,7 +356,7 @@ impl Default for HeatSettings {
             expansion: ExpansionDistribution::default(),
             expansion_slope_per_k2: 0.75e-8,
             strength_gain_per_k: 0.0005,
-            stiffness_loss_per_k: 0.0018,
+            stiffness_loss_per_k: 0.003,
             threshold_c: 300.0,
             scheme: hotfrac_heat::HeatScheme::Explicit,
         }
