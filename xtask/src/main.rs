@@ -19,7 +19,8 @@ struct Cli {
 enum Cmd {
     /// Run the figure-reproduction suite.
     ReproduceFigures {
-        /// Reduced specimens (25 × 50 mm, R_min 0.5 mm) fit for CI: under 5 minutes on 2 cores.
+        /// Reduced specimens (25 × 50 mm, the heat treatments 35 × 70 mm; R_min 0.5 mm) fit for
+        /// CI: under 5 minutes on 2 cores.
         #[arg(long)]
         quick: bool,
         /// Run only these checks (table2, fig2, fig3, fig6, table3, fig7, fig4, fig5, fig19, speed-error-ucs, resolution).

@@ -15,6 +15,13 @@ pub const RATES: [f64; 3] = [0.45, 0.9, 1.35];
 /// Furnace increment of the quick suite, °C (the scenario's is used in the full suite).
 const QUICK_INCREMENT_C: f64 = 40.0;
 
+/// Width and height of the treated specimens in the quick suite, m (R_min 0.5 mm as every quick
+/// scene: 1 417 discs; the full suite uses the scenario's 50 × 100 mm, 2 916 discs). Larger than
+/// the 25 × 50 mm of the other quick scenes because fig5 compares shares of loading cracks at
+/// two temperatures: on 720 discs the 25 °C share alone scatters by more than the thermal effect
+/// (docs/calibration.md, "Heat and thermal treatments").
+const QUICK_SPECIMEN_M: (f64, f64) = (0.035, 0.07);
+
 fn treated(suite: &Suite, target_c: f64, rate: f64) -> Result<(String, Scenario)> {
     let mut s = suite.scenario("heat_treated_ucs.ron")?;
     let t = s
@@ -25,6 +32,7 @@ fn treated(suite: &Suite, target_c: f64, rate: f64) -> Result<(String, Scenario)
     t.rate_c_per_min = rate;
     if suite.quick {
         t.increment_c = QUICK_INCREMENT_C;
+        (s.specimen.width_m, s.specimen.height_m) = QUICK_SPECIMEN_M;
     }
     let key = format!(
         "heat_treated_{:03}c_{:03}",
