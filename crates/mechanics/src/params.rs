@@ -33,7 +33,8 @@ pub struct MaterialParameters {
     /// Where σ3 of Eq. 15 comes from. Default `local_stress` (MODEL §3.3).
     pub confinement: ConfinementSource,
     /// Extra gap coefficient K_gap of Eq. 12 given to a pair whose bond broke during a thermal
-    /// phase (a thermal crack), dimensionless (gap = K_gap (r_i + r_j)). Default 0.05 (MODEL §3.6, *calibrated* against Fig. 4).
+    /// phase (a thermal crack), dimensionless (gap = K_gap (r_i + r_j)). Default 0.002 (MODEL
+    /// §3.6, *calibrated* against Fig. 4 in docs/calibration.md).
     pub extra_gap_coefficient: f64,
 }
 
@@ -50,7 +51,7 @@ impl Default for MaterialParameters {
             bond_moment_factor: 1.0,
             degradation_n_d_per_mpa: 0.02,
             confinement: ConfinementSource::LocalStress,
-            extra_gap_coefficient: 0.05,
+            extra_gap_coefficient: 0.002,
         }
     }
 }
