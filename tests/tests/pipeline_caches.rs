@@ -2,9 +2,9 @@
 //! (per-bond constants from radii and strength factors, the list of particles near walls).
 //! A thermal coupler changes radii, stiffness and strength factors between steps, and scenes
 //! move walls: a stale cache would be a silent physics bug. Each test changes something
-//! between steps and checks that the pipeline that has been stepping all along gives results
+//! between steps and checks that the pipeline that has been stepping all along gives a state
 //! bit-identical to a fresh pipeline built on a copy of the world at that moment (a fresh
-//! pipeline has no caches).
+//! pipeline has no caches), and the same energy account to round-off.
 
 use hotfrac_core::Vec2;
 use hotfrac_coupler::world_from_packing;
@@ -68,7 +68,25 @@ fn assert_same(a: &MechanicsWorld, b: &MechanicsWorld) {
     );
     assert_eq!(a.bonds.gap0, b.bonds.gap0, "bond creation gaps");
     assert_eq!(a.contacts.state, b.contacts.state, "contact states");
-    assert_eq!(a.energy, b.energy, "energy account");
+    // The energy account's sums are grouped by the order in which the contacts run (touching
+    // first, re-ordered at list rebuilds and every 256 steps), which a fresh pipeline sets up
+    // anew: equal to round-off, while the state above is bit-identical.
+    let (ea, eb) = (&a.energy, &b.energy);
+    for (name, x, y) in [
+        ("external work", ea.external_work, eb.external_work),
+        ("initial", ea.initial, eb.initial),
+        ("kinetic", ea.kinetic, eb.kinetic),
+        ("strain", ea.strain, eb.strain),
+        ("damping", ea.damping, eb.damping),
+        ("friction", ea.friction, eb.friction),
+        ("bond fracture", ea.bond_fracture, eb.bond_fracture),
+    ] {
+        let scale = ea.strain.abs().max(ea.damping.abs()).max(1e-300);
+        assert!(
+            (x - y).abs() <= 1e-12 * scale,
+            "energy account, {name}: {x} vs {y}"
+        );
+    }
     for k in 0..4 {
         assert_eq!(a.walls.walls[k], b.walls.walls[k], "wall {k}");
     }

@@ -293,7 +293,11 @@ mod tests {
         assert!((l.strength_factor(300.0) - (1.0 + 0.0005 * 275.0)).abs() < 1e-15);
         assert_eq!(l.strength_factor(800.0), l.strength_factor(300.0));
         assert_eq!(l.stiffness_factor(300.0), 1.0);
-        assert!((l.stiffness_factor(800.0) - (1.0 - l.loss * 500.0)).abs() < 1e-15);
+        // Linear above the threshold until the clamp (with the default γ_T2 0.003 the factor
+        // reaches 0.05 at 617 °C).
+        assert!(1.0 - l.loss * 200.0 > MIN_STIFFNESS_FACTOR);
+        assert!((l.stiffness_factor(500.0) - (1.0 - l.loss * 200.0)).abs() < 1e-15);
+        assert!(l.stiffness_factor(400.0) > l.stiffness_factor(500.0));
         let mut steep = l.clone();
         steep.loss = 0.01;
         assert_eq!(steep.stiffness_factor(800.0), MIN_STIFFNESS_FACTOR);
