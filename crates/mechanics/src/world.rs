@@ -251,6 +251,28 @@ fn check_positive(field: &'static str, v: Real) -> Result<(), MechanicsError> {
     }
 }
 
+/// The mutable per-particle arrays the sweep writes, from particle 0.
+fn particle_mut<'a>(
+    pos: &'a mut [Vec2],
+    vel: &'a mut [Vec2],
+    rot: &'a mut [Real],
+    av: &'a mut [Real],
+    frc: &'a mut [Vec2],
+    tq: &'a mut [Real],
+    stress: &'a mut [[Real; 3]],
+) -> ParticleMut<'a> {
+    ParticleMut {
+        first: 0,
+        pos,
+        vel,
+        rot,
+        av,
+        frc,
+        tq,
+        stress,
+    }
+}
+
 /// The constants and switches of one step's pair kernels.
 struct PairConfig {
     bc: BondConstants,
@@ -488,126 +510,8 @@ impl MechanicsPipeline {
         self.refresh_wall_list(w);
 
         // Pairs and particles in one sweep (crate::sweep), then the deferred particles.
-        let t0 = Instant::now();
         let cfg = self.prepare_pairs(w);
-        let n = w.particles.len();
-        self.stress_next.resize(n, [0.0; 3]);
-        let nseg = self.layout.n_segments();
-        let alpha = match w.integration.damping {
-            DampingModel::Local { coefficient } => coefficient,
-            _ => 0.0,
-        };
-        let ps = &mut w.particles;
-        let pairs = PairCtx {
-            kin: &self.kin,
-            mass: &ps.mass,
-            inertia: &ps.inertia,
-            stress: &ps.stress,
-            bc: cfg.bc,
-            cc: cfg.cc,
-            viscous: cfg.viscous,
-            need_s3: cfg.need_s3,
-            pair_simd: cfg.pair_simd,
-            refresh_geom: cfg.refresh_geom,
-            bi: &w.bonds.i,
-            bj: &w.bonds.j,
-            gap0: &w.bonds.gap0,
-            ci: &w.contacts.i,
-            cj: &w.contacts.j,
-        };
-        let pctx = ParticleCtx {
-            radius: &ps.radius,
-            mass: &ps.mass,
-            inertia: &ps.inertia,
-            ext: &ps.external_force,
-            motion: &ps.motion,
-            stiff: &ps.stiffness_factor,
-            walls: w.walls.walls,
-            alpha,
-            e_mod: w.material.youngs_modulus_pa,
-            dt,
-            area_factor: std::f64::consts::PI / (1.0 - ps.porosity).max(1e-6),
-            layout: &self.layout,
-        };
-        if nseg > 0 {
-            let mut segs = Segments {
-                s0: 0,
-                s1: nseg,
-                pm: ParticleMut {
-                    first: 0,
-                    pos: &mut ps.pos,
-                    vel: &mut ps.vel,
-                    rot: &mut ps.rot,
-                    av: &mut ps.ang_vel,
-                    frc: &mut ps.force,
-                    tq: &mut ps.torque,
-                    stress: &mut self.stress_next,
-                },
-                b_first: 0,
-                bst: &mut w.bonds.state,
-                bpl: &mut w.bonds.plastic,
-                bgeom: &mut self.bond_geom,
-                c_first: 0,
-                cst: &mut w.contacts.state,
-                o_first: 0,
-                out: &mut self.out,
-                ppb: &mut self.pp_b,
-                ppc: &mut self.pp_c,
-                ppart: &mut self.pp_part,
-                pdef: &mut self.pp_def,
-            };
-            #[cfg(test)]
-            let fused = !self.unfused;
-            #[cfg(not(test))]
-            let fused = true;
-            segs.run(&pairs, fused.then_some(&pctx), &self.layout);
-            #[cfg(test)]
-            if !fused {
-                crate::sweep::run_all(
-                    &pctx,
-                    &mut ParticleMut {
-                        first: 0,
-                        pos: &mut ps.pos,
-                        vel: &mut ps.vel,
-                        rot: &mut ps.rot,
-                        av: &mut ps.ang_vel,
-                        frc: &mut ps.force,
-                        tq: &mut ps.torque,
-                        stress: &mut self.stress_next,
-                    },
-                    &OutView {
-                        out: &self.out,
-                        first: 0,
-                    },
-                    &self.layout,
-                    &mut self.pp_part,
-                    &mut self.pp_def,
-                );
-            }
-        }
-        let t1 = Instant::now();
-        self.counters.pair_seconds += (t1 - t0).as_secs_f64();
-        run_deferred(
-            &pctx,
-            &mut ParticleMut {
-                first: 0,
-                pos: &mut ps.pos,
-                vel: &mut ps.vel,
-                rot: &mut ps.rot,
-                av: &mut ps.ang_vel,
-                frc: &mut ps.force,
-                tq: &mut ps.torque,
-                stress: &mut self.stress_next,
-            },
-            &OutView {
-                out: &self.out,
-                first: 0,
-            },
-            &self.layout,
-            &mut self.pp_def,
-        );
-        std::mem::swap(&mut ps.stress, &mut self.stress_next);
-        self.counters.particle_seconds += t1.elapsed().as_secs_f64();
+        self.sweep(w, &cfg, true);
 
         // Record cracks (rare; sequential in bond order).
         let broke: u32 = self.pp_b.iter().map(|q| q.broke).sum();
@@ -788,10 +692,21 @@ impl MechanicsPipeline {
     /// time the kernels alone. The neighbour lists must be current (call after at least one
     /// `step`).
     pub fn pair_kernels(&mut self, w: &mut MechanicsWorld) {
-        let t0 = Instant::now();
         let cfg = self.prepare_pairs(w);
+        self.sweep(w, &cfg, false);
+    }
+
+    /// The sweep of `crate::sweep` over all segments: the pair kernels, and with `integrate`
+    /// the particle updates (the deferred ones after the sweep) and the new stresses.
+    fn sweep(&mut self, w: &mut MechanicsWorld, cfg: &PairConfig, integrate: bool) {
+        let t0 = Instant::now();
+        let dt = w.dt;
         let nseg = self.layout.n_segments();
         self.stress_next.resize(w.particles.len(), [0.0; 3]);
+        let alpha = match w.integration.damping {
+            DampingModel::Local { coefficient } => coefficient,
+            _ => 0.0,
+        };
         let ps = &mut w.particles;
         let pairs = PairCtx {
             kin: &self.kin,
@@ -810,20 +725,37 @@ impl MechanicsPipeline {
             ci: &w.contacts.i,
             cj: &w.contacts.j,
         };
+        let pctx = ParticleCtx {
+            radius: &ps.radius,
+            mass: &ps.mass,
+            inertia: &ps.inertia,
+            ext: &ps.external_force,
+            motion: &ps.motion,
+            stiff: &ps.stiffness_factor,
+            walls: w.walls.walls,
+            alpha,
+            e_mod: w.material.youngs_modulus_pa,
+            dt,
+            area_factor: std::f64::consts::PI / (1.0 - ps.porosity).max(1e-6),
+            layout: &self.layout,
+        };
+        #[cfg(test)]
+        let fused = integrate && !self.unfused;
+        #[cfg(not(test))]
+        let fused = integrate;
         if nseg > 0 {
             let mut segs = Segments {
                 s0: 0,
                 s1: nseg,
-                pm: ParticleMut {
-                    first: 0,
-                    pos: &mut ps.pos,
-                    vel: &mut ps.vel,
-                    rot: &mut ps.rot,
-                    av: &mut ps.ang_vel,
-                    frc: &mut ps.force,
-                    tq: &mut ps.torque,
-                    stress: &mut self.stress_next,
-                },
+                pm: particle_mut(
+                    &mut ps.pos,
+                    &mut ps.vel,
+                    &mut ps.rot,
+                    &mut ps.ang_vel,
+                    &mut ps.force,
+                    &mut ps.torque,
+                    &mut self.stress_next,
+                ),
                 b_first: 0,
                 bst: &mut w.bonds.state,
                 bpl: &mut w.bonds.plastic,
@@ -837,9 +769,40 @@ impl MechanicsPipeline {
                 ppart: &mut self.pp_part,
                 pdef: &mut self.pp_def,
             };
-            segs.run(&pairs, None, &self.layout);
+            segs.run(&pairs, fused.then_some(&pctx), &self.layout);
         }
-        self.counters.pair_seconds += t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        self.counters.pair_seconds += (t1 - t0).as_secs_f64();
+        if !integrate {
+            return;
+        }
+        let view = OutView {
+            out: &self.out,
+            first: 0,
+        };
+        let mut pm = particle_mut(
+            &mut ps.pos,
+            &mut ps.vel,
+            &mut ps.rot,
+            &mut ps.ang_vel,
+            &mut ps.force,
+            &mut ps.torque,
+            &mut self.stress_next,
+        );
+        #[cfg(test)]
+        if !fused {
+            crate::sweep::run_all(
+                &pctx,
+                &mut pm,
+                &view,
+                &self.layout,
+                &mut self.pp_part,
+                &mut self.pp_def,
+            );
+        }
+        run_deferred(&pctx, &mut pm, &view, &self.layout, &mut self.pp_def);
+        std::mem::swap(&mut ps.stress, &mut self.stress_next);
+        self.counters.particle_seconds += t1.elapsed().as_secs_f64();
     }
 
     fn record_cracks(&mut self, w: &mut MechanicsWorld) {
