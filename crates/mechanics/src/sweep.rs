@@ -39,8 +39,9 @@ pub const SEG_BLOCKS: usize = 8;
 /// Most segments; larger scenes get longer segments, so that the share of deferred particles
 /// (about one row of the specimen per segment) stays small.
 ///
-/// NOTE PERF: with 8 blocks per segment the 100k lattice (rows of 316 discs) deferred 15 % of
-/// its particles, whose gathers then missed the cache.
+/// NOTE PERF: with 8 blocks (2 048 discs) per segment the 100k lattice, whose rows hold 316
+/// discs, defers about one row per segment (≈ 15 % of its particles, by that count), and it ran
+/// 6 % slower than with at most 16 segments (docs/ARCHITECTURE.md, pass 4).
 pub const MAX_SEGMENTS: usize = 16;
 
 /// The per-particle values a pair kernel reads, packed into one 64-byte record.

@@ -251,28 +251,6 @@ fn check_positive(field: &'static str, v: Real) -> Result<(), MechanicsError> {
     }
 }
 
-/// The mutable per-particle arrays the sweep writes, from particle 0.
-fn particle_mut<'a>(
-    pos: &'a mut [Vec2],
-    vel: &'a mut [Vec2],
-    rot: &'a mut [Real],
-    av: &'a mut [Real],
-    frc: &'a mut [Vec2],
-    tq: &'a mut [Real],
-    stress: &'a mut [[Real; 3]],
-) -> ParticleMut<'a> {
-    ParticleMut {
-        first: 0,
-        pos,
-        vel,
-        rot,
-        av,
-        frc,
-        tq,
-        stress,
-    }
-}
-
 /// The constants and switches of one step's pair kernels.
 struct PairConfig {
     bc: BondConstants,
@@ -743,32 +721,33 @@ impl MechanicsPipeline {
         let fused = integrate && !self.unfused;
         #[cfg(not(test))]
         let fused = integrate;
+        let mut segs = Segments {
+            s0: 0,
+            s1: nseg,
+            pm: ParticleMut {
+                first: 0,
+                pos: &mut ps.pos,
+                vel: &mut ps.vel,
+                rot: &mut ps.rot,
+                av: &mut ps.ang_vel,
+                frc: &mut ps.force,
+                tq: &mut ps.torque,
+                stress: &mut self.stress_next,
+            },
+            b_first: 0,
+            bst: &mut w.bonds.state,
+            bpl: &mut w.bonds.plastic,
+            bgeom: &mut self.bond_geom,
+            c_first: 0,
+            cst: &mut w.contacts.state,
+            o_first: 0,
+            out: &mut self.out,
+            ppb: &mut self.pp_b,
+            ppc: &mut self.pp_c,
+            ppart: &mut self.pp_part,
+            pdef: &mut self.pp_def,
+        };
         if nseg > 0 {
-            let mut segs = Segments {
-                s0: 0,
-                s1: nseg,
-                pm: particle_mut(
-                    &mut ps.pos,
-                    &mut ps.vel,
-                    &mut ps.rot,
-                    &mut ps.ang_vel,
-                    &mut ps.force,
-                    &mut ps.torque,
-                    &mut self.stress_next,
-                ),
-                b_first: 0,
-                bst: &mut w.bonds.state,
-                bpl: &mut w.bonds.plastic,
-                bgeom: &mut self.bond_geom,
-                c_first: 0,
-                cst: &mut w.contacts.state,
-                o_first: 0,
-                out: &mut self.out,
-                ppb: &mut self.pp_b,
-                ppc: &mut self.pp_c,
-                ppart: &mut self.pp_part,
-                pdef: &mut self.pp_def,
-            };
             segs.run(&pairs, fused.then_some(&pctx), &self.layout);
         }
         let t1 = Instant::now();
@@ -776,31 +755,22 @@ impl MechanicsPipeline {
         if !integrate {
             return;
         }
-        let view = OutView {
-            out: &self.out,
-            first: 0,
-        };
-        let mut pm = particle_mut(
-            &mut ps.pos,
-            &mut ps.vel,
-            &mut ps.rot,
-            &mut ps.ang_vel,
-            &mut ps.force,
-            &mut ps.torque,
-            &mut self.stress_next,
-        );
+        // The same borrows again, for the particles left for after the sweep (`ppart` serves
+        // the tests' reference path only).
+        #[allow(unused_variables)]
+        let Segments {
+            mut pm,
+            out,
+            ppart,
+            pdef,
+            ..
+        } = segs;
+        let view = OutView { out, first: 0 };
         #[cfg(test)]
         if !fused {
-            crate::sweep::run_all(
-                &pctx,
-                &mut pm,
-                &view,
-                &self.layout,
-                &mut self.pp_part,
-                &mut self.pp_def,
-            );
+            crate::sweep::run_all(&pctx, &mut pm, &view, &self.layout, ppart, pdef);
         }
-        run_deferred(&pctx, &mut pm, &view, &self.layout, &mut self.pp_def);
+        run_deferred(&pctx, &mut pm, &view, &self.layout, pdef);
         std::mem::swap(&mut ps.stress, &mut self.stress_next);
         self.counters.particle_seconds += t1.elapsed().as_secs_f64();
     }

@@ -819,6 +819,15 @@ mod tests {
         assert!(e[0].to_string().contains("is not allowed"));
     }
 
+    /// The fields `validate` names for `s` (which must be invalid).
+    fn failing_fields(s: &Scenario) -> Vec<String> {
+        s.validate()
+            .unwrap_err()
+            .into_iter()
+            .map(|e| e.field)
+            .collect()
+    }
+
     #[test]
     fn heat_sections_are_checked() {
         // A treatment or a conductivity test needs heat settings.
@@ -826,12 +835,7 @@ mod tests {
             treatment: Some(Treatment::default()),
             ..Default::default()
         };
-        let fields: Vec<String> = s
-            .validate()
-            .unwrap_err()
-            .into_iter()
-            .map(|e| e.field)
-            .collect();
+        let fields = failing_fields(&s);
         assert_eq!(fields, ["treatment"]);
         s.heat = Some(HeatSettings::default());
         assert!(s.validate().is_ok());
@@ -848,12 +852,7 @@ mod tests {
         if let Some(t) = &mut s.treatment {
             t.rate_c_per_min = 0.0;
         }
-        let fields: Vec<String> = s
-            .validate()
-            .unwrap_err()
-            .into_iter()
-            .map(|e| e.field)
-            .collect();
+        let fields = failing_fields(&s);
         assert_eq!(
             fields,
             [
@@ -866,12 +865,7 @@ mod tests {
             test: LabTest::Conductivity(Conductivity::default()),
             ..Default::default()
         };
-        let fields: Vec<String> = c
-            .validate()
-            .unwrap_err()
-            .into_iter()
-            .map(|e| e.field)
-            .collect();
+        let fields = failing_fields(&c);
         assert_eq!(fields, ["heat"]);
     }
 }
