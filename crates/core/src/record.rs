@@ -75,6 +75,31 @@ pub enum CrackMode {
     Shear,
 }
 
+/// What made a crack, as the coupler knew it when the bond broke (MODEL §7: the coupler sets
+/// the cause of the stage that is running; the mechanics only copies it into the crack).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum CrackCause {
+    /// Mechanical loading (walls, grips): the default.
+    #[default]
+    Mechanical,
+    /// Heating or cooling in a thermal treatment, before any loading.
+    Thermal,
+    /// Fluid pressure (a pressurised domain beside the bond when it broke).
+    Hydraulic,
+}
+
+impl CrackCause {
+    /// Name used in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            CrackCause::Mechanical => "mechanical",
+            CrackCause::Thermal => "thermal",
+            CrackCause::Hydraulic => "hydraulic",
+        }
+    }
+}
+
 /// One crack: a fully damaged bond (MODEL §3 item 6, width by Eq. 28).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct CrackRow {
@@ -96,8 +121,15 @@ pub struct CrackRow {
     pub ds_m: f64,
     /// Crack width ω = √(D_n² + D_s²) (Eq. 28), m.
     pub width_m: f64,
+    /// What made it (set by the coupler's running stage).
+    pub cause: CrackCause,
+}
+
+impl CrackRow {
     /// Whether the crack formed during a thermal treatment (before loading).
-    pub thermal: bool,
+    pub fn is_thermal(&self) -> bool {
+        self.cause == CrackCause::Thermal
+    }
 }
 
 /// What every run reports in `summary.json` (issue 2 item 8). Stresses in MPa, compression

@@ -600,7 +600,7 @@ fn run_lab_here(
                 dn_m: dn,
                 ds_m: ds,
                 width_m: (dn * dn + ds * ds).sqrt(),
-                thermal: c.thermal,
+                cause: c.cause,
             }
         })
         .collect();
@@ -638,7 +638,7 @@ fn run_lab_here(
         mean_dn_over_omega_at_peak: lab.dn_over_omega_at_peak,
         energy_balance_error: w.energy.balance_error(),
         stop_reason: reason,
-        thermal_cracks: cracks.iter().filter(|c| c.thermal).count(),
+        thermal_cracks: cracks.iter().filter(|c| c.is_thermal()).count(),
         conductivity_w_mk: None,
         heat_balance_error: heat_balance,
         treatment_temperature_c: s.treatment.as_ref().map(|t| t.target_c),

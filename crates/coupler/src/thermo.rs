@@ -12,7 +12,7 @@
 //! - Eq. 10: contact stiffness × max(0.05, 1 − γ_T2 (T − T_th)) above T_th, T again the peak
 //!   temperature;
 //! - Eq. 12: the extra gap of fully broken bonds is given by the mechanics to bonds that break
-//!   while the coupler marks a thermal phase (`MechanicsWorld::thermal_phase`).
+//!   while the coupler marks a thermal phase (`MechanicsWorld::crack_cause`).
 //!
 //! Eq. 9 and 10 use the peak temperature because the paper tests the specimens *after*
 //! cooling (paper §4): strengthening and the loss of contact stiffness are treatment effects

@@ -13,7 +13,7 @@
 use crate::lab::{Observer, Progress};
 use crate::thermo::{build_links, capacities, ThermoLaws};
 use crate::CouplerError;
-use hotfrac_core::record::{ParticleFrame, ScalarSeries, ThermalRecord, TreatmentStageReport};
+use hotfrac_core::record::{CrackCause, ParticleFrame, ScalarSeries, ThermalRecord, TreatmentStageReport};
 use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
 use hotfrac_heat::{
     Boundary, ConductionLinks, HeatAccount, HeatScheme, HeatSolver, HeatState, ThermalParameters,
@@ -238,7 +238,7 @@ impl Treat<'_> {
     }
 
     fn thermal_cracks(&self) -> usize {
-        self.w.cracks.iter().filter(|c| c.thermal).count()
+        self.w.cracks.iter().filter(|c| c.cause == CrackCause::Thermal).count()
     }
 
     /// Advance the heat by `duration` with the furnace going from `from` to `to`, apply the
@@ -401,7 +401,7 @@ pub fn run_treatment(
     let kappa = th.diffusivity(w.material.density);
     let length = 0.5 * (bounds[2] - bounds[0]).min(bounds[3] - bounds[1]);
     let mut frames = vec![temperature_frame(w, &th.state.temperature, th.state.time)];
-    w.thermal_phase = true;
+    w.crack_cause = CrackCause::Thermal;
     let t_applied = th.state.temperature.clone();
     let p = &w.particles;
     let d_mean = 2.0 * p.radius0.iter().sum::<Real>() / p.len().max(1) as Real;
@@ -456,7 +456,7 @@ pub fn run_treatment(
             t.th.state.time,
         ));
     }
-    t.w.thermal_phase = false;
+    t.w.crack_cause = CrackCause::Mechanical;
     let series = t.series;
     Ok(ThermalRecord {
         series,

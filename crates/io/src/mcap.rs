@@ -127,7 +127,7 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
         run.cracks.len(),
         count(&|c| c.mode == CrackMode::Tensile),
         count(&|c| c.mode == CrackMode::Shear),
-        count(&|c| c.thermal)
+        count(&|c| c.is_thermal())
     );
     let b = run.specimen_box;
     let _ = writeln!(
@@ -893,7 +893,7 @@ fn cracks_schema() -> Value {
                         "dn_m": num("m, normal opening"),
                         "ds_m": num("m, tangential offset"),
                         "width_m": num("m, crack width"),
-                        "thermal": {"type": "boolean", "description": "formed during thermal treatment"}
+                        "cause": {"type": "string", "enum": ["mechanical", "thermal", "hydraulic"], "description": "what made the crack (the coupler's running stage)"}
                     }
                 }
             }

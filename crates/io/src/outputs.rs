@@ -118,7 +118,7 @@ fn fmt_clock(seconds: f64) -> String {
 
 /// The title of `cracks.png`.
 fn cracks_title(scenario: &str, cracks: &[CrackRow]) -> String {
-    if !cracks.is_empty() && cracks.iter().all(|c| c.thermal) {
+    if !cracks.is_empty() && cracks.iter().all(|c| c.is_thermal()) {
         format!("{scenario}: cracks at the end of the run (all thermal)")
     } else {
         format!("{scenario}: cracks at the end of the run")
@@ -180,7 +180,7 @@ pub fn write_run_dir(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
             }
         }
     }
-    let thermal_cracks: Vec<CrackRow> = run.cracks.iter().filter(|c| c.thermal).cloned().collect();
+    let thermal_cracks: Vec<CrackRow> = run.cracks.iter().filter(|c| c.is_thermal()).cloned().collect();
     let thermal_frame = run.thermal.as_ref().and_then(|t| t.frames.last());
     if let (false, Some(frame)) = (
         thermal_cracks.is_empty(),
@@ -272,7 +272,7 @@ mod tests {
 
         // No thermal crack: no thermal crack figure.
         let dir = test_dir("out_mechanical");
-        run.cracks.retain(|c| !c.thermal);
+        run.cracks.retain(|c| !c.is_thermal());
         write_run_dir(&dir, &run).unwrap();
         assert!(!names(&dir).contains("cracks_thermal.png"));
         assert_eq!(names(&dir).len(), 5);
@@ -348,7 +348,7 @@ mod tests {
             cracks_title("a", &cracks),
             "a: cracks at the end of the run"
         );
-        cracks.retain(|c| c.thermal);
+        cracks.retain(|c| c.is_thermal());
         assert_eq!(
             cracks_title("a", &cracks),
             "a: cracks at the end of the run (all thermal)"

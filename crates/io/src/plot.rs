@@ -114,7 +114,7 @@ pub fn crack_pattern_png(
         });
         chart.draw_series(segments)?;
 
-        let thermal = cracks.iter().filter(|c| c.thermal).count();
+        let thermal = cracks.iter().filter(|c| c.is_thermal()).count();
         let mechanical = cracks.len() - thermal;
         let mut y = 20;
         y = text_lines(&panel, y, &["normalised crack width", "ω / ω_max"], 18)?;
@@ -143,7 +143,7 @@ fn crack_count_lines(cracks: &[CrackRow]) -> Vec<String> {
         let of = |mode| {
             cracks
                 .iter()
-                .filter(|c| c.mode == mode && thermal.is_none_or(|t| c.thermal == t))
+                .filter(|c| c.mode == mode && thermal.is_none_or(|t| c.is_thermal() == t))
                 .count()
         };
         format!(
@@ -152,7 +152,7 @@ fn crack_count_lines(cracks: &[CrackRow]) -> Vec<String> {
             of(CrackMode::Shear)
         )
     };
-    let thermal = cracks.iter().filter(|c| c.thermal).count();
+    let thermal = cracks.iter().filter(|c| c.is_thermal()).count();
     let mechanical = cracks.len() - thermal;
     match (mechanical, thermal) {
         (_, 0) => vec![format!("cracks: {mechanical}"), modes(None)],
@@ -1064,12 +1064,12 @@ mod tests {
                 "  tensile 1, shear 1"
             ]
         );
-        let thermal: Vec<CrackRow> = all.iter().filter(|c| c.thermal).cloned().collect();
+        let thermal: Vec<CrackRow> = all.iter().filter(|c| c.is_thermal()).cloned().collect();
         assert_eq!(
             crack_count_lines(&thermal),
             ["cracks: 2, all thermal", "tensile 1, shear 1"]
         );
-        let mechanical: Vec<CrackRow> = all.iter().filter(|c| !c.thermal).cloned().collect();
+        let mechanical: Vec<CrackRow> = all.iter().filter(|c| !c.is_thermal()).cloned().collect();
         assert_eq!(
             crack_count_lines(&mechanical),
             ["cracks: 5", "tensile 4, shear 1"]

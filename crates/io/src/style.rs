@@ -75,7 +75,7 @@ pub(crate) fn crack_colour(crack: &CrackRow, max_width: f64) -> Rgb {
     } else {
         0.0
     };
-    if crack.thermal {
+    if crack.is_thermal() {
         thermal(t)
     } else {
         viridis(t)

@@ -1,7 +1,7 @@
 //! Fixtures shared by the unit tests.
 
 use hotfrac_core::record::{
-    CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary, ThermalRecord,
+    CrackCause, CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary, ThermalRecord,
     TreatmentStageReport,
 };
 use std::path::{Path, PathBuf};
@@ -148,7 +148,11 @@ pub(crate) fn sample_cracks() -> Vec<CrackRow> {
                 dn_m: 1.0e-6 * (k + 1) as f64,
                 ds_m: 0.3e-6 * k as f64,
                 width_m: 1.0e-6 * ((k + 1) as f64).hypot(0.3 * k as f64),
-                thermal: k >= 5,
+                cause: if k >= 5 {
+                    CrackCause::Thermal
+                } else {
+                    CrackCause::Mechanical
+                },
             }
         })
         .collect()

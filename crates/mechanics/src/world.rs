@@ -30,7 +30,7 @@ use crate::sweep::{
 };
 use crate::timestep::StepEstimator;
 use crate::walls::{WallControl, WallSet};
-use hotfrac_core::record::CrackMode;
+use hotfrac_core::record::{CrackCause, CrackMode};
 use hotfrac_core::{Real, Vec2};
 use hotfrac_neighbors::{BroadPhase, VerletList};
 use rayon::prelude::*;
@@ -61,8 +61,39 @@ pub struct Crack {
     pub angle_i: Real,
     /// Body-frame angle of the reverse direction in j at creation.
     pub angle_j: Real,
-    /// Whether it formed during a thermal stage (set by the coupler through [`MechanicsWorld::thermal_phase`]).
-    pub thermal: bool,
+    /// What made it: the coupler's [`MechanicsWorld::crack_cause`] when the bond broke.
+    pub cause: CrackCause,
+}
+
+/// A reader's position in the break events of a world ([`MechanicsWorld::cracks`] is the
+/// append-only log of every bond removal: which pair, where, when, how).
+///
+/// Each consumer (the domain topology, a recorder) keeps its own cursor, so draining never
+/// mutates the world and several consumers see every event once, in order of formation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BreakCursor {
+    next: usize,
+}
+
+impl BreakCursor {
+    /// A cursor at the start of the log (sees every break).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A cursor past every break that exists now (sees only later ones).
+    pub fn at_end(w: &MechanicsWorld) -> Self {
+        Self {
+            next: w.cracks.len(),
+        }
+    }
+
+    /// The breaks since the last drain, in order of formation; the cursor moves past them.
+    pub fn drain<'a>(&mut self, w: &'a MechanicsWorld) -> &'a [Crack] {
+        let new = &w.cracks[self.next.min(w.cracks.len())..];
+        self.next = w.cracks.len();
+        new
+    }
 }
 
 /// All mechanical state.
@@ -94,9 +125,16 @@ pub struct MechanicsWorld {
     pub dt: Real,
     /// Current computed stable step (before the safety factor), s.
     pub dt_stable: Real,
-    /// Set by the coupler during a thermal treatment: bonds that break now are marked thermal
-    /// cracks and get the extra gap of Eq. 12 (`material.extra_gap_coefficient`).
-    pub thermal_phase: bool,
+    /// Set by the coupler to the cause of the stage that runs (MODEL §7): bonds that break now
+    /// are recorded with it. Cracks of cause [`CrackCause::Thermal`] get the extra gap of Eq. 12
+    /// (`material.extra_gap_coefficient`). Default [`CrackCause::Mechanical`].
+    pub crack_cause: CrackCause,
+    /// Revision of the bond topology: incremented at every step in which a bond was removed.
+    /// A consumer that cached something derived from the bonded pairs (domains, conduction
+    /// links) re-derives it when this changed. Pair identity is the particle pair `(i, j)`,
+    /// `i < j`, which survives neighbour rebuilds (contact candidates are re-listed, sorted by
+    /// that key, at every rebuild).
+    pub topology_revision: u64,
 }
 
 /// Errors of building or stepping a world.
@@ -204,7 +242,8 @@ impl MechanicsWorld {
             step: 0,
             dt: 0.0,
             dt_stable: 0.0,
-            thermal_phase: false,
+            crack_cause: CrackCause::Mechanical,
+            topology_revision: 0,
         })
     }
 
@@ -776,6 +815,7 @@ impl MechanicsPipeline {
     }
 
     fn record_cracks(&mut self, w: &mut MechanicsWorld) {
+        w.topology_revision += 1;
         for (c, q) in self.pp_b.iter().enumerate() {
             if q.broke == 0 {
                 continue;
@@ -803,14 +843,14 @@ impl MechanicsPipeline {
                     gap0: w.bonds.gap0[b],
                     angle_i: w.bonds.angle_i[b],
                     angle_j: w.bonds.angle_j[b],
-                    thermal: w.thermal_phase,
+                    cause: w.crack_cause,
                 });
                 s.recorded = true;
                 let g = w.material.extra_gap_coefficient
                     * (p.radius0[i as usize] + p.radius0[j as usize]);
                 // Eq. 12: the extra gap goes to bonds broken during a thermal phase (thermal
                 // cracks), docs/model.md.
-                if g > 0.0 && w.thermal_phase {
+                if g > 0.0 && w.crack_cause == CrackCause::Thermal {
                     let key = pair_key(i, j);
                     let pos = w.gaps.partition_point(|e| e.0 < key);
                     w.gaps.insert(pos, (key, g));
