@@ -115,14 +115,19 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T 
 }
 
 /// The summary with the fields that legitimately differ between identical runs (wall-clock
-/// time, throughput, thread count) zeroed, so two summaries can be compared with `==`.
+/// time, throughput, thread count, seconds per stage) zeroed, so two summaries can be
+/// compared with `==`.
 pub fn comparable(s: &Summary) -> Summary {
-    Summary {
+    let mut c = Summary {
         wall_seconds: 0.0,
         particle_steps_per_second: 0.0,
         threads: 0,
         ..s.clone()
+    };
+    for st in &mut c.stages {
+        st.seconds = 0.0;
     }
+    c
 }
 
 /// The numeric fields of a summary as bit patterns, named, for exact comparison with readable

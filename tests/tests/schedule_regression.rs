@@ -86,7 +86,12 @@ fn check(s: Scenario, expected: (u64, u64, u64, usize)) {
 fn uniaxial_compression_is_unchanged() {
     check(
         quick_ucs(1500),
-        (0x970c45c3a4355792, 0x71e1b2523cb76e28, 0xcbf29ce484222325, 37),
+        (
+            0x970c45c3a4355792,
+            0x71e1b2523cb76e28,
+            0xcbf29ce484222325,
+            37,
+        ),
     );
 }
 
@@ -96,7 +101,12 @@ fn biaxial_compression_is_unchanged() {
     s.name = "biaxial".into();
     check(
         s,
-        (0x42496e83033744ce, 0xe5fcbe0bf8683b50, 0xcbf29ce484222325, 21),
+        (
+            0x42496e83033744ce,
+            0xe5fcbe0bf8683b50,
+            0xcbf29ce484222325,
+            21,
+        ),
     );
 }
 
@@ -104,7 +114,12 @@ fn biaxial_compression_is_unchanged() {
 fn direct_tension_is_unchanged() {
     check(
         quick_tension(5000),
-        (0xe4200e4df686cb31, 0xf7e0144071e343c5, 0xcbf29ce484222325, 0),
+        (
+            0xe4200e4df686cb31,
+            0xf7e0144071e343c5,
+            0xcbf29ce484222325,
+            0,
+        ),
     );
 }
 
@@ -112,7 +127,12 @@ fn direct_tension_is_unchanged() {
 fn a_furnace_treatment_then_ucs_is_unchanged() {
     check(
         treated(),
-        (0x529ccfc636aae0a0, 0x10da9a9a829255f8, 0x7f88adb66bd39b00, 16),
+        (
+            0x529ccfc636aae0a0,
+            0x10da9a9a829255f8,
+            0x7f88adb66bd39b00,
+            16,
+        ),
     );
 }
 
@@ -120,6 +140,91 @@ fn a_furnace_treatment_then_ucs_is_unchanged() {
 fn the_conductivity_test_is_unchanged() {
     check(
         conductivity(),
-        (0xc1d04d15ab2bcfc8, 0xed4719aa41324bec, 0xed4719aa41324bec, 0),
+        (
+            0xc1d04d15ab2bcfc8,
+            0xed4719aa41324bec,
+            0xed4719aa41324bec,
+            0,
+        ),
     );
+}
+
+fn runs(rec: &RunRecord, stage: &str) -> u64 {
+    rec.summary
+        .stages
+        .iter()
+        .find(|c| c.stage == stage)
+        .map_or(0, |c| c.runs)
+}
+
+#[test]
+fn a_lab_test_runs_exactly_its_scheduled_stages() {
+    let (_, rec) = run(&quick_ucs(1000));
+    // 500 settling steps + the loading steps; a row every 50 steps in both phases.
+    assert_eq!(runs(&rec, "mechanics"), rec.summary.steps);
+    assert_eq!(runs(&rec, "measure") as usize, rec.series.rows.len());
+    assert_eq!(runs(&rec, "measure"), rec.summary.steps / 50);
+    for st in ["heat", "temperature", "relax"] {
+        assert_eq!(runs(&rec, st), 0, "{st} ran in a lab test");
+    }
+}
+
+#[test]
+fn a_stage_left_out_of_the_schedule_does_not_run() {
+    let mut s = quick_ucs(1000);
+    s.record.frame_every_rows = 4;
+    let p = hotfrac_coupler::pack(&s).unwrap();
+    let full = hotfrac_coupler::Schedule::for_scenario(&s);
+    let with =
+        hotfrac_coupler::run_with_schedule(&s, &p, &full, &mut hotfrac_coupler::Silent).unwrap();
+    let cut = full.without(hotfrac_coupler::Stage::Snapshot);
+    let without =
+        hotfrac_coupler::run_with_schedule(&s, &p, &cut, &mut hotfrac_coupler::Silent).unwrap();
+    assert!(runs(&with, "snapshot") > 0);
+    assert_eq!(runs(&without, "snapshot"), 0);
+    // Snapshots only read: the physics is the same bit for bit, with fewer frames.
+    assert_eq!(summary_bits(&with.summary), summary_bits(&without.summary));
+    assert!(without.frames.len() < with.frames.len());
+    // Without the measure stage, no row is written and the stop rule sees none.
+    let blind = full.without(hotfrac_coupler::Stage::Measure);
+    let b =
+        hotfrac_coupler::run_with_schedule(&s, &p, &blind, &mut hotfrac_coupler::Silent).unwrap();
+    assert_eq!(runs(&b, "measure"), 0);
+    assert!(b.series.rows.is_empty());
+}
+
+#[test]
+fn a_treatment_without_its_relax_stage_relaxes_nothing() {
+    let s = treated();
+    let p = hotfrac_coupler::pack(&s).unwrap();
+    let full = hotfrac_coupler::Schedule::for_scenario(&s);
+    let cut = full.without(hotfrac_coupler::Stage::Relax);
+    let a =
+        hotfrac_coupler::run_with_schedule(&s, &p, &full, &mut hotfrac_coupler::Silent).unwrap();
+    let b = hotfrac_coupler::run_with_schedule(&s, &p, &cut, &mut hotfrac_coupler::Silent).unwrap();
+    assert!(runs(&a, "relax") > 0);
+    assert_eq!(runs(&b, "relax"), 0);
+    assert_eq!(runs(&b, "heat"), runs(&b, "temperature"));
+    // Every increment's mechanical steps are then the temperature ramp's alone, the same
+    // number each time; with the relax stage some increments need more.
+    let steps = |r: &RunRecord| -> Vec<f64> {
+        r.thermal
+            .as_ref()
+            .unwrap()
+            .series
+            .column("relax_steps")
+            .unwrap()
+    };
+    let (sa, sb) = (steps(&a), steps(&b));
+    assert!(sb.iter().all(|&v| v == sb[0]), "{sb:?}");
+    assert!(sa.iter().any(|&v| v > sb[0]), "{sa:?} vs {}", sb[0]);
+}
+
+#[test]
+fn the_conductivity_test_runs_heat_and_measure_once_per_chunk() {
+    let (_, rec) = run(&conductivity());
+    let chunks = hotfrac_coupler::conduction::CHUNKS as u64;
+    assert_eq!(runs(&rec, "heat"), chunks);
+    assert_eq!(runs(&rec, "measure"), chunks);
+    assert_eq!(runs(&rec, "mechanics"), 0);
 }

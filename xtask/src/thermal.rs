@@ -213,7 +213,11 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
     // Eq. 6 dominated), and the displacement at the end, D_s > D_n (Eq. 28; the measure fig7
     // uses for splitting against shear).
     let loading = |r: &RunRecord| -> Vec<hotfrac_core::record::CrackRow> {
-        r.cracks.iter().filter(|c| !c.is_thermal()).cloned().collect()
+        r.cracks
+            .iter()
+            .filter(|c| !c.is_thermal())
+            .cloned()
+            .collect()
     };
     let share = |v: &[hotfrac_core::record::CrackRow],
                  p: &dyn Fn(&hotfrac_core::record::CrackRow) -> bool| {

@@ -199,6 +199,20 @@ pub struct Summary {
     /// Heating (and cooling) rate of the thermal treatment, °C/min.
     #[serde(default)]
     pub treatment_rate_c_per_min: Option<f64>,
+    /// Runs and wall-clock seconds of every stage that ran (the schedule's counters).
+    #[serde(default)]
+    pub stages: Vec<StageCount>,
+}
+
+/// How often a stage of the schedule ran and how long it took (always-on counters).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct StageCount {
+    /// Stage name (`mechanics`, `measure`, `heat`, ...).
+    pub stage: String,
+    /// Runs.
+    pub runs: u64,
+    /// Wall-clock seconds.
+    pub seconds: f64,
 }
 
 /// One stage of a thermal treatment (heat, soak, cool) as reported (MODEL §6).

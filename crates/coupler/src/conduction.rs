@@ -6,18 +6,20 @@
 //! conductivity is then measured by Eq. 30 between adjacent horizontal layers above the band,
 //! k = −(dQ/dt) Δx/(A ΔT), and averaged over the layer pairs the heat has reached (mean rise of
 //! both layers above 1 % of the imposed step).
+//!
+//! The schedule runs one phase of [`CHUNKS`] ticks of the thermal clock, each a **heat** stage
+//! ([`CondState::heat`]: the heat advances by one chunk) and a **measure** stage
+//! ([`CondState::measure`]: Eq. 30 and a row of the series).
 
-use crate::lab::{particle_extent, Observer, Progress};
-use crate::specimen::world_from_packing;
-use crate::treatment::{temperature_frame, ThermalRun};
+use crate::measure::{particle_extent, temperature_frame};
+use crate::progress::{Observer, Progress};
+use crate::thermal::ThermalRun;
 use crate::CouplerError;
-use hotfrac_core::record::{RunRecord, ScalarSeries, Summary, ThermalRecord};
+use hotfrac_core::record::{ParticleFrame, ScalarSeries, ThermalRecord};
 use hotfrac_core::Real;
 use hotfrac_heat::{layer_conductivity, Boundary};
-use hotfrac_mechanics::{MechanicsPipeline, WallControl};
-use hotfrac_packing::Packing;
-use hotfrac_scenario::{Conductivity, Scenario};
-use std::time::Instant;
+use hotfrac_mechanics::MechanicsWorld;
+use hotfrac_scenario::Conductivity;
 
 /// Columns of the conductivity scene's series.
 pub const CONDUCTIVITY_COLUMNS: &[(&str, &str)] = &[
@@ -105,74 +107,86 @@ fn measure(
     (mean, reach_h)
 }
 
-/// Run the conductivity test on a packing.
-pub fn run_conductivity(
-    s: &Scenario,
-    k: &Conductivity,
-    packing: &Packing,
-    obs: &mut dyn Observer,
-) -> Result<RunRecord, CouplerError> {
-    let h = s
-        .heat
-        .as_ref()
-        .ok_or_else(|| CouplerError::Setup("the conductivity test needs `heat`".into()))?;
-    let mut world = world_from_packing(
-        packing,
-        &s.material,
-        &s.integration,
-        [WallControl::Absent; 4],
-    )?;
-    let mut pipe = MechanicsPipeline::new(&world);
-    // Fills the contact list (the network includes touching contacts); no step is taken.
-    pipe.update_time_step(&mut world);
-    let t0 = Instant::now();
-    let mut th = ThermalRun::new(&world, h, s.seed, k.initial_c);
-    let e = particle_extent(&world);
-    let band_top = e[1] + k.hot_band_fraction * (e[3] - e[1]);
-    let y: Vec<Real> = world.particles.pos.iter().map(|p| p.y).collect();
-    let hot: Vec<bool> = y.iter().map(|&yy| yy < band_top).collect();
-    for (i, &is_hot) in hot.iter().enumerate() {
-        if is_hot {
-            th.state.set_boundary(i, Boundary::Fixed(k.hot_c));
+/// The conductivity test's state: the held band, the layers and the series.
+pub struct CondState {
+    k: Conductivity,
+    y: Vec<Real>,
+    hot: Vec<bool>,
+    region: Region,
+    chunk: Real,
+    series: ScalarSeries,
+    frames: Vec<ParticleFrame>,
+    /// Heat steps so far.
+    pub steps: u64,
+    /// Length of the last heat step, s.
+    pub dt: Real,
+    /// The last measured conductivity, W/(m·K).
+    pub conductivity: Option<Real>,
+}
+
+impl CondState {
+    /// The test on `w` with the heat state `th`: the bottom band is held at `hot_c`.
+    pub fn new(w: &MechanicsWorld, th: &mut ThermalRun, k: &Conductivity) -> Self {
+        let e = particle_extent(w);
+        let band_top = e[1] + k.hot_band_fraction * (e[3] - e[1]);
+        let y: Vec<Real> = w.particles.pos.iter().map(|p| p.y).collect();
+        let hot: Vec<bool> = y.iter().map(|&yy| yy < band_top).collect();
+        for (i, &is_hot) in hot.iter().enumerate() {
+            if is_hot {
+                th.state.set_boundary(i, Boundary::Fixed(k.hot_c));
+            }
         }
-    }
-    let mut frames = vec![{
         let mut t = th.state.temperature.clone();
         for (v, &is_hot) in t.iter_mut().zip(&hot) {
             if is_hot {
                 *v = k.hot_c;
             }
         }
-        temperature_frame(&world, &t, 0.0)
-    }];
-    let mut series = ScalarSeries::new(CONDUCTIVITY_COLUMNS);
-    let chunk = k.duration_s / CHUNKS as Real;
-    let mut steps = 0u64;
-    let mut dt = 0.0;
-    let mut conductivity = None;
-    let width = e[2] - e[0];
-    for _ in 0..CHUNKS {
+        let frames = vec![temperature_frame(w, &t, 0.0)];
+        Self {
+            k: k.clone(),
+            y,
+            hot,
+            region: Region {
+                band_top,
+                top: e[3],
+                width: e[2] - e[0],
+            },
+            chunk: k.duration_s / CHUNKS as Real,
+            series: ScalarSeries::new(CONDUCTIVITY_COLUMNS),
+            frames,
+            steps: 0,
+            dt: 0.0,
+            conductivity: None,
+        }
+    }
+
+    /// Heat stage: advance the heat by one chunk of the duration.
+    pub fn heat(&mut self, th: &mut ThermalRun) -> Result<(), CouplerError> {
         let rep = th.solver.advance_with(
             &mut th.state,
             &th.links,
-            chunk,
+            self.chunk,
             &th.params,
             &th.scheme,
             &mut th.account,
         )?;
-        steps += rep.steps;
-        dt = rep.dt;
+        self.steps += rep.steps;
+        self.dt = rep.dt;
+        Ok(())
+    }
+
+    /// Measure stage: Eq. 30 over the reached layers, a row of the series.
+    pub fn measure(&mut self, th: &ThermalRun, obs: &mut dyn Observer) {
         let t = &th.state.temperature;
-        let region = Region {
-            band_top,
-            top: e[3],
-            width,
-        };
-        let (kt, reach) = measure(t, &y, &hot, &th.links, k, &region);
-        conductivity = kt;
-        let cold: Vec<Real> = (0..t.len()).filter(|&i| !hot[i]).map(|i| t[i]).collect();
+        let (kt, reach) = measure(t, &self.y, &self.hot, &th.links, &self.k, &self.region);
+        self.conductivity = kt;
+        let cold: Vec<Real> = (0..t.len())
+            .filter(|&i| !self.hot[i])
+            .map(|i| t[i])
+            .collect();
         let mean = cold.iter().sum::<Real>() / cold.len().max(1) as Real;
-        series.push(vec![
+        self.series.push(vec![
             th.state.time,
             mean,
             reach,
@@ -182,51 +196,23 @@ pub fn run_conductivity(
         ]);
         obs.progress(&Progress {
             phase: "conduct",
-            step: steps,
+            step: self.steps,
             max_steps: 0,
             time_s: th.state.time,
             cracks: 0,
-            furnace_c: Some(k.hot_c),
+            furnace_c: Some(self.k.hot_c),
             ..Default::default()
         });
     }
-    let wall = t0.elapsed().as_secs_f64();
-    let stable = th.solver.stable_step(&th.state, &th.links);
-    frames.push(temperature_frame(
-        &world,
-        &th.state.temperature,
-        th.state.time,
-    ));
-    let summary = Summary {
-        scenario: s.name.clone(),
-        seed: s.seed,
-        test: s.test.kind().into(),
-        particles: world.particles.len(),
-        bonds: world.bonds.installed,
-        steps,
-        dt_s: dt,
-        dt_stable_s: stable,
-        simulated_time_s: th.state.time,
-        wall_seconds: wall,
-        particle_steps_per_second: steps as Real * world.particles.len() as Real / wall.max(1e-9),
-        threads: rayon::current_num_threads(),
-        conductivity_w_mk: conductivity,
-        heat_balance_error: Some(th.account.balance_error()),
-        stop_reason: format!("{} s of conduction", k.duration_s),
-        ..Default::default()
-    };
-    Ok(RunRecord {
-        scenario: s.name.clone(),
-        schedule: crate::schedule::Schedule::for_scenario(s).lines(),
-        series: series.clone(),
-        frames: frames.clone(),
-        cracks: Vec::new(),
-        specimen_box: packing.bounds,
-        summary,
-        thermal: Some(ThermalRecord {
-            series,
+
+    /// The record of the test (its series, start and end frames).
+    pub fn finish(mut self, w: &MechanicsWorld, th: &ThermalRun) -> ThermalRecord {
+        self.frames
+            .push(temperature_frame(w, &th.state.temperature, th.state.time));
+        ThermalRecord {
+            series: self.series,
             stages: Vec::new(),
-            frames,
-        }),
-    })
+            frames: self.frames,
+        }
+    }
 }

@@ -1,9 +1,18 @@
 //! # hotfrac-coupler
 //!
 //! The only crate that sees several physics crates. It turns a [`Scenario`] into a
-//! [`Schedule`] of sub-steps (data: stage, clock, cadence; MODEL §7), builds the specimen,
-//! runs the scene and fills a [`RunRecord`](hotfrac_core::record::RunRecord). It reads and
-//! writes no file: packings from files and every output format live in `hotfrac-io`.
+//! [`Schedule`] (data: phases with their boundary conditions and `until` rules, each with the
+//! stages that run at every tick of its clock; MODEL §7), builds the specimen, and runs the
+//! schedule with one executor ([`run_schedule`]): each stage is a value implementing
+//! [`CouplingStage`]; what is not in the schedule does not run. The run fills a
+//! [`RunRecord`](hotfrac_core::record::RunRecord). It reads and writes no file: packings from
+//! files and every output format live in `hotfrac-io`.
+//!
+//! Modules, leaves first: `progress`, `measure`, `thermo` (Eq. 8–12), `thermal` (the heat
+//! state), `lab`, `treatment`, `conduction` (each scene kind's measurements and stage bodies,
+//! none importing another), `schedule` (the data), `scene` (the shared state, boundaries and
+//! until rules, the coupling contract), `stage` (the trait and its values), `executor` (the
+//! loop), `run` (scenario → scene → record).
 //!
 //! ```
 //! use hotfrac_coupler::{pack, run_lab, Silent};
@@ -20,19 +29,31 @@
 //! let rec = run_lab(&s, &packing, &mut Silent).unwrap();
 //! assert!(rec.summary.peak_stress_mpa.unwrap() > 0.0);
 //! assert!(rec.schedule.iter().any(|l| l.contains("mechanics")));
+//! // A lab test runs mechanics alone: no heat stage ran.
+//! assert!(rec.summary.stages.iter().all(|c| c.stage != "heat"));
 //! ```
 
 pub mod conduction;
+pub mod executor;
 pub mod lab;
+pub mod measure;
+pub mod progress;
+pub mod run;
+pub mod scene;
 pub mod schedule;
 pub mod specimen;
+pub mod stage;
+pub mod thermal;
 pub mod thermo;
 pub mod treatment;
 
+pub use executor::{run_schedule, StageCounters};
 pub use hotfrac_scenario::Scenario;
-pub use lab::{run_lab, Observer, Progress, Silent};
-pub use schedule::{Clock, Schedule, Stage, StageEntry};
+pub use progress::{Observer, Progress, Silent};
+pub use run::{run_lab, run_with_schedule};
+pub use schedule::{Boundary, Clock, Phase, Schedule, Stage, StageEntry, Until, WallPlan};
 pub use specimen::{pack, world_from_packing};
+pub use stage::CouplingStage;
 
 /// Errors of setting up or running a scene.
 #[derive(Debug, thiserror::Error)]

@@ -1,25 +1,31 @@
-//! The sub-step schedule as data (MODEL §7).
+//! The sub-step schedule as data (MODEL §7): the program the executor runs.
 //!
-//! A scene declares which physics it needs; [`Schedule::for_scenario`] builds the ordered list of
-//! stages, each with its clock and cadence. The coupler's loop only walks this list, so the
-//! schedule can be printed (`hotfrac check`), tested and stored in the recording. A lab test
-//! needs mechanics alone: no heat or fluid stage is ever scheduled for it.
+//! A scene declares which physics it needs; [`Schedule::for_scenario`] builds the ordered list
+//! of [`Phase`]s, each with its boundary conditions ([`Boundary`]), the rule that ends it
+//! ([`Until`]), its clock and the stages that run at every tick of that clock
+//! ([`StageEntry`]: stage, cadence). The executor ([`crate::executor`]) only walks this list:
+//! what is not in it does not run. The schedule is printed by `hotfrac check`, stored in the
+//! recording, and tested. A lab test needs mechanics alone: no heat or fluid stage is ever
+//! scheduled for it.
 
+use hotfrac_core::Real;
+use hotfrac_mechanics::WallControl;
 use hotfrac_scenario::{LabTest, Scenario};
 use std::fmt;
 
-/// A stage of the step loop.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A stage of the step loop. Each is run by a value implementing
+/// [`CouplingStage`](crate::stage::CouplingStage).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Stage {
-    /// One mechanical step (walls, neighbours, pair kernels, integration).
+    /// One mechanical step (walls, neighbours, pair kernels, integration, breaks).
     Mechanics,
-    /// Measure stresses, strains, energies and cracks; append a row to the series.
+    /// Measure the scene's quantities and append a row to its series.
     Measure,
     /// Store a particle snapshot.
     Snapshot,
-    /// Evaluate the stop conditions.
+    /// Evaluate the phase's [`Until`] rule (on the mechanical clock).
     StopCheck,
-    /// Advance the heat (explicit conduction, Eq. 23–24) by one furnace increment.
+    /// Advance the heat (conduction, Eq. 23–24) by one increment of the thermal clock.
     Heat,
     /// Apply the temperatures to the rock (Eq. 8–11): radii, strength and stiffness factors.
     Temperature,
@@ -28,7 +34,18 @@ pub enum Stage {
 }
 
 impl Stage {
-    /// Name used in printed schedules.
+    /// Every stage, in declaration order (the index of the executor's counters).
+    pub const ALL: [Stage; 7] = [
+        Stage::Mechanics,
+        Stage::Measure,
+        Stage::Snapshot,
+        Stage::StopCheck,
+        Stage::Heat,
+        Stage::Temperature,
+        Stage::Relax,
+    ];
+
+    /// Name used in printed schedules and counters.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Mechanics => "mechanics",
@@ -40,46 +57,227 @@ impl Stage {
             Stage::Relax => "relax",
         }
     }
+
+    /// Position in [`Stage::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
 }
 
-/// Which clock a stage runs on.
+/// Which clock a phase ticks on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Clock {
     /// The mechanical step counter.
     Mechanical,
-    /// The thermal clock of a treatment, counted in furnace increments (real time).
+    /// The thermal clock of a treatment or a heat-only scene, counted in increments of real
+    /// time.
     Thermal,
 }
 
-/// One entry of the schedule.
+impl Clock {
+    /// Name used in printed schedules.
+    pub fn name(self) -> &'static str {
+        match self {
+            Clock::Mechanical => "mechanical",
+            Clock::Thermal => "thermal",
+        }
+    }
+}
+
+/// One entry of a phase's stage list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StageEntry {
     /// The stage.
     pub stage: Stage,
-    /// Its clock.
+    /// Its clock (the phase's).
     pub clock: Clock,
-    /// Runs when the clock's step count is a multiple of this.
+    /// Runs when the phase's tick count is a multiple of this.
     pub every: u64,
 }
 
-/// A phase of the scene: a wall set-up and a condition that ends it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Phase {
-    /// Name, e.g. `settle`, `consolidate`, `load`.
-    pub name: &'static str,
-    /// What the walls or grips do, in words.
-    pub boundary: String,
-    /// What ends the phase, in words.
-    pub until: String,
+/// What the walls do in a phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WallPlan {
+    /// Keep the walls as they are.
+    Keep,
+    /// Set the controls (bottom, top, left, right, as [`hotfrac_mechanics::Side::ALL`]) and
+    /// zero the recorded wall displacements.
+    Set([WallControl; 4]),
+    /// Place the walls on the particles' current extent with these controls, at rest, with
+    /// zero displacement (after a treatment of the free specimen).
+    PlaceOnSpecimen([WallControl; 4]),
 }
 
-/// The ordered phases and the per-step stage list.
+/// The boundary conditions of a phase, as data. The executor applies them when the phase
+/// starts ([`crate::stage::CouplingStage::begin_phase`] of every scheduled stage).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Boundary {
+    /// Walls (and grips) of a lab test.
+    Mechanical {
+        /// What the walls do.
+        walls: WallPlan,
+        /// Velocity of the top grip band of a tension test, m/s (`None`: grips unchanged).
+        grip_velocity_m_s: Option<Real>,
+        /// Whether the lab measures the loading phase from here (peak, sensors, snapshots).
+        loading: bool,
+    },
+    /// A furnace heating the free specimen's outer particles (walls absent).
+    Furnace {
+        /// Furnace temperature the phase drives to, °C.
+        to_c: Real,
+        /// Furnace rate, °C/min (the ramp of every increment).
+        rate_c_per_min: Real,
+        /// Size of one increment of the thermal clock, °C (a hold lasts the time of one such
+        /// increment at the rate).
+        increment_c: Real,
+        /// Hold the furnace at its temperature (soak) instead of ramping.
+        hold: bool,
+        /// The treatment stage report this phase adds to (`heat`, `soak`, `cool`).
+        report: &'static str,
+    },
+    /// A band of particles held at a temperature without thermal expansion (conductivity
+    /// test, Eq. 30).
+    HeldBand {
+        /// Band temperature, °C.
+        hot_c: Real,
+        /// Band height as a fraction of the specimen height.
+        fraction: Real,
+    },
+}
+
+/// What ends a phase, as data.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Until {
+    /// A number of ticks of the phase's clock.
+    Ticks(u64),
+    /// Every wall's stress within `tolerance × max(σ, 0.1 MPa)` of `target_mpa`, or
+    /// `max_steps`.
+    Consolidated {
+        /// Target stress, MPa.
+        target_mpa: Real,
+        /// Relative tolerance.
+        tolerance: Real,
+        /// Step limit.
+        max_steps: u64,
+    },
+    /// The lab stop rule: past the peak and below `post_peak_fraction` × peak (once the peak
+    /// strain is at least `post_peak_min_strain`), the strain limit, or `max_steps`.
+    LabStop {
+        /// Fraction of the peak.
+        post_peak_fraction: Real,
+        /// Smallest peak strain for the post-peak rule.
+        post_peak_min_strain: Real,
+        /// Strain limit.
+        max_strain: Real,
+        /// Loading-step limit.
+        max_steps: u64,
+    },
+    /// The furnace reached the phase's temperature.
+    FurnaceReached,
+    /// Every particle within `tolerance_c` of the furnace, or `max_ticks` holds.
+    Soaked {
+        /// Tolerance, °C.
+        tolerance_c: Real,
+        /// Hold limit.
+        max_ticks: u64,
+    },
+}
+
+impl Until {
+    /// Whether the rule is checked before every tick (thermal phases: a furnace already at
+    /// its target runs no increment) rather than at the stop-check cadence after the
+    /// mechanical step.
+    pub fn checked_before_tick(&self) -> bool {
+        matches!(
+            self,
+            Until::FurnaceReached | Until::Soaked { .. } | Until::Ticks(_)
+        )
+    }
+
+    /// The step or tick limit of the rule.
+    pub fn limit(&self) -> u64 {
+        match self {
+            Until::Ticks(n) => *n,
+            Until::Consolidated { max_steps, .. } | Until::LabStop { max_steps, .. } => {
+                (*max_steps).max(1)
+            }
+            Until::FurnaceReached => u64::MAX,
+            Until::Soaked { max_ticks, .. } => *max_ticks,
+        }
+    }
+}
+
+impl fmt::Display for Until {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Until::Ticks(n) => write!(f, "{n} ticks"),
+            Until::Consolidated {
+                tolerance,
+                max_steps,
+                ..
+            } => write!(f, "every wall within {tolerance} of σ3, or {max_steps} steps"),
+            Until::LabStop {
+                post_peak_fraction,
+                max_strain,
+                max_steps,
+                ..
+            } => write!(
+                f,
+                "stress < {post_peak_fraction} × peak after the peak, |strain| ≥ {max_strain}, or {max_steps} steps"
+            ),
+            Until::FurnaceReached => write!(f, "the furnace reached its temperature"),
+            Until::Soaked {
+                tolerance_c,
+                max_ticks,
+            } => write!(
+                f,
+                "every particle within {tolerance_c} °C of the furnace, or {max_ticks} holds"
+            ),
+        }
+    }
+}
+
+/// A phase of the scene: boundary conditions, the rule that ends it, its clock and stages.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Phase {
+    /// Name, e.g. `settle`, `consolidate`, `load`, `heat`, `soak`.
+    pub name: &'static str,
+    /// The boundary conditions (data).
+    pub boundary: Boundary,
+    /// What the boundary means, in words (printed).
+    pub description: String,
+    /// What ends the phase.
+    pub until: Until,
+    /// The clock the phase ticks on.
+    pub clock: Clock,
+    /// Stages run in this order at every tick (each at its cadence).
+    pub stages: Vec<StageEntry>,
+}
+
+impl Phase {
+    /// Whether `stage` runs at tick `tick` (1-based) of this phase.
+    pub fn runs(&self, stage: Stage, tick: u64) -> bool {
+        self.stages
+            .iter()
+            .any(|e| e.stage == stage && tick % e.every.max(1) == 0)
+    }
+}
+
+/// The ordered phases of a scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Schedule {
     /// Phases in order.
     pub phases: Vec<Phase>,
-    /// Stages run in this order within every step of every phase.
-    pub stages: Vec<StageEntry>,
+}
+
+fn entries(clock: Clock, list: &[(Stage, u64)]) -> Vec<StageEntry> {
+    list.iter()
+        .map(|&(stage, every)| StageEntry {
+            stage,
+            clock,
+            every,
+        })
+        .collect()
 }
 
 impl Schedule {
@@ -90,168 +288,277 @@ impl Schedule {
             return Self {
                 phases: vec![Phase {
                     name: "conduct",
-                    boundary: format!(
-                        "bottom {} of the height held at {} °C, the rest from {} °C, no thermal expansion, insulated sides",
-                        k.hot_band_fraction, k.hot_c, k.initial_c
+                    boundary: Boundary::HeldBand {
+                        hot_c: k.hot_c,
+                        fraction: k.hot_band_fraction,
+                    },
+                    description: format!(
+                        "bottom {} of the height held at {} °C, the rest from {} °C, no thermal expansion, insulated sides; {} s of real time in {} increments",
+                        k.hot_band_fraction, k.hot_c, k.initial_c, k.duration_s, crate::conduction::CHUNKS
                     ),
-                    until: format!("{} s of real time", k.duration_s),
-                }],
-                stages: vec![StageEntry {
-                    stage: Stage::Heat,
+                    until: Until::Ticks(crate::conduction::CHUNKS as u64),
                     clock: Clock::Thermal,
-                    every: 1,
+                    stages: entries(Clock::Thermal, &[(Stage::Heat, 1), (Stage::Measure, 1)]),
                 }],
             };
         }
-        let mut stages = Vec::new();
-        if s.heat.is_some() && s.treatment.is_some() {
-            for stage in [Stage::Heat, Stage::Temperature, Stage::Relax] {
-                stages.push(StageEntry {
-                    stage,
+        let mut phases = Vec::new();
+        let lab_test = match &s.test {
+            LabTest::UniaxialCompression(_) => [
+                WallControl::Fixed,
+                WallControl::Fixed,
+                WallControl::Absent,
+                WallControl::Absent,
+            ],
+            LabTest::BiaxialCompression(bx) => [WallControl::Servo(bx.confining_mpa * 1e6); 4],
+            LabTest::DirectTension(_) | LabTest::Conductivity(_) => [WallControl::Absent; 4],
+        };
+        if let (Some(_), Some(t)) = (&s.heat, &s.treatment) {
+            let thermal = entries(
+                Clock::Thermal,
+                &[
+                    (Stage::Heat, 1),
+                    (Stage::Temperature, 1),
+                    (Stage::Relax, 1),
+                    (Stage::Measure, 1),
+                ],
+            );
+            let furnace = |to_c, hold, report| Boundary::Furnace {
+                to_c,
+                rate_c_per_min: t.rate_c_per_min,
+                increment_c: t.increment_c,
+                hold,
+                report,
+            };
+            let soaked = Until::Soaked {
+                tolerance_c: t.soak_tolerance_c,
+                max_ticks: crate::treatment::MAX_SOAK_CHUNKS as u64,
+            };
+            phases.push(Phase {
+                name: "heat",
+                boundary: furnace(t.target_c, false, "heat"),
+                description: format!(
+                    "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min; mechanics relaxed after every {} °C",
+                    t.target_c, t.rate_c_per_min, t.increment_c
+                ),
+                until: Until::FurnaceReached,
+                clock: Clock::Thermal,
+                stages: thermal.clone(),
+            });
+            phases.push(Phase {
+                name: "soak",
+                boundary: furnace(t.target_c, true, "soak"),
+                description: format!("furnace held at {} °C", t.target_c),
+                until: soaked.clone(),
+                clock: Clock::Thermal,
+                stages: thermal.clone(),
+            });
+            if t.cool {
+                let room = hotfrac_core::ROOM_TEMPERATURE_C;
+                phases.push(Phase {
+                    name: "cool",
+                    boundary: furnace(room, false, "cool"),
+                    description: format!(
+                        "furnace cools to {room} °C at {} °C/min",
+                        t.rate_c_per_min
+                    ),
+                    until: Until::FurnaceReached,
                     clock: Clock::Thermal,
-                    every: 1,
+                    stages: thermal.clone(),
+                });
+                phases.push(Phase {
+                    name: "cool_soak",
+                    boundary: furnace(room, true, "cool"),
+                    description: format!("furnace held at {room} °C"),
+                    until: soaked,
+                    clock: Clock::Thermal,
+                    stages: thermal,
                 });
             }
         }
-        stages.extend([
-            StageEntry {
-                stage: Stage::Mechanics,
-                clock: Clock::Mechanical,
-                every: 1,
-            },
-            StageEntry {
-                stage: Stage::Measure,
-                clock: Clock::Mechanical,
-                every,
-            },
+        let heated = s.heat.is_some() && s.treatment.is_some();
+        let lab = entries(
+            Clock::Mechanical,
+            &[
+                (Stage::Mechanics, 1),
+                (Stage::Measure, every),
+                (Stage::StopCheck, every),
+            ],
+        );
+        let mut load = lab.clone();
+        load.insert(
+            2,
             StageEntry {
                 stage: Stage::Snapshot,
                 clock: Clock::Mechanical,
                 every: every * s.record.frame_every_rows.max(1) as u64,
             },
-            StageEntry {
-                stage: Stage::StopCheck,
-                clock: Clock::Mechanical,
-                every,
-            },
-        ]);
-        let stop = format!(
-            "stress < {} × peak after the peak, |strain| ≥ {}, or {} steps",
-            s.stop.post_peak_fraction, s.stop.max_strain, s.stop.max_steps
         );
-        let mut phases = match &s.test {
-            LabTest::UniaxialCompression(l) => vec![
+        let first_walls = if heated {
+            WallPlan::PlaceOnSpecimen(lab_test)
+        } else {
+            WallPlan::Set(lab_test)
+        };
+        let stop = Until::LabStop {
+            post_peak_fraction: s.stop.post_peak_fraction,
+            post_peak_min_strain: s.stop.post_peak_min_strain,
+            max_strain: s.stop.max_strain,
+            max_steps: s.stop.max_steps,
+        };
+        let (first, second) = match &s.test {
+            LabTest::UniaxialCompression(l) => (
                 Phase {
                     name: "settle",
-                    boundary: "bottom and top walls fixed, lateral walls removed".into(),
-                    until: format!("{} steps", l.settle_steps),
+                    boundary: Boundary::Mechanical {
+                        walls: first_walls,
+                        grip_velocity_m_s: None,
+                        loading: false,
+                    },
+                    description: "bottom and top walls fixed, lateral walls removed".into(),
+                    until: Until::Ticks(l.settle_steps.max(1)),
+                    clock: Clock::Mechanical,
+                    stages: lab.clone(),
                 },
                 Phase {
                     name: "load",
-                    boundary: format!(
+                    boundary: Boundary::Mechanical {
+                        walls: WallPlan::Set([
+                            WallControl::Fixed,
+                            WallControl::Velocity(l.velocity_m_s),
+                            WallControl::Absent,
+                            WallControl::Absent,
+                        ]),
+                        grip_velocity_m_s: None,
+                        loading: true,
+                    },
+                    description: format!(
                         "bottom wall fixed, top wall moving down at {} m/s",
                         l.velocity_m_s
                     ),
                     until: stop,
+                    clock: Clock::Mechanical,
+                    stages: load,
                 },
-            ],
-            LabTest::BiaxialCompression(b) => vec![
-                Phase {
-                    name: "consolidate",
-                    boundary: format!("all four walls servo-controlled to {} MPa", b.confining_mpa),
-                    until: format!(
-                        "every wall within {} of σ3, or {} steps",
-                        b.consolidation_tolerance, b.consolidation_steps
-                    ),
-                },
-                Phase {
-                    name: "load",
-                    boundary: format!(
-                        "bottom wall fixed, top wall moving down at {} m/s, lateral walls servo at {} MPa",
-                        b.velocity_m_s, b.confining_mpa
-                    ),
-                    until: stop,
-                },
-            ],
-            LabTest::DirectTension(t) => vec![
+            ),
+            LabTest::BiaxialCompression(b) => {
+                let servo = WallControl::Servo(b.confining_mpa * 1e6);
+                (
+                    Phase {
+                        name: "consolidate",
+                        boundary: Boundary::Mechanical {
+                            walls: first_walls,
+                            grip_velocity_m_s: None,
+                            loading: false,
+                        },
+                        description: format!(
+                            "all four walls servo-controlled to {} MPa",
+                            b.confining_mpa
+                        ),
+                        until: Until::Consolidated {
+                            target_mpa: b.confining_mpa,
+                            tolerance: b.consolidation_tolerance,
+                            max_steps: b.consolidation_steps,
+                        },
+                        clock: Clock::Mechanical,
+                        stages: lab.clone(),
+                    },
+                    Phase {
+                        name: "load",
+                        boundary: Boundary::Mechanical {
+                            walls: WallPlan::Set([
+                                WallControl::Fixed,
+                                WallControl::Velocity(b.velocity_m_s),
+                                servo,
+                                servo,
+                            ]),
+                            grip_velocity_m_s: None,
+                            loading: true,
+                        },
+                        description: format!(
+                            "bottom wall fixed, top wall moving down at {} m/s, lateral walls servo at {} MPa",
+                            b.velocity_m_s, b.confining_mpa
+                        ),
+                        until: stop,
+                        clock: Clock::Mechanical,
+                        stages: load,
+                    },
+                )
+            }
+            LabTest::DirectTension(t) => (
                 Phase {
                     name: "settle",
-                    boundary: "no walls; grips (bands of particles) held still".into(),
-                    until: "2000 steps".into(),
+                    boundary: Boundary::Mechanical {
+                        walls: first_walls,
+                        grip_velocity_m_s: None,
+                        loading: false,
+                    },
+                    description: "no walls; grips (bands of particles) held still".into(),
+                    until: Until::Ticks(crate::lab::TENSION_SETTLE_STEPS),
+                    clock: Clock::Mechanical,
+                    stages: lab.clone(),
                 },
                 Phase {
                     name: "load",
-                    boundary: format!(
+                    boundary: Boundary::Mechanical {
+                        walls: WallPlan::Keep,
+                        grip_velocity_m_s: Some(t.velocity_m_s),
+                        loading: true,
+                    },
+                    description: format!(
                         "bottom grip fixed, top grip moving up at {} m/s (grip bands {} of the height)",
                         t.velocity_m_s, t.grip_fraction
                     ),
                     until: stop,
+                    clock: Clock::Mechanical,
+                    stages: load,
                 },
-            ],
-            LabTest::Conductivity(_) => unreachable!("handled above"),
+            ),
+            LabTest::Conductivity(_) => unreachable!("returned above"),
         };
-        if let (Some(_), Some(t)) = (&s.heat, &s.treatment) {
-            phases.insert(
-                0,
-                Phase {
-                    name: "treatment",
-                    boundary: format!(
-                        "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min, soak{}; mechanics relaxed after every {} °C",
-                        t.target_c,
-                        t.rate_c_per_min,
-                        if t.cool {
-                            format!(", cool to 25 °C at {} °C/min", t.rate_c_per_min)
-                        } else {
-                            String::new()
-                        },
-                        t.increment_c
-                    ),
-                    until: format!(
-                        "every particle within {} °C of the furnace after the last stage",
-                        t.soak_tolerance_c
-                    ),
-                },
-            );
-        }
-        Self { phases, stages }
+        phases.push(first);
+        phases.push(second);
+        Self { phases }
     }
 
-    /// The printed form, one line per phase and per stage.
+    /// Whether any phase schedules `stage`.
+    pub fn has(&self, stage: Stage) -> bool {
+        self.phases
+            .iter()
+            .any(|p| p.stages.iter().any(|e| e.stage == stage))
+    }
+
+    /// A copy without `stage` in any phase (for tests and experiments: what is not scheduled
+    /// does not run).
+    pub fn without(&self, stage: Stage) -> Self {
+        let mut s = self.clone();
+        for p in &mut s.phases {
+            p.stages.retain(|e| e.stage != stage);
+        }
+        s
+    }
+
+    /// The printed form: a line per phase, then a line per stage of it.
     pub fn lines(&self) -> Vec<String> {
         let mut v = Vec::new();
         for (k, p) in self.phases.iter().enumerate() {
             v.push(format!(
-                "phase {}: {:<12} {}; until {}",
+                "phase {}: {:<12} {}; until {} (clock {})",
                 k + 1,
                 p.name,
-                p.boundary,
-                p.until
+                p.description,
+                p.until,
+                p.clock.name()
             ));
-        }
-        for e in &self.stages {
-            v.push(format!(
-                "stage {:<11} clock {:<10} every {} step(s)",
-                e.stage.name(),
-                match e.clock {
-                    Clock::Mechanical => "mechanical",
-                    Clock::Thermal => "thermal",
-                },
-                e.every
-            ));
-            if e.clock == Clock::Thermal {
-                v.last_mut()
-                    .expect("just pushed")
-                    .push_str(" (furnace increments)");
+            for e in &p.stages {
+                v.push(format!(
+                    "  stage {:<11} every {} {} tick(s)",
+                    e.stage.name(),
+                    e.every,
+                    e.clock.name()
+                ));
             }
         }
         v
-    }
-
-    /// Whether `stage` runs at mechanical step count `step`.
-    pub fn runs(&self, stage: Stage, step: u64) -> bool {
-        self.stages
-            .iter()
-            .any(|e| e.stage == stage && e.clock == Clock::Mechanical && step % e.every == 0)
     }
 }
 
@@ -272,12 +579,48 @@ mod tests {
     fn a_lab_test_schedules_mechanics_and_measuring_only() {
         let s = Scenario::default();
         let sch = Schedule::for_scenario(&s);
-        let names: Vec<&str> = sch.stages.iter().map(|e| e.stage.name()).collect();
+        assert_eq!(sch.phases.len(), 2);
+        let names: Vec<&str> = sch.phases[1]
+            .stages
+            .iter()
+            .map(|e| e.stage.name())
+            .collect();
         assert_eq!(names, ["mechanics", "measure", "snapshot", "stop_check"]);
-        assert!(sch.runs(Stage::Mechanics, 7));
-        assert!(!sch.runs(Stage::Measure, 7));
-        assert!(sch.runs(Stage::Measure, 2 * s.record.every_steps));
+        for st in [Stage::Heat, Stage::Temperature, Stage::Relax] {
+            assert!(!sch.has(st), "{} scheduled in a lab test", st.name());
+        }
+        let load = &sch.phases[1];
+        assert!(load.runs(Stage::Mechanics, 7));
+        assert!(!load.runs(Stage::Measure, 7));
+        assert!(load.runs(Stage::Measure, 2 * s.record.every_steps));
         let text = sch.to_string();
         assert!(text.contains("phase 2: load"), "{text}");
+    }
+
+    #[test]
+    fn a_treated_scene_schedules_the_furnace_phases_first_on_the_thermal_clock() {
+        let s = Scenario {
+            heat: Some(Default::default()),
+            treatment: Some(hotfrac_scenario::Treatment {
+                cool: true,
+                ..Default::default()
+            }),
+            ..Scenario::default()
+        };
+        let sch = Schedule::for_scenario(&s);
+        let names: Vec<&str> = sch.phases.iter().map(|p| p.name).collect();
+        assert_eq!(
+            names,
+            ["heat", "soak", "cool", "cool_soak", "settle", "load"]
+        );
+        assert!(sch.phases[..4].iter().all(|p| p.clock == Clock::Thermal));
+        assert!(matches!(
+            sch.phases[4].boundary,
+            Boundary::Mechanical {
+                walls: WallPlan::PlaceOnSpecimen(_),
+                ..
+            }
+        ));
+        assert!(!sch.without(Stage::Relax).has(Stage::Relax));
     }
 }

@@ -2,24 +2,33 @@
 //!
 //! A furnace heats the specimen's outer particles from 25 °C to the target at a real rate
 //! (°C/min), holds the target until every particle is within the soak tolerance, and cools
-//! back to 25 °C at the same rate. The thermal clock runs in real time with its own explicit
-//! step; after every furnace increment of `increment_c` the temperatures are applied to the
-//! rock (Eq. 8–11, [`ThermoLaws`]) and the mechanics relax until the unbalanced-force ratio
-//! falls below the tolerance (quasi-static). Every increment is a row of the thermal series;
-//! every stage reports its Fourier number κ t / L², its increments and how many mechanical
-//! steps they needed. Bonds that break during the treatment are thermal cracks (and get the
-//! extra gap of Eq. 12); they are counted before any loading starts.
+//! back to 25 °C at the same rate. The thermal clock runs in real time; one tick is one
+//! furnace increment of `increment_c`, and the schedule runs four stages at every tick:
+//!
+//! 1. **heat** ([`TreatState::heat`]): the furnace particles follow the ramp (or hold), the
+//!    heat advances over the increment (Eq. 23–24);
+//! 2. **temperature** ([`TreatState::apply_temperatures`]): the new temperatures reach the rock
+//!    (Eq. 8–11, [`ThermoLaws`](crate::thermo::ThermoLaws)) over a ramp of mechanical steps;
+//! 3. **relax** ([`TreatState::relax`]): the mechanics relax until the unbalanced-force ratio
+//!    falls below the tolerance (quasi-static); the conduction network follows the bonds;
+//! 4. **measure** ([`TreatState::measure`]): a row of the thermal series and the stage report
+//!    (Fourier number κ t / L², increments, mechanical steps).
+//!
+//! Bonds that break during the treatment are thermal cracks (the coupler sets the crack cause;
+//! they get the extra gap of Eq. 12); they are counted before any loading starts.
 
-use crate::lab::{Observer, Progress};
-use crate::thermo::{build_links, capacities, ThermoLaws};
+use crate::measure::temperature_frame;
+use crate::progress::{Observer, Progress};
+use crate::thermal::ThermalRun;
+use crate::thermo::build_links;
 use crate::CouplerError;
-use hotfrac_core::record::{CrackCause, ParticleFrame, ScalarSeries, ThermalRecord, TreatmentStageReport};
-use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
-use hotfrac_heat::{
-    Boundary, ConductionLinks, HeatAccount, HeatScheme, HeatSolver, HeatState, ThermalParameters,
+use hotfrac_core::record::{
+    CrackCause, ParticleFrame, ScalarSeries, ThermalRecord, TreatmentStageReport,
 };
+use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
+use hotfrac_heat::{Boundary, StepReport};
 use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Motion};
-use hotfrac_scenario::{HeatSettings, Treatment};
+use hotfrac_scenario::Treatment;
 
 /// Columns of the thermal series.
 pub const THERMAL_COLUMNS: &[(&str, &str)] = &[
@@ -52,57 +61,8 @@ pub const RAMP_STEPS_PER_DIAMETER: Real = 25.0;
 /// Mechanical steps between two checks of the unbalanced-force ratio.
 pub const RELAX_CHECK_EVERY: u64 = 25;
 
-/// Soak and final-cooling chunks allowed before a stage gives up waiting for uniformity.
+/// Soak and final-cooling holds allowed before a stage gives up waiting for uniformity.
 pub const MAX_SOAK_CHUNKS: u32 = 400;
-
-/// The heat state of a scene and everything that advances it.
-pub struct ThermalRun {
-    /// Temperature laws and α_i.
-    pub laws: ThermoLaws,
-    /// Temperatures, capacities and boundaries.
-    pub state: HeatState,
-    /// The conduction network.
-    pub links: ConductionLinks,
-    /// The explicit solver.
-    pub solver: HeatSolver,
-    /// The heat account.
-    pub account: HeatAccount,
-    /// Conductivity, capacity and safety factor.
-    pub params: ThermalParameters,
-    /// Explicit or implicit stepping.
-    pub scheme: HeatScheme,
-}
-
-impl ThermalRun {
-    /// A uniform state at `initial_c` for `w`'s particles, with the network built from its
-    /// current bonds and contacts.
-    pub fn new(w: &MechanicsWorld, h: &HeatSettings, seed: u64, initial_c: Real) -> Self {
-        let n = w.particles.len();
-        let params = ThermalParameters {
-            conductivity_w_mk: h.conductivity_w_mk,
-            specific_heat_j_kgk: h.specific_heat_j_kgk,
-            safety_factor: h.safety_factor,
-        };
-        let state = HeatState::new(vec![initial_c; n], capacities(w, h.specific_heat_j_kgk));
-        let account = HeatAccount::new(&state);
-        let mut links = ConductionLinks::default();
-        build_links(w, h.conductivity_w_mk, &mut links);
-        Self {
-            laws: ThermoLaws::new(h, n, seed, initial_c),
-            state,
-            links,
-            solver: HeatSolver::new(),
-            account,
-            params,
-            scheme: h.scheme,
-        }
-    }
-
-    /// Thermal diffusivity κ = k_t/(ρ c) of the input parameters, m²/s.
-    pub fn diffusivity(&self, density: Real) -> Real {
-        self.params.conductivity_w_mk / (density * self.params.specific_heat_j_kgk)
-    }
-}
 
 /// Mean |resultant force| over free particles divided by the mean force magnitude of the
 /// loaded pairs (bonds and contacts): PFC's mean unbalanced-force ratio. 0 when no pair
@@ -178,19 +138,6 @@ pub fn furnace_particles(w: &MechanicsWorld, b: [Real; 4]) -> Vec<u32> {
         .collect()
 }
 
-/// A particle snapshot with the temperature field.
-pub fn temperature_frame(w: &MechanicsWorld, t: &[Real], time_s: Real) -> ParticleFrame {
-    let p = &w.particles;
-    ParticleFrame {
-        time_s,
-        step: w.step,
-        x: p.pos.iter().map(|v| v.x).collect(),
-        y: p.pos.iter().map(|v| v.y).collect(),
-        radius: p.radius.clone(),
-        fields: vec![("temperature_c".into(), t.to_vec())],
-    }
-}
-
 fn stats(t: &[Real]) -> (Real, Real, Real) {
     let n = t.len().max(1) as Real;
     let mean = t.iter().sum::<Real>() / n;
@@ -199,32 +146,225 @@ fn stats(t: &[Real]) -> (Real, Real, Real) {
     (mean, lo, hi)
 }
 
-struct Treat<'a> {
-    w: &'a mut MechanicsWorld,
-    pipe: &'a mut MechanicsPipeline,
-    th: &'a mut ThermalRun,
-    tr: &'a Treatment,
+/// The increment of the thermal clock in progress (filled by the stages in turn).
+#[derive(Clone, Copy, Debug, Default)]
+struct Increment {
+    to: Real,
+    duration: Real,
+    heat: StepReport,
+    steps: u64,
+    ratio: Real,
+    converged: bool,
+}
+
+/// The furnace treatment's state: furnace set, thermal series, stage reports.
+pub struct TreatState {
+    tr: Treatment,
     furnace: Vec<u32>,
     series: ScalarSeries,
     kappa: Real,
     length: Real,
-    furnace_c: Real,
+    /// Furnace temperature now, °C.
+    pub furnace_c: Real,
     /// The temperatures last applied to the rock.
     t_applied: Vec<Real>,
     /// Applications of each increment's ramp.
     ramp_applications: u64,
-    obs: &'a mut dyn Observer,
+    stages: Vec<TreatmentStageReport>,
+    frames: Vec<ParticleFrame>,
+    cracks_at_phase_start: usize,
+    current: Increment,
 }
 
-impl Treat<'_> {
+impl TreatState {
+    /// The treatment of the free specimen `w` (packing box `bounds`) with the heat state
+    /// `th`: the furnace particles, the Fourier length and the ramp length.
+    pub fn new(w: &MechanicsWorld, th: &ThermalRun, tr: &Treatment, bounds: [Real; 4]) -> Self {
+        let furnace = furnace_particles(w, bounds);
+        let kappa = th.diffusivity(w.material.density);
+        let length = 0.5 * (bounds[2] - bounds[0]).min(bounds[3] - bounds[1]);
+        let frames = vec![temperature_frame(w, &th.state.temperature, th.state.time)];
+        let p = &w.particles;
+        let d_mean = 2.0 * p.radius0.iter().sum::<Real>() / p.len().max(1) as Real;
+        let across = (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]) / d_mean.max(1e-12);
+        let ramp_applications = ((RAMP_STEPS_PER_DIAMETER * across) / RAMP_EVERY as Real)
+            .ceil()
+            .max(8.0) as u64;
+        Self {
+            tr: tr.clone(),
+            furnace,
+            series: ScalarSeries::new(THERMAL_COLUMNS),
+            kappa,
+            length,
+            furnace_c: ROOM_TEMPERATURE_C,
+            t_applied: th.state.temperature.clone(),
+            ramp_applications,
+            stages: Vec::new(),
+            frames,
+            cracks_at_phase_start: 0,
+            current: Increment::default(),
+        }
+    }
+
+    fn thermal_cracks(w: &MechanicsWorld) -> usize {
+        w.cracks
+            .iter()
+            .filter(|c| c.cause == CrackCause::Thermal)
+            .count()
+    }
+
+    /// A furnace phase starts: its stage report exists; thermal cracks are counted from here.
+    pub fn begin_phase(&mut self, w: &MechanicsWorld, report: &str) {
+        if !self.stages.iter().any(|s| s.name == report) {
+            self.stages.push(TreatmentStageReport {
+                name: report.into(),
+                ..Default::default()
+            });
+        }
+        self.cracks_at_phase_start = Self::thermal_cracks(w);
+    }
+
+    /// A furnace phase ended: its cracks go to its report; a hold (soak) stores a frame.
+    pub fn end_phase(&mut self, w: &MechanicsWorld, th: &ThermalRun, report: &str, hold: bool) {
+        let cracks = Self::thermal_cracks(w) - self.cracks_at_phase_start;
+        self.report_mut(report).cracks += cracks;
+        if hold {
+            self.frames
+                .push(temperature_frame(w, &th.state.temperature, th.state.time));
+        }
+    }
+
+    fn report_mut(&mut self, name: &str) -> &mut TreatmentStageReport {
+        let k = self
+            .stages
+            .iter()
+            .position(|s| s.name == name)
+            .expect("begin_phase created the report");
+        &mut self.stages[k]
+    }
+
+    /// The hold or ramp rule of the phase: whether the furnace reached `to_c`.
+    pub fn furnace_reached(&self, to_c: Real) -> bool {
+        (self.furnace_c - to_c).abs() <= 1e-9
+    }
+
+    /// Whether every particle is within `tolerance_c` of the furnace.
+    pub fn soaked(&self, th: &ThermalRun, tolerance_c: Real) -> bool {
+        let (_, lo, hi) = stats(&th.state.temperature);
+        let target = self.furnace_c;
+        (hi - target).abs().max((lo - target).abs()) <= tolerance_c
+    }
+
+    /// Heat stage: the furnace particles follow this increment's ramp towards `to_c` (or hold
+    /// it), and the heat advances over the increment.
+    pub fn heat(
+        &mut self,
+        th: &mut ThermalRun,
+        to_c: Real,
+        rate_c_per_min: Real,
+        increment_c: Real,
+        hold: bool,
+    ) -> Result<(), CouplerError> {
+        let rate_s = rate_c_per_min / 60.0;
+        let from = self.furnace_c;
+        let (to, duration) = if hold {
+            (from, increment_c / rate_s)
+        } else {
+            let next = if to_c > from {
+                (from + increment_c).min(to_c)
+            } else {
+                (from - increment_c).max(to_c)
+            };
+            (next, (next - from).abs() / rate_s)
+        };
+        let rate = if duration > 0.0 {
+            (to - from) / duration
+        } else {
+            0.0
+        };
+        let start = th.state.time;
+        for &i in &self.furnace {
+            let b = if rate == 0.0 {
+                Boundary::Fixed(to)
+            } else {
+                Boundary::Ramp {
+                    from,
+                    to,
+                    rate_c_per_s: rate,
+                    start_s: start,
+                }
+            };
+            th.state.set_boundary(i as usize, b);
+        }
+        let rep = th.solver.advance_with(
+            &mut th.state,
+            &th.links,
+            duration,
+            &th.params,
+            &th.scheme,
+            &mut th.account,
+        )?;
+        self.current = Increment {
+            to,
+            duration,
+            heat: rep,
+            ..Default::default()
+        };
+        Ok(())
+    }
+
+    /// Temperature stage: the increment's temperature change reaches the rock gradually over
+    /// `ramp_applications` applications, [`RAMP_EVERY`] mechanical steps apart. An instant
+    /// jump of the radii would overshoot dynamically and damage bonds that a quasi-static path
+    /// leaves intact, making the result depend on the increment size.
+    pub fn apply_temperatures(
+        &mut self,
+        th: &mut ThermalRun,
+        w: &mut MechanicsWorld,
+        pipe: &mut MechanicsPipeline,
+    ) -> Result<(), CouplerError> {
+        let t_new = th.state.temperature.clone();
+        let applications = self.ramp_applications;
+        let mut t = vec![0.0; t_new.len()];
+        for a in 1..=applications {
+            let f = a as Real / applications as Real;
+            for ((v, o), n) in t.iter_mut().zip(&self.t_applied).zip(&t_new) {
+                *v = o + (n - o) * f;
+            }
+            th.laws.apply_affine(&t, w);
+            for _ in 0..RAMP_EVERY {
+                pipe.step(w)?;
+            }
+            self.current.steps += RAMP_EVERY;
+        }
+        self.t_applied = t_new;
+        Ok(())
+    }
+
+    /// Relax stage: the mechanics relax to the tolerance; the conduction network follows the
+    /// bonds; particles that lost every link join the furnace set.
+    pub fn relax(
+        &mut self,
+        th: &mut ThermalRun,
+        w: &mut MechanicsWorld,
+        pipe: &mut MechanicsPipeline,
+    ) -> Result<(), CouplerError> {
+        let (steps, ratio, ok) = relax(w, pipe, self.tr.relax_tolerance, self.tr.relax_max_steps)?;
+        self.current.steps += steps;
+        self.current.ratio = ratio;
+        self.current.converged = ok;
+        build_links(w, th.params.conductivity_w_mk, &mut th.links);
+        self.expose_isolated(th, w.particles.len());
+        Ok(())
+    }
+
     /// Particles that lost every conduction link (grains broken loose) are exposed to the
     /// furnace air: they join the furnace set, so the soak can end.
-    fn expose_isolated(&mut self) {
-        let n = self.w.particles.len();
+    fn expose_isolated(&mut self, th: &ThermalRun, n: usize) {
         let mut linked = vec![false; n];
-        for k in 0..self.th.links.len() {
-            linked[self.th.links.i[k] as usize] = true;
-            linked[self.th.links.j[k] as usize] = true;
+        for k in 0..th.links.len() {
+            linked[th.links.i[k] as usize] = true;
+            linked[th.links.j[k] as usize] = true;
         }
         let mut furnace = vec![false; n];
         for &i in &self.furnace {
@@ -237,230 +377,59 @@ impl Treat<'_> {
         }
     }
 
-    fn thermal_cracks(&self) -> usize {
-        self.w.cracks.iter().filter(|c| c.cause == CrackCause::Thermal).count()
-    }
-
-    /// Advance the heat by `duration` with the furnace going from `from` to `to`, apply the
-    /// temperatures and relax the mechanics.
-    fn increment(
+    /// Measure stage: the increment ends; a row of the thermal series, the stage report.
+    pub fn measure(
         &mut self,
-        from: Real,
-        to: Real,
-        duration: Real,
-        stage: &mut TreatmentStageReport,
+        th: &ThermalRun,
+        w: &MechanicsWorld,
+        report: &str,
         phase: &'static str,
-    ) -> Result<(), CouplerError> {
-        let rate = if duration > 0.0 {
-            (to - from) / duration
-        } else {
-            0.0
-        };
-        let start = self.th.state.time;
-        for &i in &self.furnace {
-            let b = if rate == 0.0 {
-                Boundary::Fixed(to)
-            } else {
-                Boundary::Ramp {
-                    from,
-                    to,
-                    rate_c_per_s: rate,
-                    start_s: start,
-                }
-            };
-            self.th.state.set_boundary(i as usize, b);
-        }
-        let th = &mut *self.th;
-        let rep = th.solver.advance_with(
-            &mut th.state,
-            &th.links,
-            duration,
-            &th.params,
-            &th.scheme,
-            &mut th.account,
-        )?;
-        // The temperature change reaches the rock gradually over the first steps of the
-        // relaxation (`ramp_applications` applications, RAMP_EVERY steps apart): an instant jump
-        // of the radii would overshoot dynamically and damage bonds that a quasi-static path
-        // leaves intact, making the result depend on the increment size.
-        let t_new = th.state.temperature.clone();
-        let mut ramp_steps = 0u64;
-        let applications = self.ramp_applications;
-        for a in 1..=applications {
-            let f = a as Real / applications as Real;
-            let t: Vec<Real> = self
-                .t_applied
-                .iter()
-                .zip(&t_new)
-                .map(|(o, n)| o + (n - o) * f)
-                .collect();
-            th.laws.apply_affine(&t, self.w);
-            for _ in 0..RAMP_EVERY {
-                self.pipe.step(self.w)?;
-            }
-            ramp_steps += RAMP_EVERY;
-        }
-        self.t_applied = t_new;
-        let (relax_steps, ratio, ok) = relax(
-            self.w,
-            self.pipe,
-            self.tr.relax_tolerance,
-            self.tr.relax_max_steps,
-        )?;
-        let steps = ramp_steps + relax_steps;
-        build_links(self.w, th.params.conductivity_w_mk, &mut th.links);
-        self.expose_isolated();
-        self.furnace_c = to;
-        stage.duration_s += duration;
-        stage.fourier_number = self.kappa * stage.duration_s / (self.length * self.length);
+        obs: &mut dyn Observer,
+    ) {
+        let inc = self.current;
+        self.furnace_c = inc.to;
+        let (kappa, length) = (self.kappa, self.length);
+        let stage = self.report_mut(report);
+        stage.duration_s += inc.duration;
+        stage.fourier_number = kappa * stage.duration_s / (length * length);
         stage.increments += 1;
-        stage.mechanical_steps += steps;
-        stage.max_steps_per_increment = stage.max_steps_per_increment.max(steps);
-        stage.unconverged_increments += (!ok) as u64;
-        stage.heat_steps += rep.steps;
-        let (mean, lo, hi) = stats(&self.th.state.temperature);
-        let cracks = self.thermal_cracks();
+        stage.mechanical_steps += inc.steps;
+        stage.max_steps_per_increment = stage.max_steps_per_increment.max(inc.steps);
+        stage.unconverged_increments += (!inc.converged) as u64;
+        stage.heat_steps += inc.heat.steps;
+        let (mean, lo, hi) = stats(&th.state.temperature);
+        let cracks = Self::thermal_cracks(w);
         self.series.push(vec![
-            self.th.state.time,
-            to,
+            th.state.time,
+            inc.to,
             mean,
             lo,
             hi,
             cracks as Real,
-            steps as Real,
-            ratio,
-            rep.steps as Real,
-            self.th.account.balance_error(),
+            inc.steps as Real,
+            inc.ratio,
+            inc.heat.steps as Real,
+            th.account.balance_error(),
         ]);
-        self.obs.progress(&Progress {
+        obs.progress(&Progress {
             phase,
-            step: self.w.step,
+            step: w.step,
             max_steps: 0,
-            time_s: self.th.state.time,
+            time_s: th.state.time,
             stress_mpa: 0.0,
             peak_mpa: 0.0,
             strain: 0.0,
             cracks,
-            furnace_c: Some(to),
+            furnace_c: Some(inc.to),
         });
-        Ok(())
     }
 
-    /// Ramp the furnace from its current temperature to `to` at the treatment rate.
-    fn ramp(
-        &mut self,
-        to: Real,
-        stage: &mut TreatmentStageReport,
-        phase: &'static str,
-    ) -> Result<(), CouplerError> {
-        let rate = self.tr.rate_c_per_min / 60.0;
-        let inc = self.tr.increment_c;
-        while (self.furnace_c - to).abs() > 1e-9 {
-            let from = self.furnace_c;
-            let next = if to > from {
-                (from + inc).min(to)
-            } else {
-                (from - inc).max(to)
-            };
-            self.increment(from, next, (next - from).abs() / rate, stage, phase)?;
+    /// The record of the treatment.
+    pub fn into_record(self) -> ThermalRecord {
+        ThermalRecord {
+            series: self.series,
+            stages: self.stages,
+            frames: self.frames,
         }
-        Ok(())
     }
-
-    /// Hold the furnace at its temperature until every particle is within the tolerance.
-    fn soak(
-        &mut self,
-        stage: &mut TreatmentStageReport,
-        phase: &'static str,
-    ) -> Result<(), CouplerError> {
-        let chunk = self.tr.increment_c / (self.tr.rate_c_per_min / 60.0);
-        let target = self.furnace_c;
-        for _ in 0..MAX_SOAK_CHUNKS {
-            let (_, lo, hi) = stats(&self.th.state.temperature);
-            if (hi - target).abs().max((lo - target).abs()) <= self.tr.soak_tolerance_c {
-                return Ok(());
-            }
-            self.increment(target, target, chunk, stage, phase)?;
-        }
-        Ok(())
-    }
-}
-
-/// Run the treatment on `w` (walls should be absent: the furnace heats a free specimen).
-/// Thermal cracks are marked as such; the returned record holds the thermal series, the
-/// stages and temperature snapshots (start, after the soak, end).
-pub fn run_treatment(
-    w: &mut MechanicsWorld,
-    pipe: &mut MechanicsPipeline,
-    th: &mut ThermalRun,
-    tr: &Treatment,
-    bounds: [Real; 4],
-    obs: &mut dyn Observer,
-) -> Result<ThermalRecord, CouplerError> {
-    let furnace = furnace_particles(w, bounds);
-    let kappa = th.diffusivity(w.material.density);
-    let length = 0.5 * (bounds[2] - bounds[0]).min(bounds[3] - bounds[1]);
-    let mut frames = vec![temperature_frame(w, &th.state.temperature, th.state.time)];
-    w.crack_cause = CrackCause::Thermal;
-    let t_applied = th.state.temperature.clone();
-    let p = &w.particles;
-    let d_mean = 2.0 * p.radius0.iter().sum::<Real>() / p.len().max(1) as Real;
-    let across = (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]) / d_mean.max(1e-12);
-    let ramp_applications = ((RAMP_STEPS_PER_DIAMETER * across) / RAMP_EVERY as Real)
-        .ceil()
-        .max(8.0) as u64;
-    let mut t = Treat {
-        w,
-        pipe,
-        th,
-        tr,
-        furnace,
-        series: ScalarSeries::new(THERMAL_COLUMNS),
-        kappa,
-        length,
-        furnace_c: ROOM_TEMPERATURE_C,
-        t_applied,
-        ramp_applications,
-        obs,
-    };
-    let new_stage = |name: &str| TreatmentStageReport {
-        name: name.into(),
-        ..Default::default()
-    };
-    let mut stages = Vec::new();
-    let mut cracks_before = 0;
-    let mut heat = new_stage("heat");
-    t.ramp(tr.target_c, &mut heat, "heat")?;
-    heat.cracks = t.thermal_cracks() - cracks_before;
-    cracks_before += heat.cracks;
-    stages.push(heat);
-    let mut soak = new_stage("soak");
-    t.soak(&mut soak, "soak")?;
-    soak.cracks = t.thermal_cracks() - cracks_before;
-    cracks_before += soak.cracks;
-    stages.push(soak);
-    frames.push(temperature_frame(
-        t.w,
-        &t.th.state.temperature,
-        t.th.state.time,
-    ));
-    if tr.cool {
-        let mut cool = new_stage("cool");
-        t.ramp(ROOM_TEMPERATURE_C, &mut cool, "cool")?;
-        t.soak(&mut cool, "cool")?;
-        cool.cracks = t.thermal_cracks() - cracks_before;
-        stages.push(cool);
-        frames.push(temperature_frame(
-            t.w,
-            &t.th.state.temperature,
-            t.th.state.time,
-        ));
-    }
-    t.w.crack_cause = CrackCause::Mechanical;
-    let series = t.series;
-    Ok(ThermalRecord {
-        series,
-        stages,
-        frames,
-    })
 }

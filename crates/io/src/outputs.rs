@@ -180,7 +180,12 @@ pub fn write_run_dir(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
             }
         }
     }
-    let thermal_cracks: Vec<CrackRow> = run.cracks.iter().filter(|c| c.is_thermal()).cloned().collect();
+    let thermal_cracks: Vec<CrackRow> = run
+        .cracks
+        .iter()
+        .filter(|c| c.is_thermal())
+        .cloned()
+        .collect();
     let thermal_frame = run.thermal.as_ref().and_then(|t| t.frames.last());
     if let (false, Some(frame)) = (
         thermal_cracks.is_empty(),

@@ -1,8 +1,8 @@
 //! Fixtures shared by the unit tests.
 
 use hotfrac_core::record::{
-    CrackCause, CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary, ThermalRecord,
-    TreatmentStageReport,
+    CrackCause, CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary,
+    ThermalRecord, TreatmentStageReport,
 };
 use std::path::{Path, PathBuf};
 
@@ -71,6 +71,7 @@ pub(crate) fn sample_summary() -> Summary {
         heat_balance_error: Some(3.0e-15),
         treatment_temperature_c: Some(600.0),
         treatment_rate_c_per_min: Some(0.45),
+        stages: Vec::new(),
     }
 }
 

@@ -1,0 +1,188 @@
+//! Running a scene: build its [`Scene`] and [`Schedule`] from the scenario, run the executor,
+//! and assemble the [`RunRecord`].
+
+use crate::conduction::CondState;
+use crate::executor::{run_schedule, Outcome};
+use crate::lab::LabState;
+use crate::progress::Observer;
+use crate::scene::Scene;
+use crate::schedule::Schedule;
+use crate::specimen::world_from_packing;
+use crate::stage::all_stages;
+use crate::thermal::ThermalRun;
+use crate::treatment::TreatState;
+use crate::CouplerError;
+use hotfrac_core::record::{RunRecord, Summary};
+use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
+use hotfrac_mechanics::{MechanicsPipeline, WallControl};
+use hotfrac_packing::Packing;
+use hotfrac_scenario::{LabTest, Scenario};
+use std::time::Instant;
+
+/// Run a scene on a packing with the schedule its scenario needs.
+///
+/// The run executes on a worker thread of the current rayon pool, so the step loop's parallel
+/// loops of a small scene (a single chunk) run inline instead of waking another thread at every
+/// step (NOTE PERF: that wake-up cost ~50 µs per step on 2 cores).
+pub fn run_lab(
+    s: &Scenario,
+    packing: &Packing,
+    obs: &mut dyn Observer,
+) -> Result<RunRecord, CouplerError> {
+    run_with_schedule(s, packing, &Schedule::for_scenario(s), obs)
+}
+
+/// Run a scene on a packing with a given schedule (normally [`Schedule::for_scenario`]; a
+/// stage left out of it does not run).
+pub fn run_with_schedule(
+    s: &Scenario,
+    packing: &Packing,
+    schedule: &Schedule,
+    obs: &mut dyn Observer,
+) -> Result<RunRecord, CouplerError> {
+    rayon::scope(|_| run_here(s, packing, schedule, obs))
+}
+
+fn run_here(
+    s: &Scenario,
+    packing: &Packing,
+    schedule: &Schedule,
+    obs: &mut dyn Observer,
+) -> Result<RunRecord, CouplerError> {
+    s.validate().map_err(|e| {
+        CouplerError::Setup(
+            e.iter()
+                .map(|e| e.to_string())
+                .collect::<Vec<_>>()
+                .join("; "),
+        )
+    })?;
+    let b = packing.bounds;
+    let initial = match &s.test {
+        LabTest::UniaxialCompression(_) => [
+            WallControl::Fixed,
+            WallControl::Fixed,
+            WallControl::Absent,
+            WallControl::Absent,
+        ],
+        LabTest::BiaxialCompression(bx) => [WallControl::Servo(bx.confining_mpa * 1e6); 4],
+        LabTest::DirectTension(_) | LabTest::Conductivity(_) => [WallControl::Absent; 4],
+    };
+    let world = world_from_packing(packing, &s.material, &s.integration, initial)?;
+    let pipe = MechanicsPipeline::new(&world);
+    let mut scene = Scene::new(s, b, world, pipe, obs);
+    let t_start = Instant::now();
+    if let LabTest::Conductivity(k) = &s.test {
+        let h = s
+            .heat
+            .as_ref()
+            .ok_or_else(|| CouplerError::Setup("the conductivity test needs `heat`".into()))?;
+        // Fills the contact list (the network includes touching contacts); no step is taken.
+        scene.pipe.update_time_step(&mut scene.world);
+        let mut th = ThermalRun::new(&scene.world, h, s.seed, k.initial_c);
+        scene.cond = Some(CondState::new(&scene.world, &mut th, k));
+        scene.heat = Some(th);
+    } else {
+        scene.lab = Some(LabState::new(s, &scene.world, b));
+        if let (Some(h), Some(tr)) = (&s.heat, &s.treatment) {
+            // The network includes touching contacts: fill the contact list first.
+            scene.pipe.update_time_step(&mut scene.world);
+            let th = ThermalRun::new(&scene.world, h, s.seed, ROOM_TEMPERATURE_C);
+            scene.treat = Some(TreatState::new(&scene.world, &th, tr, b));
+            scene.heat = Some(th);
+        }
+    }
+    let mut stages = all_stages();
+    let outcome = run_schedule(schedule, &mut stages, &mut scene)?;
+    let wall = t_start.elapsed().as_secs_f64();
+    Ok(assemble(s, schedule, scene, outcome, wall, b))
+}
+
+fn assemble(
+    s: &Scenario,
+    schedule: &Schedule,
+    mut scene: Scene,
+    outcome: Outcome,
+    wall: Real,
+    bounds: [Real; 4],
+) -> RunRecord {
+    let common = Summary {
+        scenario: s.name.clone(),
+        seed: s.seed,
+        test: s.test.kind().into(),
+        particles: scene.world.particles.len(),
+        bonds: scene.world.bonds.installed,
+        wall_seconds: wall,
+        threads: rayon::current_num_threads(),
+        heat_balance_error: scene.heat.as_ref().map(|th| th.account.balance_error()),
+        stop_reason: outcome.stop_reason,
+        stages: outcome.counters.counts(),
+        ..Default::default()
+    };
+    if let Some(cond) = scene.cond.take() {
+        let th = scene.heat.as_mut().expect("a conductivity scene has heat");
+        let stable = th.solver.stable_step(&th.state, &th.links);
+        let w = &scene.world;
+        let steps = cond.steps;
+        let summary = Summary {
+            steps,
+            dt_s: cond.dt,
+            dt_stable_s: stable,
+            simulated_time_s: th.state.time,
+            particle_steps_per_second: steps as Real * w.particles.len() as Real / wall.max(1e-9),
+            conductivity_w_mk: cond.conductivity,
+            stop_reason: match &s.test {
+                LabTest::Conductivity(k) => format!("{} s of conduction", k.duration_s),
+                _ => common.stop_reason.clone(),
+            },
+            ..common
+        };
+        let thermal = cond.finish(w, th);
+        return RunRecord {
+            scenario: s.name.clone(),
+            schedule: schedule.lines(),
+            series: thermal.series.clone(),
+            frames: thermal.frames.clone(),
+            cracks: Vec::new(),
+            specimen_box: bounds,
+            summary,
+            thermal: Some(thermal),
+        };
+    }
+    let w = &scene.world;
+    let mut lab = scene.lab.take().expect("a lab scene has a lab state");
+    let (cracks, lab_summary) = lab.finish(s, w);
+    let summary = Summary {
+        steps: w.step,
+        dt_s: w.dt,
+        dt_stable_s: lab.dt_stable,
+        simulated_time_s: w.time,
+        particle_steps_per_second: w.particle_steps() as Real / wall.max(1e-9),
+        energy_balance_error: w.energy.balance_error(),
+        treatment_temperature_c: s.treatment.as_ref().map(|t| t.target_c),
+        treatment_rate_c_per_min: s.treatment.as_ref().map(|t| t.rate_c_per_min),
+        ..Summary {
+            scenario: common.scenario,
+            seed: common.seed,
+            test: common.test,
+            particles: common.particles,
+            bonds: common.bonds,
+            wall_seconds: common.wall_seconds,
+            threads: common.threads,
+            heat_balance_error: common.heat_balance_error,
+            stop_reason: common.stop_reason,
+            stages: common.stages,
+            ..lab_summary
+        }
+    };
+    RunRecord {
+        scenario: s.name.clone(),
+        schedule: schedule.lines(),
+        series: lab.series,
+        frames: lab.frames,
+        cracks,
+        specimen_box: bounds,
+        summary,
+        thermal: scene.treat.take().map(TreatState::into_record),
+    }
+}

@@ -1,0 +1,250 @@
+//! The state a scene's stages share ([`Scene`]): the physics states, what the measurements
+//! fill, and the two things only the coupler does between stages: applying a phase's
+//! [`Boundary`] and evaluating its [`Until`] rule.
+//!
+//! # The coupling contract (who writes what)
+//! - The **mechanics** stage writes positions, velocities, rotations, forces, stresses, pair
+//!   states and cracks (`MechanicsPipeline::step`).
+//! - The **temperature** stage writes the radii r^T (Eq. 8), the bond-strength and
+//!   contact-stiffness factors (Eq. 9–10) of the particle set; nothing else in the mechanics.
+//! - The **heat** stage writes temperatures and the heat account only.
+//! - The coupler (this module) writes the walls' controls and positions, the grips'
+//!   velocities and motion kinds, and the crack cause ([`MechanicsWorld::crack_cause`]) at
+//!   each phase start. The particles' `external_force` belongs to the coupler too: no stage of
+//!   the mechanical and thermal scenes writes it, so it stays zero; a stage that contributes a
+//!   force (fluid pressure, Eq. 19–20) must add to it after the coupler zeroed it at the start
+//!   of the step's force stage, never overwrite it.
+
+use crate::conduction::CondState;
+use crate::lab::LabState;
+use crate::measure::particle_extent;
+use crate::progress::Observer;
+use crate::schedule::{Boundary, Phase, Until, WallPlan};
+use crate::thermal::ThermalRun;
+use crate::treatment::TreatState;
+use crate::CouplerError;
+use hotfrac_core::record::CrackCause;
+use hotfrac_core::Real;
+use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Side, WallControl};
+use hotfrac_scenario::{LabTest, Scenario};
+
+/// Everything the stages of one run share.
+pub struct Scene<'a> {
+    /// The scenario.
+    pub scenario: &'a Scenario,
+    /// The packing's box `[xmin, ymin, xmax, ymax]`, m.
+    pub bounds: [Real; 4],
+    /// The mechanical state.
+    pub world: MechanicsWorld,
+    /// The mechanical pipeline (scratch, neighbours, counters).
+    pub pipe: MechanicsPipeline,
+    /// The heat state, when the scene has heat.
+    pub heat: Option<ThermalRun>,
+    /// The lab test's measurements, when the scene is a lab test.
+    pub lab: Option<LabState>,
+    /// The furnace treatment, when the scene has one.
+    pub treat: Option<TreatState>,
+    /// The conductivity test, when the scene is one.
+    pub cond: Option<CondState>,
+    /// Progress reports.
+    pub obs: &'a mut dyn Observer,
+    /// Set by the stop-check stage when the phase's rule is met: why.
+    pub stop: Option<String>,
+    /// Tick of the running phase's clock (1-based while its stages run).
+    pub tick: u64,
+    /// Whether a mechanical phase has started (the grips and the stable step are set once).
+    mechanical_started: bool,
+}
+
+/// The error of a phase that needs a state the scene lacks.
+pub(crate) fn missing(what: &str, phase: &Phase) -> CouplerError {
+    CouplerError::Setup(format!(
+        "phase `{}` needs {what}, which this scene does not have",
+        phase.name
+    ))
+}
+
+impl<'a> Scene<'a> {
+    /// A scene with the mechanics only; the builder adds the other states.
+    pub fn new(
+        scenario: &'a Scenario,
+        bounds: [Real; 4],
+        world: MechanicsWorld,
+        pipe: MechanicsPipeline,
+        obs: &'a mut dyn Observer,
+    ) -> Self {
+        Self {
+            scenario,
+            bounds,
+            world,
+            pipe,
+            heat: None,
+            lab: None,
+            treat: None,
+            cond: None,
+            obs,
+            stop: None,
+            tick: 0,
+            mechanical_started: false,
+        }
+    }
+
+    /// The heat state, or an error naming the phase.
+    pub fn heat_mut(&mut self, phase: &Phase) -> Result<&mut ThermalRun, CouplerError> {
+        self.heat.as_mut().ok_or_else(|| missing("heat", phase))
+    }
+
+    /// The lab state, or an error naming the phase.
+    pub fn lab_mut(&mut self, phase: &Phase) -> Result<&mut LabState, CouplerError> {
+        self.lab
+            .as_mut()
+            .ok_or_else(|| missing("a lab test", phase))
+    }
+
+    /// Apply the phase's boundary conditions (MODEL §7: the coupler owns walls, grips and the
+    /// crack cause).
+    pub fn begin_phase(&mut self, phase: &Phase) -> Result<(), CouplerError> {
+        self.stop = None;
+        self.tick = 0;
+        match &phase.boundary {
+            Boundary::Furnace { report, .. } => {
+                // The furnace heats a free specimen; the walls are placed after the treatment.
+                self.world.crack_cause = CrackCause::Thermal;
+                for wl in &mut self.world.walls.walls {
+                    wl.control = WallControl::Absent;
+                }
+                let treat = self
+                    .treat
+                    .as_mut()
+                    .ok_or_else(|| missing("a furnace treatment", phase))?;
+                treat.begin_phase(&self.world, report);
+            }
+            Boundary::HeldBand { .. } => {
+                if self.cond.is_none() {
+                    return Err(missing("a conductivity test", phase));
+                }
+            }
+            Boundary::Mechanical {
+                walls,
+                grip_velocity_m_s,
+                loading,
+            } => {
+                self.world.crack_cause = CrackCause::Mechanical;
+                let lab = self
+                    .lab
+                    .as_mut()
+                    .ok_or_else(|| missing("a lab test", phase))?;
+                match walls {
+                    WallPlan::Keep => {}
+                    WallPlan::Set(c) => {
+                        for (k, wl) in self.world.walls.walls.iter_mut().enumerate() {
+                            wl.control = c[k];
+                            wl.displacement = 0.0;
+                        }
+                    }
+                    WallPlan::PlaceOnSpecimen(c) => {
+                        let e = particle_extent(&self.world);
+                        let pos = [e[1], e[3], e[0], e[2]];
+                        for (k, wl) in self.world.walls.walls.iter_mut().enumerate() {
+                            assert_eq!(
+                                wl.side,
+                                Side::ALL[k],
+                                "walls are stored in Side::ALL order"
+                            );
+                            wl.control = c[k];
+                            wl.position = pos[k];
+                            wl.velocity = 0.0;
+                            wl.displacement = 0.0;
+                        }
+                        lab.width0 = e[2] - e[0];
+                        lab.height0 = e[3] - e[1];
+                        if let Some(th) = &self.heat {
+                            lab.temperature = Some(th.state.temperature.clone());
+                        }
+                        self.pipe.invalidate_neighbors();
+                    }
+                }
+                if !self.mechanical_started {
+                    self.mechanical_started = true;
+                    if let LabTest::DirectTension(t) = &self.scenario.test {
+                        lab.set_grips(&mut self.world, t.grip_fraction, self.bounds);
+                    }
+                    lab.dt_stable = self.pipe.update_time_step(&mut self.world);
+                }
+                if let Some(v) = grip_velocity_m_s {
+                    lab.pull_grip(&mut self.world, *v);
+                }
+                lab.begin_phase(&self.world, *loading);
+            }
+        }
+        Ok(())
+    }
+
+    /// The phase ended.
+    pub fn end_phase(&mut self, phase: &Phase) -> Result<(), CouplerError> {
+        if let Boundary::Furnace { report, hold, .. } = &phase.boundary {
+            let th = self.heat.as_ref().ok_or_else(|| missing("heat", phase))?;
+            if let Some(t) = self.treat.as_mut() {
+                t.end_phase(&self.world, th, report, *hold);
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the phase's rule is met at tick `tick` (ticks run so far), and why.
+    pub fn until_met(&self, phase: &Phase, tick: u64) -> Result<Option<String>, CouplerError> {
+        Ok(match &phase.until {
+            Until::Ticks(n) => (tick >= *n).then(|| format!("{n} steps")),
+            Until::Consolidated {
+                target_mpa,
+                tolerance,
+                ..
+            } => {
+                let w = &self.world.walls;
+                let ok = Side::ALL.iter().all(|&sd| {
+                    let st = w.stress(sd) * 1e-6;
+                    (st - target_mpa).abs() <= tolerance * target_mpa.max(0.1)
+                });
+                ok.then(|| "consolidated".to_string())
+            }
+            Until::LabStop {
+                post_peak_fraction,
+                post_peak_min_strain,
+                max_strain,
+                max_steps,
+            } => {
+                let lab = self
+                    .lab
+                    .as_ref()
+                    .ok_or_else(|| missing("a lab test", phase))?;
+                lab.stop_reason(
+                    *post_peak_fraction,
+                    *post_peak_min_strain,
+                    *max_strain,
+                    *max_steps,
+                    tick,
+                )
+            }
+            Until::FurnaceReached => {
+                let Boundary::Furnace { to_c, .. } = phase.boundary else {
+                    return Err(missing("a furnace boundary", phase));
+                };
+                let t = self
+                    .treat
+                    .as_ref()
+                    .ok_or_else(|| missing("a furnace", phase))?;
+                t.furnace_reached(to_c)
+                    .then(|| format!("furnace at {to_c} °C"))
+            }
+            Until::Soaked { tolerance_c, .. } => {
+                let t = self
+                    .treat
+                    .as_ref()
+                    .ok_or_else(|| missing("a furnace", phase))?;
+                let th = self.heat.as_ref().ok_or_else(|| missing("heat", phase))?;
+                t.soaked(th, *tolerance_c)
+                    .then(|| format!("every particle within {tolerance_c} °C"))
+            }
+        })
+    }
+}

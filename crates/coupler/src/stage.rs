@@ -1,0 +1,202 @@
+//! The stages of the schedule as values of one small trait, [`CouplingStage`] (salva's
+//! `CouplingManager` is the model: each reads what it needs, advances on its clock and writes
+//! its contribution back through the fields the coupling contract of [`crate::scene`] gives
+//! it).
+//!
+//! A stage is a role; what it does in a phase follows the phase's boundary: the heat stage of
+//! a furnace phase advances the heat over one furnace increment, that of the conductivity test
+//! over one chunk of its duration; the measure stage of a mechanical phase measures the lab
+//! test, that of a thermal phase writes the thermal row.
+
+use crate::scene::{missing, Scene};
+use crate::schedule::{Boundary, Phase, Stage};
+use crate::CouplerError;
+
+/// One stage of the schedule.
+pub trait CouplingStage: Send {
+    /// Which stage this value runs.
+    fn stage(&self) -> Stage;
+    /// Run once at the current tick of `phase`.
+    fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError>;
+}
+
+/// One mechanical step (MODEL §2–3): walls, neighbours, pair kernels, integration, breaks.
+pub struct MechanicsStage;
+
+impl CouplingStage for MechanicsStage {
+    fn stage(&self) -> Stage {
+        Stage::Mechanics
+    }
+    fn run(&mut self, scene: &mut Scene, _phase: &Phase) -> Result<(), CouplerError> {
+        scene.pipe.step(&mut scene.world)?;
+        Ok(())
+    }
+}
+
+/// Measure what the phase's physics has: the lab test (a row of the series, the peak), the
+/// furnace increment (a row of the thermal series, the stage report) or the conductivity
+/// (Eq. 30).
+pub struct MeasureStage;
+
+impl CouplingStage for MeasureStage {
+    fn stage(&self) -> Stage {
+        Stage::Measure
+    }
+    fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
+        match &phase.boundary {
+            Boundary::Mechanical { .. } => {
+                let max_steps = scene.scenario.stop.max_steps;
+                let lab = scene
+                    .lab
+                    .as_mut()
+                    .ok_or_else(|| missing("a lab test", phase))?;
+                lab.measure(&scene.world, phase.name, max_steps, &mut *scene.obs);
+            }
+            Boundary::Furnace { report, .. } => {
+                let th = scene.heat.as_ref().ok_or_else(|| missing("heat", phase))?;
+                let t = scene
+                    .treat
+                    .as_mut()
+                    .ok_or_else(|| missing("a furnace", phase))?;
+                t.measure(th, &scene.world, report, phase.name, &mut *scene.obs);
+            }
+            Boundary::HeldBand { .. } => {
+                let th = scene.heat.as_ref().ok_or_else(|| missing("heat", phase))?;
+                let c = scene
+                    .cond
+                    .as_mut()
+                    .ok_or_else(|| missing("a conductivity test", phase))?;
+                c.measure(th, &mut *scene.obs);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Store a particle snapshot of the lab test.
+pub struct SnapshotStage;
+
+impl CouplingStage for SnapshotStage {
+    fn stage(&self) -> Stage {
+        Stage::Snapshot
+    }
+    fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
+        let lab = scene
+            .lab
+            .as_mut()
+            .ok_or_else(|| missing("a lab test", phase))?;
+        lab.snapshot(&scene.world);
+        Ok(())
+    }
+}
+
+/// Evaluate the phase's `until` rule; when met, the phase ends after this tick.
+pub struct StopCheckStage;
+
+impl CouplingStage for StopCheckStage {
+    fn stage(&self) -> Stage {
+        Stage::StopCheck
+    }
+    fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
+        scene.stop = scene.until_met(phase, scene.tick)?;
+        Ok(())
+    }
+}
+
+/// Advance the heat (Eq. 23–24) by one tick of the thermal clock.
+pub struct HeatStage;
+
+impl CouplingStage for HeatStage {
+    fn stage(&self) -> Stage {
+        Stage::Heat
+    }
+    fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
+        let th = scene.heat.as_mut().ok_or_else(|| missing("heat", phase))?;
+        match &phase.boundary {
+            Boundary::Furnace {
+                to_c,
+                rate_c_per_min,
+                increment_c,
+                hold,
+                ..
+            } => {
+                let t = scene
+                    .treat
+                    .as_mut()
+                    .ok_or_else(|| missing("a furnace", phase))?;
+                t.heat(th, *to_c, *rate_c_per_min, *increment_c, *hold)
+            }
+            Boundary::HeldBand { .. } => {
+                let c = scene
+                    .cond
+                    .as_mut()
+                    .ok_or_else(|| missing("a conductivity test", phase))?;
+                c.heat(th)
+            }
+            Boundary::Mechanical { .. } => {
+                Err(missing("a thermal boundary for the heat stage", phase))
+            }
+        }
+    }
+}
+
+/// Apply the increment's temperatures to the rock (Eq. 8–11) over a ramp of mechanical steps.
+pub struct TemperatureStage;
+
+impl CouplingStage for TemperatureStage {
+    fn stage(&self) -> Stage {
+        Stage::Temperature
+    }
+    fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
+        let th = scene.heat.as_mut().ok_or_else(|| missing("heat", phase))?;
+        let t = scene
+            .treat
+            .as_mut()
+            .ok_or_else(|| missing("a furnace", phase))?;
+        t.apply_temperatures(th, &mut scene.world, &mut scene.pipe)
+    }
+}
+
+/// Relax the mechanics to the unbalanced-force tolerance; the conduction network follows.
+pub struct RelaxStage;
+
+impl CouplingStage for RelaxStage {
+    fn stage(&self) -> Stage {
+        Stage::Relax
+    }
+    fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
+        let th = scene.heat.as_mut().ok_or_else(|| missing("heat", phase))?;
+        let t = scene
+            .treat
+            .as_mut()
+            .ok_or_else(|| missing("a furnace", phase))?;
+        t.relax(th, &mut scene.world, &mut scene.pipe)
+    }
+}
+
+/// One value of every stage, in [`Stage::ALL`] order.
+pub fn all_stages() -> Vec<Box<dyn CouplingStage>> {
+    vec![
+        Box::new(MechanicsStage),
+        Box::new(MeasureStage),
+        Box::new(SnapshotStage),
+        Box::new(StopCheckStage),
+        Box::new(HeatStage),
+        Box::new(TemperatureStage),
+        Box::new(RelaxStage),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_stages_are_in_stage_order() {
+        let v = all_stages();
+        assert_eq!(v.len(), Stage::ALL.len());
+        for (s, st) in v.iter().zip(Stage::ALL) {
+            assert_eq!(s.stage(), st);
+        }
+    }
+}
