@@ -86,3 +86,95 @@ fn library_crates_print_nothing() {
     }
     assert!(bad.is_empty(), "library code prints: {bad:#?}");
 }
+
+/// The modules of one crate's `src` and the modules each names through `crate::…` (the crate
+/// root, which declares them, excluded; a file's `#[cfg(test)]` module excluded).
+fn module_graph(src: &Path) -> Vec<(String, Vec<String>)> {
+    let mut files = Vec::new();
+    rust_files(src, &mut files);
+    let name = |f: &Path| -> String {
+        let rel = f.strip_prefix(src).unwrap().with_extension("");
+        let parts: Vec<String> = rel
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+            .filter(|c| c != "mod")
+            .collect();
+        parts.join("::")
+    };
+    let mods: Vec<String> = files.iter().map(|f| name(f)).collect();
+    let mut out = Vec::new();
+    for f in &files {
+        let me = name(f);
+        if me == "lib" || me == "main" {
+            continue;
+        }
+        let text = std::fs::read_to_string(f).unwrap();
+        let code = text.split("#[cfg(test)]\nmod tests").next().unwrap_or("");
+        let mut deps = Vec::new();
+        for (k, _) in code.match_indices("crate::") {
+            let rest = &code[k + "crate::".len()..];
+            let path: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+                .collect();
+            let segs: Vec<&str> = path.split("::").filter(|s| !s.is_empty()).collect();
+            // The longest prefix of the path that names a module file.
+            let target = (1..=segs.len())
+                .rev()
+                .map(|n| segs[..n].join("::"))
+                .find(|m| mods.contains(m));
+            if let Some(t) = target {
+                if t != me && !me.starts_with(&format!("{t}::")) && !deps.contains(&t) {
+                    deps.push(t);
+                }
+            }
+        }
+        out.push((me, deps));
+    }
+    out
+}
+
+#[test]
+fn no_crate_has_an_import_cycle_between_its_files() {
+    let mut srcs: Vec<PathBuf> = std::fs::read_dir(root().join("crates"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path().join("src"))
+        .filter(|p| p.is_dir())
+        .collect();
+    srcs.push(root().join("xtask").join("src"));
+    srcs.sort();
+    let mut cycles = Vec::new();
+    for src in &srcs {
+        let g = module_graph(src);
+        let deps = |m: &str| -> Vec<String> {
+            g.iter()
+                .find(|(n, _)| n == m)
+                .map(|(_, d)| d.clone())
+                .unwrap_or_default()
+        };
+        // A module that reaches itself again: depth-first from each module.
+        for (start, _) in &g {
+            let mut stack = vec![(start.clone(), vec![start.clone()])];
+            let mut seen = Vec::new();
+            while let Some((m, path)) = stack.pop() {
+                for d in deps(&m) {
+                    if &d == start {
+                        let mut p = path.clone();
+                        p.push(d.clone());
+                        cycles.push(format!("{}: {}", src.display(), p.join(" → ")));
+                    } else if !seen.contains(&d) {
+                        seen.push(d.clone());
+                        let mut p = path.clone();
+                        p.push(d.clone());
+                        stack.push((d, p));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        cycles.is_empty(),
+        "import cycles between files: {cycles:#?}"
+    );
+}

@@ -11,10 +11,10 @@
 //! ([`CondState::heat`]: the heat advances by one chunk) and a **measure** stage
 //! ([`CondState::measure`]: Eq. 30 and a row of the series).
 
+use crate::error::CouplerError;
 use crate::measure::{particle_extent, temperature_frame};
 use crate::progress::{Observer, Progress};
 use crate::thermal::ThermalRun;
-use crate::CouplerError;
 use hotfrac_core::record::{ParticleFrame, ScalarSeries, ThermalRecord};
 use hotfrac_core::Real;
 use hotfrac_heat::{layer_conductivity, Boundary};

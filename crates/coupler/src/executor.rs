@@ -12,10 +12,10 @@
 //! Stages not in the schedule never run; every run of a stage is counted and timed
 //! ([`StageCounters`], always on, as rapier's counters).
 
+use crate::error::CouplerError;
 use crate::scene::Scene;
 use crate::schedule::{Schedule, Stage, StageEntry};
 use crate::stage::CouplingStage;
-use crate::CouplerError;
 use hotfrac_core::record::StageCount;
 use std::time::Instant;
 

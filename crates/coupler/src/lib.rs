@@ -34,6 +34,7 @@
 //! ```
 
 pub mod conduction;
+mod error;
 pub mod executor;
 pub mod lab;
 pub mod measure;
@@ -47,6 +48,7 @@ pub mod thermal;
 pub mod thermo;
 pub mod treatment;
 
+pub use error::CouplerError;
 pub use executor::{run_schedule, StageCounters};
 pub use hotfrac_scenario::Scenario;
 pub use progress::{Observer, Progress, Silent};
@@ -54,20 +56,3 @@ pub use run::{run_lab, run_with_schedule};
 pub use schedule::{Boundary, Clock, Phase, Schedule, Stage, StageEntry, Until, WallPlan};
 pub use specimen::{pack, world_from_packing};
 pub use stage::CouplingStage;
-
-/// Errors of setting up or running a scene.
-#[derive(Debug, thiserror::Error)]
-pub enum CouplerError {
-    /// The scene cannot be set up as given.
-    #[error("scene set-up: {0}")]
-    Setup(String),
-    /// Packing failed.
-    #[error("packing: {0}")]
-    Packing(#[from] hotfrac_packing::PackingError),
-    /// The mechanics failed (bad parameter or blow-up).
-    #[error("mechanics: {0}")]
-    Mechanics(#[from] hotfrac_mechanics::MechanicsError),
-    /// The heat transfer failed (bad parameter, step above the stable one, blow-up).
-    #[error("heat: {0}")]
-    Heat(#[from] hotfrac_heat::HeatError),
-}

@@ -2,6 +2,7 @@
 //! and assemble the [`RunRecord`].
 
 use crate::conduction::CondState;
+use crate::error::CouplerError;
 use crate::executor::{run_schedule, Outcome};
 use crate::lab::LabState;
 use crate::progress::Observer;
@@ -11,7 +12,6 @@ use crate::specimen::world_from_packing;
 use crate::stage::all_stages;
 use crate::thermal::ThermalRun;
 use crate::treatment::TreatState;
-use crate::CouplerError;
 use hotfrac_core::record::{RunRecord, Summary};
 use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
 use hotfrac_mechanics::{MechanicsPipeline, WallControl};

@@ -16,13 +16,13 @@
 //!   of the step's force stage, never overwrite it.
 
 use crate::conduction::CondState;
+use crate::error::CouplerError;
 use crate::lab::LabState;
 use crate::measure::particle_extent;
 use crate::progress::Observer;
 use crate::schedule::{Boundary, Phase, Until, WallPlan};
 use crate::thermal::ThermalRun;
 use crate::treatment::TreatState;
-use crate::CouplerError;
 use hotfrac_core::record::CrackCause;
 use hotfrac_core::Real;
 use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Side, WallControl};

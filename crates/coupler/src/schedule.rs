@@ -3,7 +3,7 @@
 //! A scene declares which physics it needs; [`Schedule::for_scenario`] builds the ordered list
 //! of [`Phase`]s, each with its boundary conditions ([`Boundary`]), the rule that ends it
 //! ([`Until`]), its clock and the stages that run at every tick of that clock
-//! ([`StageEntry`]: stage, cadence). The executor ([`crate::executor`]) only walks this list:
+//! ([`StageEntry`]: stage, cadence). The executor (`executor.rs`) only walks this list:
 //! what is not in it does not run. The schedule is printed by `hotfrac check`, stored in the
 //! recording, and tested. A lab test needs mechanics alone: no heat or fluid stage is ever
 //! scheduled for it.
@@ -14,7 +14,7 @@ use hotfrac_scenario::{LabTest, Scenario};
 use std::fmt;
 
 /// A stage of the step loop. Each is run by a value implementing
-/// [`CouplingStage`](crate::stage::CouplingStage).
+/// `CouplingStage` (`stage.rs`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Stage {
     /// One mechanical step (walls, neighbours, pair kernels, integration, breaks).
@@ -109,7 +109,7 @@ pub enum WallPlan {
 }
 
 /// The boundary conditions of a phase, as data. The executor applies them when the phase
-/// starts ([`crate::stage::CouplingStage::begin_phase`] of every scheduled stage).
+/// starts (`Scene::begin_phase` in `scene.rs`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Boundary {
     /// Walls (and grips) of a lab test.

@@ -9,7 +9,7 @@ use hotfrac_mechanics::{
 use hotfrac_packing::{hex_lattice, random_dense, Packing, RandomPackingParams};
 use hotfrac_scenario::{PackingSource, Scenario};
 
-use crate::CouplerError;
+use crate::error::CouplerError;
 
 /// Generate the packing of a scenario whose packing is `random` or `hexagonal`.
 pub fn pack(s: &Scenario) -> Result<Packing, CouplerError> {

@@ -8,9 +8,9 @@
 //! over one chunk of its duration; the measure stage of a mechanical phase measures the lab
 //! test, that of a thermal phase writes the thermal row.
 
+use crate::error::CouplerError;
 use crate::scene::{missing, Scene};
 use crate::schedule::{Boundary, Phase, Stage};
-use crate::CouplerError;
 
 /// One stage of the schedule.
 pub trait CouplingStage: Send {

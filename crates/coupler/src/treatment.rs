@@ -17,11 +17,11 @@
 //! Bonds that break during the treatment are thermal cracks (the coupler sets the crack cause;
 //! they get the extra gap of Eq. 12); they are counted before any loading starts.
 
+use crate::error::CouplerError;
 use crate::measure::temperature_frame;
 use crate::progress::{Observer, Progress};
 use crate::thermal::ThermalRun;
 use crate::thermo::build_links;
-use crate::CouplerError;
 use hotfrac_core::record::{
     CrackCause, ParticleFrame, ScalarSeries, ThermalRecord, TreatmentStageReport,
 };

@@ -1,0 +1,18 @@
+//! The coupler's error type.
+
+/// Errors of setting up or running a scene.
+#[derive(Debug, thiserror::Error)]
+pub enum CouplerError {
+    /// The scene cannot be set up as given.
+    #[error("scene set-up: {0}")]
+    Setup(String),
+    /// Packing failed.
+    #[error("packing: {0}")]
+    Packing(#[from] hotfrac_packing::PackingError),
+    /// The mechanics failed (bad parameter or blow-up).
+    #[error("mechanics: {0}")]
+    Mechanics(#[from] hotfrac_mechanics::MechanicsError),
+    /// The heat transfer failed (bad parameter, step above the stable one, blow-up).
+    #[error("heat: {0}")]
+    Heat(#[from] hotfrac_heat::HeatError),
+}
