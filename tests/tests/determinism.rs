@@ -132,7 +132,7 @@ fn a_thermal_treatment_is_bit_identical_at_one_and_two_threads() {
         let a = run_at(1, &s, p);
         let b = run_at(2, &s, p);
         assert_identical(&a, &b);
-        let (ta, tb) = (a.thermal.as_ref().unwrap(), b.thermal.as_ref().unwrap());
+        let (ta, tb) = (a.thermal().unwrap(), b.thermal().unwrap());
         assert_eq!(ta.series.rows.len(), tb.series.rows.len());
         for (ra, rb) in ta.series.rows.iter().zip(&tb.series.rows) {
             let bits = |r: &Vec<f64>| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();

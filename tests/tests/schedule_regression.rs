@@ -30,7 +30,7 @@ fn fingerprint(rec: &RunRecord) -> (u64, u64, u64, usize) {
         }
     }
     let mut c = 0xcbf2_9ce4_8422_2325u64;
-    if let Some(t) = &rec.thermal {
+    if let Some(t) = rec.thermal() {
         for r in &t.series.rows {
             for v in r {
                 fnv(&mut c, v.to_bits());
@@ -207,14 +207,8 @@ fn a_treatment_without_its_relax_stage_relaxes_nothing() {
     assert_eq!(runs(&b, "heat"), runs(&b, "temperature"));
     // Every increment's mechanical steps are then the temperature ramp's alone, the same
     // number each time; with the relax stage some increments need more.
-    let steps = |r: &RunRecord| -> Vec<f64> {
-        r.thermal
-            .as_ref()
-            .unwrap()
-            .series
-            .column("relax_steps")
-            .unwrap()
-    };
+    let steps =
+        |r: &RunRecord| -> Vec<f64> { r.thermal().unwrap().series.column("relax_steps").unwrap() };
     let (sa, sb) = (steps(&a), steps(&b));
     assert!(sb.iter().all(|&v| v == sb[0]), "{sb:?}");
     assert!(sa.iter().any(|&v| v > sb[0]), "{sa:?} vs {}", sb[0]);

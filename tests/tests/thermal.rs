@@ -166,7 +166,7 @@ fn a_fast_treatment_to_800_c_stays_finite_and_balanced() {
     );
     let hb = su.heat_balance_error.unwrap();
     assert!(hb < 1e-9, "heat balance error {hb}");
-    let th = rec.thermal.as_ref().expect("a thermal record");
+    let th = rec.thermal().expect("a thermal record");
     let names: Vec<&str> = th.stages.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["heat", "soak", "cool"]);
     let max_c = th.series.column("max_c").unwrap();

@@ -107,7 +107,7 @@ fn fmt_list(v: &[f64], digits: usize) -> String {
 pub fn fig3(suite: &mut Suite) -> Result<()> {
     let s = suite.scenario("conductivity.ron")?;
     let r = suite.run("conductivity", &s)?;
-    if let Some(th) = &r.thermal {
+    if let Some(th) = r.thermal() {
         let range = hotfrac_io::outputs::temperature_range(&th.frames).unwrap_or((25.0, 100.0));
         for (role, f) in hotfrac_io::outputs::temperature_snapshots(th) {
             hotfrac_io::temperature_map_png(
@@ -296,8 +296,7 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         let fo: Vec<String> = runs
             .iter()
             .map(|r| {
-                r.thermal
-                    .as_ref()
+                r.thermal()
                     .and_then(|t| t.stages.first())
                     .map_or("-".into(), |s| format!("{:.0}", s.fourier_number))
             })

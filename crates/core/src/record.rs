@@ -238,16 +238,57 @@ pub struct TreatmentStageReport {
     pub heat_steps: u64,
 }
 
-/// What a thermal treatment or a heat-only scene recorded.
+/// Name of the heat's physics record (furnace treatments, the conductivity test).
+pub const THERMAL: &str = "thermal";
+
+/// The clock a physics record's times are on.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordClock {
+    /// Simulated time of the mechanical steps.
+    #[default]
+    Mechanical,
+    /// Real time of a thermal treatment or a heat-only scene (hours).
+    Thermal,
+}
+
+impl RecordClock {
+    /// Name used in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            RecordClock::Mechanical => "mechanical",
+            RecordClock::Thermal => "thermal",
+        }
+    }
+}
+
+/// What one physics besides the mechanics recorded, under its name (`thermal`, `fluid`):
+/// a series, particle frames and per-phase reports. Every output writes each physics record
+/// the same way, under names made from its `name` (MCAP topics `/<name>` and
+/// `/<name>_particles`, CSV `<name>.csv`), so a new physics needs no new field anywhere.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
-pub struct ThermalRecord {
-    /// One row per temperature increment (furnace, mean/min/max particle temperature, cracks,
-    /// relaxation steps, unbalanced-force ratio, heat balance).
+pub struct PhysicsRecord {
+    /// Name of the physics, a lower-case identifier.
+    pub name: String,
+    /// The clock of its times.
+    pub clock: RecordClock,
+    /// One row per increment of its clock (column 0 `time_s`).
     pub series: ScalarSeries,
-    /// The stages of the treatment.
-    pub stages: Vec<TreatmentStageReport>,
-    /// Particle snapshots with a `temperature_c` field (start, hottest state, end).
+    /// Particle snapshots with the physics' fields (e.g. `temperature_c`).
     pub frames: Vec<ParticleFrame>,
+    /// Per-phase reports (the stages of a treatment).
+    pub stages: Vec<TreatmentStageReport>,
+}
+
+impl PhysicsRecord {
+    /// An empty record.
+    pub fn new(name: &str, clock: RecordClock) -> Self {
+        Self {
+            name: name.into(),
+            clock,
+            ..Default::default()
+        }
+    }
 }
 
 /// Everything a run produced, in memory.
@@ -267,7 +308,38 @@ pub struct RunRecord {
     pub specimen_box: [f64; 4],
     /// The summary.
     pub summary: Summary,
-    /// The thermal treatment or heat-only record, if the scene has heat.
+    /// The records of the other physics of the scene (heat, fluid), by name, in the order
+    /// the scene added them.
     #[serde(default)]
-    pub thermal: Option<ThermalRecord>,
+    pub physics: Vec<PhysicsRecord>,
+}
+
+impl RunRecord {
+    /// The physics record named `name`.
+    pub fn physics(&self, name: &str) -> Option<&PhysicsRecord> {
+        self.physics.iter().find(|p| p.name == name)
+    }
+
+    /// The physics record named `name`, mutably.
+    pub fn physics_mut(&mut self, name: &str) -> Option<&mut PhysicsRecord> {
+        self.physics.iter_mut().find(|p| p.name == name)
+    }
+
+    /// The heat's record ([`THERMAL`]), if the scene has heat.
+    pub fn thermal(&self) -> Option<&PhysicsRecord> {
+        self.physics(THERMAL)
+    }
+
+    /// The heat's record, mutably.
+    pub fn thermal_mut(&mut self) -> Option<&mut PhysicsRecord> {
+        self.physics_mut(THERMAL)
+    }
+
+    /// Add a physics record, replacing one of the same name.
+    pub fn insert_physics(&mut self, p: PhysicsRecord) {
+        match self.physics.iter_mut().find(|q| q.name == p.name) {
+            Some(q) => *q = p,
+            None => self.physics.push(p),
+        }
+    }
 }

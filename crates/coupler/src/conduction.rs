@@ -15,7 +15,7 @@ use crate::error::CouplerError;
 use crate::measure::{particle_extent, temperature_frame};
 use crate::progress::{Observer, Progress};
 use crate::thermal::ThermalRun;
-use hotfrac_core::record::{ParticleFrame, ScalarSeries, ThermalRecord};
+use hotfrac_core::record::{ParticleFrame, PhysicsRecord, RecordClock, ScalarSeries, THERMAL};
 use hotfrac_core::Real;
 use hotfrac_heat::{layer_conductivity, Boundary};
 use hotfrac_mechanics::MechanicsWorld;
@@ -206,13 +206,13 @@ impl CondState {
     }
 
     /// The record of the test (its series, start and end frames).
-    pub fn finish(mut self, w: &MechanicsWorld, th: &ThermalRun) -> ThermalRecord {
+    pub fn finish(mut self, w: &MechanicsWorld, th: &ThermalRun) -> PhysicsRecord {
         self.frames
             .push(temperature_frame(w, &th.state.temperature, th.state.time));
-        ThermalRecord {
+        PhysicsRecord {
             series: self.series,
-            stages: Vec::new(),
             frames: self.frames,
+            ..PhysicsRecord::new(THERMAL, RecordClock::Thermal)
         }
     }
 }

@@ -146,7 +146,7 @@ fn assemble(
             cracks: Vec::new(),
             specimen_box: bounds,
             summary,
-            thermal: Some(thermal),
+            physics: vec![thermal],
         };
     }
     let w = &scene.world;
@@ -183,6 +183,11 @@ fn assemble(
         cracks,
         specimen_box: bounds,
         summary,
-        thermal: scene.treat.take().map(TreatState::into_record),
+        physics: scene
+            .treat
+            .take()
+            .map(TreatState::into_record)
+            .into_iter()
+            .collect(),
     }
 }

@@ -23,7 +23,8 @@ use crate::progress::{Observer, Progress};
 use crate::thermal::ThermalRun;
 use crate::thermo::build_links;
 use hotfrac_core::record::{
-    CrackCause, ParticleFrame, ScalarSeries, ThermalRecord, TreatmentStageReport,
+    CrackCause, ParticleFrame, PhysicsRecord, RecordClock, ScalarSeries, TreatmentStageReport,
+    THERMAL,
 };
 use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
 use hotfrac_heat::{Boundary, StepReport};
@@ -424,12 +425,13 @@ impl TreatState {
         });
     }
 
-    /// The record of the treatment.
-    pub fn into_record(self) -> ThermalRecord {
-        ThermalRecord {
+    /// The record of the treatment (the `thermal` physics record, on the thermal clock).
+    pub fn into_record(self) -> PhysicsRecord {
+        PhysicsRecord {
             series: self.series,
             stages: self.stages,
             frames: self.frames,
+            ..PhysicsRecord::new(THERMAL, RecordClock::Thermal)
         }
     }
 }

@@ -6,26 +6,29 @@
 //! | `/particles` | `foxglove.PointCloud` (jsonschema) | one per [`ParticleFrame`]: fields `x, y, z` (z = 0), `radius` and every extra field, all FLOAT64, base64 data; extra keys `time_s`, `step` keep the frame exact |
 //! | `/cracks` | `hotfrac.Cracks` (jsonschema) | one `{"cracks": [CrackRow, ..]}` at the end of the run |
 //! | `/cracks_scene` | `foxglove.SceneUpdate` (jsonschema) | one at the end: a line per crack, perpendicular to its bond, coloured by normalised width (viridis; thermal cracks yellow–red); only when the run has a frame |
-//! | `/thermal` | `hotfrac.Thermal` (jsonschema) | only with a [`ThermalRecord`]: one JSON object per row of its series (one per temperature increment), like `/scalars` |
-//! | `/thermal_particles` | `foxglove.PointCloud` (jsonschema) | only with a [`ThermalRecord`]: one per thermal frame, laid out like `/particles` (with its `temperature_c` field) |
+//! | `/<name>` | `hotfrac.Physics` (jsonschema) | for each [`PhysicsRecord`] of the run (`thermal`, `fluid`): one JSON object per row of its series, like `/scalars` |
+//! | `/<name>_particles` | `foxglove.PointCloud` (jsonschema) | for each [`PhysicsRecord`]: one per frame, laid out like `/particles` (with its fields, e.g. `temperature_c`) |
 //!
-//! Every message uses the `json` encoding; log times are `round(time_s · 1e9)` ns. The thermal
-//! topics are on the thermal clock (real treatment time, hours), the others on the mechanical
-//! clock (simulated time of the loading, milliseconds): two separate time bases that share the
-//! file's timeline. The `/scalars` and `/thermal` channel metadata hold the column names and
-//! units (`columns`, `units`, JSON arrays) so that each series reads back in its original column
-//! order. A metadata record named `hotfrac` holds `scenario`, `schedule` (lines joined by `\n`),
-//! `summary` (JSON), `specimen_box` (JSON array `[xmin, ymin, xmax, ymax]`, m) and, with a
-//! thermal record, `thermal_stages` (JSON array of [`TreatmentStageReport`]). A file without any
-//! thermal topic or key (as written before the thermal record existed) reads back with
-//! `thermal: None`.
+//! Every physics record takes the same path: its topics are named after it, its channel
+//! metadata holds its `clock`, and the metadata record lists the names under `physics` (a
+//! JSON array) with the stages of each under `<name>_stages`. Every message uses the `json`
+//! encoding; log times are `round(time_s · 1e9)` ns. Topics of a record on the thermal clock
+//! (real treatment time, hours) and those on the mechanical clock (simulated time of the
+//! loading, milliseconds) are two separate time bases that share the file's timeline. The
+//! series channels' metadata hold the column names and units (`columns`, `units`, JSON arrays)
+//! so that each series reads back in its original column order. A metadata record named
+//! `hotfrac` holds `scenario`, `schedule` (lines joined by `\n`), `summary` (JSON),
+//! `specimen_box` (JSON array `[xmin, ymin, xmax, ymax]`, m), `physics` and the stages
+//! ([`TreatmentStageReport`] arrays). A file written before physics records had names (a
+//! `/thermal` topic or a `thermal_stages` key and no `physics` key) reads back with one
+//! `thermal` record on the thermal clock; a file with neither has none.
 
 use crate::atomic::write_atomic;
 use crate::{base64, style, IoError};
 use ::mcap::records::{MessageHeader, Metadata};
 use hotfrac_core::record::{
-    CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary, ThermalRecord,
-    TreatmentStageReport,
+    CrackMode, CrackRow, ParticleFrame, PhysicsRecord, RecordClock, RunRecord, ScalarSeries,
+    Summary, TreatmentStageReport, THERMAL,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
@@ -41,14 +44,26 @@ pub const PARTICLES_TOPIC: &str = "/particles";
 pub const CRACKS_TOPIC: &str = "/cracks";
 /// Topic of the crack scene (Foxglove 3D panel).
 pub const CRACKS_SCENE_TOPIC: &str = "/cracks_scene";
-/// Topic of the thermal treatment's series (one row per temperature increment).
-pub const THERMAL_TOPIC: &str = "/thermal";
-/// Topic of the thermal treatment's particle snapshots (with a `temperature_c` field).
-pub const THERMAL_PARTICLES_TOPIC: &str = "/thermal_particles";
 /// Name of the metadata record holding scenario, schedule, summary and specimen box.
 pub const METADATA_NAME: &str = "hotfrac";
-/// Key of the thermal treatment's stages (JSON array) in the [`METADATA_NAME`] record.
-pub const THERMAL_STAGES_KEY: &str = "thermal_stages";
+/// Key of the physics records' names (JSON array) in the [`METADATA_NAME`] record.
+pub const PHYSICS_KEY: &str = "physics";
+
+/// Topic of the series of the physics record `name`.
+pub fn physics_topic(name: &str) -> String {
+    format!("/{name}")
+}
+
+/// Topic of the particle frames of the physics record `name`.
+pub fn physics_particles_topic(name: &str) -> String {
+    format!("/{name}_particles")
+}
+
+/// Key of the stages (JSON array) of the physics record `name` in the [`METADATA_NAME`]
+/// record.
+pub fn physics_stages_key(name: &str) -> String {
+    format!("{name}_stages")
+}
 /// Coordinate frame of every spatial message.
 pub const FRAME_ID: &str = "specimen";
 
@@ -90,10 +105,19 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
     }
     match span_ns {
         Some((a, b)) => {
-            let clocks = if run.thermal.is_some() {
-                " (thermal topics on the thermal clock, the others on the mechanical one)"
+            let thermal: Vec<String> = run
+                .physics
+                .iter()
+                .filter(|p| p.clock == RecordClock::Thermal)
+                .map(|p| format!("/{}*", p.name))
+                .collect();
+            let clocks = if thermal.is_empty() {
+                String::new()
             } else {
-                ""
+                format!(
+                    " ({} on the thermal clock, the others on the mechanical one)",
+                    thermal.join(", ")
+                )
             };
             let _ = writeln!(out, "time span: {} s .. {} s{clocks}", fmt_ns(a), fmt_ns(b));
         }
@@ -138,8 +162,8 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
         fmt_num(b[1]),
         fmt_num(b[3])
     );
-    if let Some(t) = &run.thermal {
-        describe_thermal(&mut out, t);
+    for p in &run.physics {
+        describe_physics(&mut out, p);
     }
     let _ = writeln!(out, "schedule:");
     for line in &run.schedule {
@@ -152,18 +176,24 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
     Ok(out)
 }
 
-/// The thermal part of [`describe_mcap`]: increments and thermal-clock span, frames, stages.
-fn describe_thermal(out: &mut String, t: &ThermalRecord) {
+/// One physics record's part of [`describe_mcap`]: rows and clock span, frames, stages.
+fn describe_physics(out: &mut String, t: &PhysicsRecord) {
+    let name = &t.name;
     let times = t.series.column("time_s").unwrap_or_default();
     let span = match (times.first(), times.last()) {
         (Some(&a), Some(&b)) => {
-            format!(", thermal clock {} .. {}", fmt_duration(a), fmt_duration(b))
+            format!(
+                ", {} clock {} .. {}",
+                t.clock.name(),
+                fmt_duration(a),
+                fmt_duration(b)
+            )
         }
         _ => String::new(),
     };
     let _ = writeln!(
         out,
-        "thermal: {} increments{span}; columns: {}",
+        "{name}: {} rows{span}; columns: {}",
         t.series.rows.len(),
         t.series.columns.join(", ")
     );
@@ -171,7 +201,7 @@ fn describe_thermal(out: &mut String, t: &ThermalRecord) {
     let _ = match t.frames.last() {
         Some(f) => writeln!(
             out,
-            "thermal frames: {} at t = {}; {} particles, fields: {}",
+            "{name} frames: {} at t = {}; {} particles, fields: {}",
             t.frames.len(),
             frame_times.join(", "),
             f.x.len(),
@@ -181,9 +211,9 @@ fn describe_thermal(out: &mut String, t: &ThermalRecord) {
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-        None => writeln!(out, "thermal frames: none"),
+        None => writeln!(out, "{name} frames: none"),
     };
-    let _ = writeln!(out, "thermal stages:");
+    let _ = writeln!(out, "{name} stages:");
     if t.stages.is_empty() {
         let _ = writeln!(out, "  none");
     }
@@ -465,18 +495,41 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
         .iter()
         .map(|f| point_cloud(path, f, "frame"))
         .collect::<Result<Vec<_>, _>>()?;
-    let thermal = match &run.thermal {
-        Some(t) => {
-            check_series(path, &t.series, "thermal series")?;
-            let clouds = t
-                .frames
-                .iter()
-                .map(|f| point_cloud(path, f, "thermal frame"))
-                .collect::<Result<Vec<_>, _>>()?;
-            Some((t, clouds))
+    let mut physics = Vec::new();
+    for p in &run.physics {
+        if p.name.is_empty()
+            || !p
+                .name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+            || [
+                SCALARS_TOPIC,
+                PARTICLES_TOPIC,
+                CRACKS_TOPIC,
+                CRACKS_SCENE_TOPIC,
+            ]
+            .contains(&physics_topic(&p.name).as_str())
+            || run.physics.iter().filter(|q| q.name == p.name).count() > 1
+        {
+            return Err(IoError::format(
+                path,
+                format!(
+                    "physics record name {:?}: a unique lower-case identifier (a-z, 0-9, _) \
+                     other than scalars, particles, cracks, cracks_scene is needed",
+                    p.name
+                ),
+            ));
         }
-        None => None,
-    };
+        let what = format!("{} series", p.name);
+        check_series(path, &p.series, &what)?;
+        let what = format!("{} frame", p.name);
+        let clouds = p
+            .frames
+            .iter()
+            .map(|f| point_cloud(path, f, &what))
+            .collect::<Result<Vec<_>, _>>()?;
+        physics.push((p, clouds));
+    }
 
     let mcap_err = |e| IoError::mcap(path, e);
     let json_err = |e| IoError::json(path, e);
@@ -518,31 +571,37 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
         )
         .map_err(mcap_err)?;
 
-    // The thermal treatment first (it comes before loading), each table interleaved with its
-    // frames in time order.
-    if let Some((t, thermal_clouds)) = &thermal {
+    // The physics records first (a treatment comes before loading), each table interleaved
+    // with its frames in time order.
+    for (p, clouds) in &physics {
+        let mut meta = series_metadata(path, &p.series)?;
+        meta.insert("clock".to_string(), p.clock.name().to_string());
         let rows = ch
             .add(
-                THERMAL_TOPIC,
-                "hotfrac.Thermal",
+                &physics_topic(&p.name),
+                "hotfrac.Physics",
                 &scalars_schema(
-                    &t.series,
-                    "hotfrac.Thermal",
-                    "One temperature increment of the thermal treatment, on the thermal clock \
-                     (null where a value is not finite)",
+                    &p.series,
+                    "hotfrac.Physics",
+                    &format!(
+                        "One row of the {} record, on the {} clock (null where a value is not \
+                         finite)",
+                        p.name,
+                        p.clock.name()
+                    ),
                 ),
-                series_metadata(path, &t.series)?,
+                meta,
             )
             .map_err(mcap_err)?;
         let frames = ch
             .add(
-                THERMAL_PARTICLES_TOPIC,
+                &physics_particles_topic(&p.name),
                 "foxglove.PointCloud",
                 &point_cloud_schema(),
                 BTreeMap::new(),
             )
             .map_err(mcap_err)?;
-        write_interleaved(path, &mut ch, (rows, &t.series), (frames, thermal_clouds))?;
+        write_interleaved(path, &mut ch, (rows, &p.series), (frames, clouds))?;
     }
     write_interleaved(path, &mut ch, (scalars, series), (particles, &clouds))?;
 
@@ -582,9 +641,14 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
         ("summary".to_string(), summary),
         ("specimen_box".to_string(), specimen_box),
     ]);
-    if let Some((t, _)) = &thermal {
-        let stages = serde_json::to_string(&t.stages).map_err(json_err)?;
-        entries.insert(THERMAL_STAGES_KEY.to_string(), stages);
+    let names: Vec<&str> = run.physics.iter().map(|p| p.name.as_str()).collect();
+    entries.insert(
+        PHYSICS_KEY.to_string(),
+        serde_json::to_string(&names).map_err(json_err)?,
+    );
+    for p in &run.physics {
+        let stages = serde_json::to_string(&p.stages).map_err(json_err)?;
+        entries.insert(physics_stages_key(&p.name), stages);
     }
     let metadata = Metadata {
         name: METADATA_NAME.to_string(),
@@ -1006,21 +1070,52 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
         find_channel(SCALARS_TOPIC).ok_or_else(|| bad(format!("no {SCALARS_TOPIC} channel")))?;
     (run.series.columns, run.series.units) = series_columns(path, scalars)?;
 
-    // The thermal record, if the file has any part of it (older files have none).
-    let thermal_channel = find_channel(THERMAL_TOPIC);
-    let thermal_stages = meta.get(THERMAL_STAGES_KEY);
-    if thermal_channel.is_some()
-        || thermal_stages.is_some()
-        || find_channel(THERMAL_PARTICLES_TOPIC).is_some()
-    {
-        let mut thermal = ThermalRecord::default();
-        if let Some(c) = thermal_channel {
-            (thermal.series.columns, thermal.series.units) = series_columns(path, c)?;
+    // The physics records: listed by name, or (files written before records had names) a
+    // thermal record if the file has any part of one.
+    let names: Vec<String> = match meta.get(PHYSICS_KEY) {
+        Some(text) => parse_metadata_json(path, PHYSICS_KEY, text)?,
+        None => {
+            let legacy = find_channel(&physics_topic(THERMAL)).is_some()
+                || find_channel(&physics_particles_topic(THERMAL)).is_some()
+                || meta.contains_key(&physics_stages_key(THERMAL));
+            if legacy {
+                vec![THERMAL.to_string()]
+            } else {
+                Vec::new()
+            }
         }
-        if let Some(text) = thermal_stages {
-            thermal.stages = parse_metadata_json(path, THERMAL_STAGES_KEY, text)?;
+    };
+    // (series topic, particles topic) → index in run.physics.
+    let mut physics_topics: BTreeMap<String, (usize, bool)> = BTreeMap::new();
+    for (k, name) in names.iter().enumerate() {
+        let channel = find_channel(&physics_topic(name));
+        let legacy_clock = if name == THERMAL {
+            RecordClock::Thermal
+        } else {
+            RecordClock::Mechanical
+        };
+        let clock = match channel.and_then(|c| c.metadata.get("clock")) {
+            Some(c) if c == "thermal" => RecordClock::Thermal,
+            Some(c) if c == "mechanical" => RecordClock::Mechanical,
+            Some(c) => {
+                return Err(bad(format!(
+                    "channel {} has clock {c:?}: expected \"thermal\" or \"mechanical\"",
+                    physics_topic(name)
+                )))
+            }
+            None => legacy_clock,
+        };
+        let mut p = PhysicsRecord::new(name, clock);
+        if let Some(c) = channel {
+            (p.series.columns, p.series.units) = series_columns(path, c)?;
         }
-        run.thermal = Some(thermal);
+        let key = physics_stages_key(name);
+        if let Some(text) = meta.get(&key) {
+            p.stages = parse_metadata_json(path, &key, text)?;
+        }
+        run.physics.push(p);
+        physics_topics.insert(physics_topic(name), (k, false));
+        physics_topics.insert(physics_particles_topic(name), (k, true));
     }
 
     let stream = ::mcap::MessageStream::new(bytes).map_err(mcap_err)?;
@@ -1044,19 +1139,18 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
                     serde_json::from_slice(&message.data).map_err(|e| at(e.to_string()))?;
                 run.cracks = cracks.cracks;
             }
-            THERMAL_TOPIC => {
-                let series = &mut run.thermal.get_or_insert_with(Default::default).series;
-                let row = parse_scalar_row(&series.columns, &message.data).map_err(at)?;
-                series.rows.push(row);
-            }
-            THERMAL_PARTICLES_TOPIC => {
-                let frame = cloud()?;
-                run.thermal
-                    .get_or_insert_with(Default::default)
-                    .frames
-                    .push(frame);
-            }
-            _ => {}
+            _ => match physics_topics.get(topic) {
+                Some(&(k, false)) => {
+                    let series = &mut run.physics[k].series;
+                    let row = parse_scalar_row(&series.columns, &message.data).map_err(at)?;
+                    series.rows.push(row);
+                }
+                Some(&(k, true)) => {
+                    let frame = cloud()?;
+                    run.physics[k].frames.push(frame);
+                }
+                None => {}
+            },
         }
     }
 
@@ -1184,7 +1278,9 @@ fn parse_point_cloud(cloud: &PointCloud) -> Result<ParticleFrame, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_support::{sample_heated_record, sample_record, test_dir};
+    use crate::test_support::{
+        sample_heated_record, sample_record, sample_thermal_record, test_dir,
+    };
 
     #[test]
     fn round_trip_reads_back_everything() {
@@ -1355,32 +1451,41 @@ mod tests {
         let mut run = sample_heated_record();
         write_run_mcap(&p, &run).unwrap();
         let back = read_run_mcap(&p).unwrap();
-        let (t, b) = (
-            run.thermal.as_ref().unwrap(),
-            back.thermal.as_ref().unwrap(),
-        );
+        let (t, b) = (run.thermal().unwrap(), back.thermal().unwrap());
         assert_eq!(b.series, t.series);
         assert_eq!(b.stages, t.stages);
         assert_eq!(b.frames, t.frames);
         assert_eq!(back, run);
 
         // A non-finite thermal value comes back as NaN, the rest unchanged.
-        let thermal = run.thermal.as_mut().unwrap();
+        let thermal = run.thermal_mut().unwrap();
         thermal.series.rows[2][7] = f64::INFINITY;
         write_run_mcap(&p, &run).unwrap();
         let mut back = read_run_mcap(&p).unwrap();
-        let row = &mut back.thermal.as_mut().unwrap().series.rows[2];
+        let row = &mut back.thermal_mut().unwrap().series.rows[2];
         assert!(row[7].is_nan());
         row[7] = f64::INFINITY;
         assert_eq!(back, run);
 
-        // An empty thermal record is still a thermal record.
-        run.thermal = Some(ThermalRecord::default());
+        // An empty thermal record is still a thermal record, and so is one of another name
+        // and clock: every physics record takes the same path.
+        let empty = PhysicsRecord::new(THERMAL, RecordClock::Thermal);
+        run.physics = vec![empty.clone()];
         write_run_mcap(&p, &run).unwrap();
-        assert_eq!(
-            read_run_mcap(&p).unwrap().thermal,
-            Some(ThermalRecord::default())
-        );
+        assert_eq!(read_run_mcap(&p).unwrap().thermal(), Some(&empty));
+        let mut fluid = sample_thermal_record();
+        fluid.name = "fluid".into();
+        fluid.clock = RecordClock::Mechanical;
+        run.physics.push(fluid.clone());
+        write_run_mcap(&p, &run).unwrap();
+        let back = read_run_mcap(&p).unwrap();
+        assert_eq!(back.physics("fluid"), Some(&fluid));
+        assert_eq!(back, run);
+        // A name that is not an identifier, or one taken twice, is refused.
+        run.physics[1].name = "Fluid/x".into();
+        assert!(write_run_mcap(&p, &run).is_err());
+        run.physics[1].name = THERMAL.into();
+        assert!(write_run_mcap(&p, &run).is_err());
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
     }
 
@@ -1389,7 +1494,7 @@ mod tests {
         let dir = test_dir("mcap_no_thermal");
         let p = dir.join("run.mcap");
         let run = sample_record();
-        assert!(run.thermal.is_none());
+        assert!(run.physics.is_empty());
         write_run_mcap(&p, &run).unwrap();
         // The file looks like one written before the thermal record existed ...
         let bytes = std::fs::read(&p).unwrap();
@@ -1399,12 +1504,13 @@ mod tests {
             .values()
             .map(|c| c.topic.as_str())
             .collect();
-        assert!(!topics.contains(&THERMAL_TOPIC), "{topics:?}");
-        assert!(!topics.contains(&THERMAL_PARTICLES_TOPIC), "{topics:?}");
+        assert!(!topics.contains(&"/thermal"), "{topics:?}");
+        assert!(!topics.contains(&"/thermal_particles"), "{topics:?}");
         let meta = ::mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
-        assert!(!meta.metadata.contains_key(THERMAL_STAGES_KEY));
+        assert!(!meta.metadata.contains_key("thermal_stages"));
+        assert_eq!(meta.metadata[PHYSICS_KEY], "[]");
         // ... and reads back without one, and describes without a thermal section.
-        assert_eq!(read_run_mcap(&p).unwrap().thermal, None);
+        assert_eq!(read_run_mcap(&p).unwrap().thermal(), None);
         let text = describe_mcap(&p).unwrap();
         assert!(!text.contains("thermal stages"), "{text}");
     }
@@ -1414,7 +1520,7 @@ mod tests {
         let dir = test_dir("mcap_thermal_layout");
         let p = dir.join("run.mcap");
         let run = sample_heated_record();
-        let thermal = run.thermal.as_ref().unwrap();
+        let thermal = run.thermal().unwrap();
         write_run_mcap(&p, &run).unwrap();
         let bytes = std::fs::read(&p).unwrap();
         let mut seen = BTreeMap::<String, u64>::new();
@@ -1425,8 +1531,9 @@ mod tests {
             let v: Value = serde_json::from_slice(&m.data).unwrap();
             *seen.entry(m.channel.topic.clone()).or_default() += 1;
             match m.channel.topic.as_str() {
-                THERMAL_TOPIC => {
-                    assert_eq!(schema.name, "hotfrac.Thermal");
+                "/thermal" => {
+                    assert_eq!(schema.name, "hotfrac.Physics");
+                    assert_eq!(m.channel.metadata["clock"], "thermal");
                     assert_eq!(schema.encoding, "jsonschema");
                     let t = v["time_s"].as_f64().unwrap();
                     assert_eq!(m.log_time, time_ns(t));
@@ -1439,7 +1546,7 @@ mod tests {
                     let units: Vec<String> = serde_json::from_str(&meta["units"]).unwrap();
                     assert_eq!(units, thermal.series.units);
                 }
-                THERMAL_PARTICLES_TOPIC => {
+                "/thermal_particles" => {
                     assert_eq!(schema.name, "foxglove.PointCloud");
                     assert_eq!(v["frame_id"], "specimen");
                     let names: Vec<&str> = v["fields"]
@@ -1454,8 +1561,8 @@ mod tests {
                 _ => {}
             }
         }
-        assert_eq!(seen[THERMAL_TOPIC], thermal.series.rows.len() as u64);
-        assert_eq!(seen[THERMAL_PARTICLES_TOPIC], 3);
+        assert_eq!(seen["/thermal"], thermal.series.rows.len() as u64);
+        assert_eq!(seen["/thermal_particles"], 3);
         assert_eq!(seen[SCALARS_TOPIC], run.series.rows.len() as u64);
         // Log time = the frame's thermal-clock time (hours here, far beyond the loading).
         let expected: Vec<u64> = thermal.frames.iter().map(|f| time_ns(f.time_s)).collect();
@@ -1464,7 +1571,7 @@ mod tests {
 
         let summary = ::mcap::Summary::read(&bytes).unwrap().unwrap();
         let meta = ::mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
-        let stages: Value = serde_json::from_str(&meta.metadata[THERMAL_STAGES_KEY]).unwrap();
+        let stages: Value = serde_json::from_str(&meta.metadata["thermal_stages"]).unwrap();
         assert_eq!(stages[0]["name"], "heat");
         assert_eq!(stages[1]["name"], "cool");
         assert_eq!(stages[0]["fourier_number"], 0.1 + 0.2);
@@ -1477,14 +1584,14 @@ mod tests {
         write_run_mcap(&p, &sample_heated_record()).unwrap();
         let text = describe_mcap(&p).unwrap();
         for needle in [
-            "/thermal           hotfrac.Thermal              9 messages",
+            "/thermal           hotfrac.Physics              9 messages",
             "/thermal_particles foxglove.PointCloud          3 messages",
-            "thermal: 9 increments, thermal clock 0 s .. 153334 s (42.59 h); columns: time_s, \
+            "thermal: 9 rows, thermal clock 0 s .. 153334 s (42.59 h); columns: time_s, \
              furnace_c,",
             "thermal frames: 3 at t = 0 s, 76667 s (21.30 h), 153334 s (42.59 h); 48 particles, \
              fields: temperature_c",
             "thermal stages:",
-            "(thermal topics on the thermal clock, the others on the mechanical one)",
+            "(/thermal* on the thermal clock, the others on the mechanical one)",
             "  heat  76667 s (21.30 h), Fourier 0.30000000000000004, 4 increments, 12345 \
              mechanical steps (max 4001 per increment, 1 unconverged), 987 heat steps, 5 cracks",
             "  cool  76667 s (21.30 h), Fourier 0.30000000000000004, 4 increments, 12345 \
@@ -1504,14 +1611,14 @@ mod tests {
         let dir = test_dir("mcap_bad_thermal");
         let out = dir.join("bad.mcap");
         let mut run = sample_heated_record();
-        run.thermal.as_mut().unwrap().series.rows[4].pop();
+        run.thermal_mut().unwrap().series.rows[4].pop();
         let err = write_run_mcap(&out, &run).unwrap_err().to_string();
         assert!(
             err.contains("thermal series row 4 has 8 values but there are 9 columns"),
             "{err}"
         );
         let mut run = sample_heated_record();
-        run.thermal.as_mut().unwrap().frames[2].fields[0].1.pop();
+        run.thermal_mut().unwrap().frames[2].fields[0].1.pop();
         let err = write_run_mcap(&out, &run).unwrap_err().to_string();
         assert!(
             err.contains("thermal frame at step 80000: field \"temperature_c\" has 47 values"),

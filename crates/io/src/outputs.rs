@@ -18,7 +18,7 @@ use crate::plot::{temperature_map_png, TEMPERATURE_FIELD, TEMPERATURE_LABEL};
 use crate::{crack_pattern_png, line_plot_png, particle_field_png};
 use crate::{write_run_mcap, write_series_csv, write_summary};
 use crate::{Curve, LinePlot};
-use hotfrac_core::record::{CrackRow, ParticleFrame, RunRecord, ThermalRecord};
+use hotfrac_core::record::{CrackRow, ParticleFrame, PhysicsRecord, RunRecord};
 use std::path::Path;
 
 /// The stress–strain curve of a run's loading phase (axial strain in %, axial stress in MPa)
@@ -42,7 +42,7 @@ pub fn stress_strain_curve(run: &RunRecord, label: &str) -> Curve {
 /// and, with three frames or more, `("peak", highest mean temperature)` (the earliest of equal
 /// means). Only frames with a `temperature_c` field count; the file of role `r` is
 /// `temperature_<r>.png`.
-pub fn temperature_snapshots(thermal: &ThermalRecord) -> Vec<(&'static str, &ParticleFrame)> {
+pub fn temperature_snapshots(thermal: &PhysicsRecord) -> Vec<(&'static str, &ParticleFrame)> {
     let frames: Vec<(&ParticleFrame, &[f64])> = thermal
         .frames
         .iter()
@@ -160,8 +160,11 @@ pub fn write_run_dir(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
             &cracks_title(&run.scenario, &run.cracks),
         )?;
     }
-    if let Some(thermal) = &run.thermal {
-        write_series_csv(&dir.join("thermal.csv"), &thermal.series)?;
+    // Every physics record's series as `<name>.csv`.
+    for p in &run.physics {
+        write_series_csv(&dir.join(format!("{}.csv", p.name)), &p.series)?;
+    }
+    if let Some(thermal) = run.thermal() {
         let snapshots = temperature_snapshots(thermal);
         let range = temperature_range(&thermal.frames);
         for (role, frame) in &snapshots {
@@ -186,7 +189,7 @@ pub fn write_run_dir(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
         .filter(|c| c.is_thermal())
         .cloned()
         .collect();
-    let thermal_frame = run.thermal.as_ref().and_then(|t| t.frames.last());
+    let thermal_frame = run.thermal().and_then(|t| t.frames.last());
     if let (false, Some(frame)) = (
         thermal_cracks.is_empty(),
         thermal_frame.or(run.frames.last()),
@@ -249,7 +252,7 @@ mod tests {
         for png in expected.iter().filter(|n| n.ends_with(".png")) {
             assert_png(&dir.join(png));
         }
-        let thermal = run.thermal.as_ref().unwrap();
+        let thermal = run.thermal().unwrap();
         let csv = read_series_csv(&dir.join("thermal.csv")).unwrap();
         assert_eq!(csv.rows.len(), 9);
         assert_eq!(csv.columns, thermal.series.columns);
@@ -297,8 +300,8 @@ mod tests {
 
     #[test]
     fn snapshots_pick_start_peak_and_end() {
-        let mut thermal = sample_heated_record().thermal.unwrap();
-        let roles = |t: &ThermalRecord| -> Vec<(&'static str, u64)> {
+        let mut thermal = sample_heated_record().thermal().unwrap().clone();
+        let roles = |t: &PhysicsRecord| -> Vec<(&'static str, u64)> {
             temperature_snapshots(t)
                 .iter()
                 .map(|(r, f)| (*r, f.step))
@@ -335,7 +338,7 @@ mod tests {
     fn temperature_maps_without_any_finite_temperature_still_draw() {
         let dir = test_dir("out_nan_temperature");
         let mut run = sample_heated_record();
-        for f in &mut run.thermal.as_mut().unwrap().frames {
+        for f in &mut run.thermal_mut().unwrap().frames {
             f.fields[0].1.fill(f64::NAN);
         }
         write_run_dir(&dir, &run).unwrap();

@@ -1,8 +1,8 @@
 //! Fixtures shared by the unit tests.
 
 use hotfrac_core::record::{
-    CrackCause, CrackMode, CrackRow, ParticleFrame, RunRecord, ScalarSeries, Summary,
-    ThermalRecord, TreatmentStageReport,
+    CrackCause, CrackMode, CrackRow, ParticleFrame, PhysicsRecord, RecordClock, RunRecord,
+    ScalarSeries, Summary, TreatmentStageReport, THERMAL,
 };
 use std::path::{Path, PathBuf};
 
@@ -178,7 +178,7 @@ pub(crate) fn sample_record() -> RunRecord {
         cracks: sample_cracks(),
         specimen_box: [0.0, 0.0, 12.0e-3, 14.0e-3],
         summary: sample_summary(),
-        thermal: None,
+        physics: Vec::new(),
     }
 }
 
@@ -186,7 +186,7 @@ pub(crate) fn sample_record() -> RunRecord {
 /// temperature increment with the coupler's columns, and three frames of [`sample_frame`]'s
 /// geometry at the start, the hottest moment and the end, each carrying only `temperature_c`
 /// (a gradient that warms, then cools; the middle frame has the highest mean).
-pub(crate) fn sample_thermal_record() -> ThermalRecord {
+pub(crate) fn sample_thermal_record() -> PhysicsRecord {
     let mut series = ScalarSeries::new(&[
         ("time_s", "s (thermal clock)"),
         ("furnace_c", "°C"),
@@ -238,7 +238,9 @@ pub(crate) fn sample_thermal_record() -> ThermalRecord {
         )];
         f
     };
-    ThermalRecord {
+    PhysicsRecord {
+        name: THERMAL.into(),
+        clock: RecordClock::Thermal,
         stages: vec![stage("heat", 5), stage("cool", 0)],
         frames: vec![
             frame(0.0, 0, 0.0),
@@ -253,7 +255,7 @@ pub(crate) fn sample_thermal_record() -> ThermalRecord {
 pub(crate) fn sample_heated_record() -> RunRecord {
     RunRecord {
         scenario: "ucs_600c".into(),
-        thermal: Some(sample_thermal_record()),
+        physics: vec![sample_thermal_record()],
         ..sample_record()
     }
 }
