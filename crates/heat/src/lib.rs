@@ -89,14 +89,16 @@
 //! ```
 
 pub mod analytic;
+pub mod error;
 pub mod links;
 pub mod measure;
 pub mod params;
 pub mod solver;
 pub mod state;
 
+pub use error::HeatError;
 pub use links::ConductionLinks;
 pub use measure::{layer_conductivity, LayerConductivity};
 pub use params::{conductance, ThermalParameters};
-pub use solver::{HeatError, HeatScheme, HeatSolver, StepReport, CHUNK};
+pub use solver::{HeatScheme, HeatSolver, StepReport, CHUNK};
 pub use state::{Boundary, HeatAccount, HeatState};

@@ -3,7 +3,7 @@
 use hotfrac_core::{Real, THICKNESS};
 use serde::{Deserialize, Serialize};
 
-use crate::solver::HeatError;
+use crate::error::HeatError;
 
 /// Thermal material and stepping parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -15,74 +15,17 @@
 //! Because every sum has a fixed order and chunks have a fixed size, results are bit-identical
 //! at any thread count.
 
+use crate::error::HeatError;
 use crate::links::ConductionLinks;
 use crate::params::ThermalParameters;
 use crate::state::{HeatAccount, HeatState};
 use hotfrac_core::Real;
+use hotfrac_network::{link_flux, stability_bound, stable_step, Incidence, LinkView, PARALLEL_MIN};
 use rayon::prelude::*;
 
 mod implicit;
+pub use hotfrac_network::CHUNK;
 pub use implicit::HeatScheme;
-
-/// Fixed chunk length of the parallel loops (results do not depend on the thread count).
-pub const CHUNK: usize = 1024;
-
-/// Below this many particles (and links) the passes run on the calling thread.
-///
-/// NOTE PERF: a rayon fork–join costs microseconds, more than a whole step of a small chain; the
-/// sequential path runs the same per-chunk code, so the bits do not change.
-const PARALLEL_MIN: usize = 4 * CHUNK;
-
-/// Errors of stepping the heat solver.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum HeatError {
-    /// The requested step exceeds the stable explicit step.
-    #[error("dt = {dt:e} s exceeds the stable explicit step {stable:e} s (2/λ_max bound)")]
-    StepAboveStable {
-        /// Requested step, s.
-        dt: Real,
-        /// Stable step (Gershgorin bound), s.
-        stable: Real,
-    },
-    /// The conjugate-gradient solve of a backward-Euler step did not reach its tolerance within
-    /// its iteration limit. The step was completed with the last iterate and booked in the
-    /// account (which still balances; see [`HeatAccount`]).
-    #[error("backward-Euler solve at t = {time:e} s stopped after {iterations} CG iterations at relative residual {relative_residual:e} (tolerance {tolerance:e})")]
-    NotConverged {
-        /// Thermal time after the step, s.
-        time: Real,
-        /// CG iterations done.
-        iterations: u64,
-        /// Relative residual reached, ‖b − A T‖₂ / ‖b‖₂.
-        relative_residual: Real,
-        /// Requested tolerance.
-        tolerance: Real,
-    },
-    /// Some temperatures became non-finite (the step was completed and the state is left as is).
-    #[error("{count} particle temperatures are non-finite at t = {time:e} s")]
-    NonFinite {
-        /// Thermal time after the step, s.
-        time: Real,
-        /// Number of particles with a non-finite temperature.
-        count: usize,
-    },
-    /// A parameter is out of range.
-    #[error("{field} = {value} is not allowed: {allowed}")]
-    BadParameter {
-        /// Field name.
-        field: &'static str,
-        /// Given value.
-        value: Real,
-        /// What is allowed.
-        allowed: &'static str,
-    },
-    /// The links and the state do not fit together (lengths, indices).
-    #[error("inconsistent heat input: {what}")]
-    Inconsistent {
-        /// What does not fit.
-        what: String,
-    },
-}
 
 /// What [`HeatSolver::advance`], [`HeatSolver::advance_with`] or
 /// [`HeatSolver::step_implicit`] did.
@@ -136,9 +79,7 @@ struct Partial {
 /// have grown to the problem size.
 #[derive(Clone, Debug, Default)]
 pub struct HeatSolver {
-    offsets: Vec<u32>,
-    items: Vec<u32>,
-    fill: Vec<u32>,
+    incidence: Incidence,
     flux: Vec<Real>,
     partials: Vec<Partial>,
     maxima: Vec<Real>,
@@ -146,7 +87,6 @@ pub struct HeatSolver {
     csr_key: Option<(u64, usize, usize)>,
     bound: Real,
     stable: Real,
-    rebuilds: u64,
     cg: implicit::CgBuffers,
 }
 
@@ -164,7 +104,7 @@ impl HeatSolver {
 
     /// Number of CSR rebuilds so far.
     pub fn csr_rebuilds(&self) -> u64 {
-        self.rebuilds
+        self.incidence.rebuilds()
     }
 
     /// The stable explicit step, s: 2/λ̂ where λ̂ is the Gershgorin bound of the largest
@@ -323,90 +263,36 @@ impl HeatSolver {
         Ok(())
     }
 
-    /// Counting sort of the link ends by particle; each particle's items are in link order.
-    /// Item = link << 1 | side (side 0: the particle is the link's i, 1: its j).
+    /// The particle→link incidence (shared network code, `hotfrac-network`).
     fn build_csr(&mut self, links: &ConductionLinks, n: usize) -> Result<(), HeatError> {
-        for k in 0..links.len() {
-            let (i, j) = (links.i[k], links.j[k]);
-            if i as usize >= n || j as usize >= n || i == j {
-                self.csr_key = None;
-                return Err(HeatError::Inconsistent {
-                    what: format!("link {k} joins {i} and {j} among {n} particles"),
-                });
-            }
-        }
-        self.offsets.clear();
-        self.offsets.resize(n + 1, 0);
-        for k in 0..links.len() {
-            self.offsets[links.i[k] as usize + 1] += 1;
-            self.offsets[links.j[k] as usize + 1] += 1;
-        }
-        for p in 0..n {
-            self.offsets[p + 1] += self.offsets[p];
-        }
-        self.fill.clear();
-        self.fill.extend_from_slice(&self.offsets[..n]);
-        self.items.clear();
-        self.items.resize(2 * links.len(), 0);
-        for k in 0..links.len() {
-            let (i, j) = (links.i[k] as usize, links.j[k] as usize);
-            self.items[self.fill[i] as usize] = (k as u32) << 1;
-            self.fill[i] += 1;
-            self.items[self.fill[j] as usize] = ((k as u32) << 1) | 1;
-            self.fill[j] += 1;
-        }
-        self.rebuilds += 1;
-        Ok(())
-    }
-
-    /// Gershgorin bound of λ_max(C⁻¹L) over the conducting particles, and 2/bound.
-    fn compute_bound(&mut self, state: &HeatState, links: &ConductionLinks) {
-        let n = state.len();
-        let (offs, items) = (&self.offsets, &self.items);
-        let (cap, bnd) = (&state.capacity, &state.boundary);
-        let (li, lj, g) = (&links.i, &links.j, &links.conductance);
-        let row_max = |ci: usize| -> Real {
-            let end = ((ci + 1) * CHUNK).min(n);
-            let mut mx: Real = 0.0;
-            for p in ci * CHUNK..end {
-                if bnd[p].is_prescribed() {
-                    continue;
-                }
-                let cp = cap[p];
-                let mut diag = 0.0;
-                let mut off = 0.0;
-                for &it in &items[offs[p] as usize..offs[p + 1] as usize] {
-                    let k = (it >> 1) as usize;
-                    let q = if it & 1 == 0 { lj[k] } else { li[k] } as usize;
-                    diag += g[k];
-                    if !bnd[q].is_prescribed() {
-                        off += g[k] / (cp * cap[q]).sqrt();
+        // A failed build leaves the incidence empty: nothing cached may refer to it.
+        self.csr_key = None;
+        self.incidence
+            .build(&links.i, &links.j, n)
+            .map_err(|e| match e {
+                hotfrac_network::NetworkError::BadLink { link, i, j, nodes } => {
+                    HeatError::Inconsistent {
+                        what: format!("link {link} joins {i} and {j} among {nodes} particles"),
                     }
                 }
-                mx = mx.max(diag / cp + off);
-            }
-            mx
-        };
-        let chunks = n.div_ceil(CHUNK);
-        self.maxima.clear();
-        self.maxima.resize(chunks, 0.0);
-        if n + links.len() >= PARALLEL_MIN {
-            self.maxima
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(ci, m)| *m = row_max(ci));
-        } else {
-            for (ci, m) in self.maxima.iter_mut().enumerate() {
-                *m = row_max(ci);
-            }
-        }
-        // Max is exact and order-independent.
-        self.bound = self.maxima.iter().fold(0.0, |a: Real, &b| a.max(b));
-        self.stable = if self.bound > 0.0 {
-            2.0 / self.bound
-        } else {
-            Real::INFINITY
-        };
+                other => HeatError::Inconsistent {
+                    what: other.to_string(),
+                },
+            })
+    }
+
+    /// Gershgorin bound of λ_max(C⁻¹L) over the conducting particles, and 2/bound
+    /// ([`hotfrac_network::stability_bound`]).
+    fn compute_bound(&mut self, state: &HeatState, links: &ConductionLinks) {
+        let bnd = &state.boundary;
+        self.bound = stability_bound(
+            &self.incidence,
+            view(links),
+            &state.capacity,
+            |p| bnd[p].is_prescribed(),
+            &mut self.maxima,
+        );
+        self.stable = stable_step(self.bound);
     }
 
     /// The step proper; `check` = false skips the stability check (tests of divergence only).
@@ -439,29 +325,7 @@ impl HeatSolver {
         let parallel = n + m >= PARALLEL_MIN;
 
         // Link pass: Q_k = G_k (T_j − T_i), the flow into i.
-        self.flux.clear();
-        self.flux.resize(m, 0.0);
-        {
-            let temp = &state.temperature;
-            let (li, lj, g) = (&links.i, &links.j, &links.conductance);
-            let link_kernel = |ci: usize, out: &mut [Real]| {
-                let base = ci * CHUNK;
-                for (k, q) in out.iter_mut().enumerate() {
-                    let l = base + k;
-                    *q = g[l] * (temp[lj[l] as usize] - temp[li[l] as usize]);
-                }
-            };
-            if parallel {
-                self.flux
-                    .par_chunks_mut(CHUNK)
-                    .enumerate()
-                    .for_each(|(ci, out)| link_kernel(ci, out));
-            } else {
-                for (ci, out) in self.flux.chunks_mut(CHUNK).enumerate() {
-                    link_kernel(ci, out);
-                }
-            }
-        }
+        link_flux(view(links), &state.temperature, &mut self.flux, parallel);
 
         // Particle pass.
         self.partials.clear();
@@ -470,7 +334,7 @@ impl HeatSolver {
             state.carry.resize(n, 0.0);
         }
         {
-            let (offs, items, flux) = (&self.offsets, &self.items, &self.flux);
+            let (inc, flux) = (&self.incidence, &self.flux);
             let (cap, bnd) = (&state.capacity, &state.boundary);
             let particle_kernel =
                 |ci: usize, temp: &mut [Real], carry: &mut [Real], part: &mut Partial| {
@@ -478,12 +342,7 @@ impl HeatSolver {
                     let mut p = Partial::default();
                     for (k, (tk, ck)) in temp.iter_mut().zip(carry.iter_mut()).enumerate() {
                         let i = base + k;
-                        let mut s = 0.0;
-                        for &it in &items[offs[i] as usize..offs[i + 1] as usize] {
-                            let q = flux[(it >> 1) as usize];
-                            // NOTE PERF: branch-free select: side 0 is i (+Q), side 1 is j (−Q).
-                            s += if it & 1 == 0 { q } else { -q };
-                        }
+                        let s = inc.net_inflow(i, flux);
                         let c = cap[i];
                         let t_next = match bnd[i].temperature_at(t_new) {
                             None => {
@@ -554,7 +413,15 @@ impl HeatSolver {
     }
 }
 
-/// The number n ≥ 1 of equal steps of `duration` with duration / n ≤ `h`, and duration / n.
+/// The links as the network layer sees them.
+pub(crate) fn view(links: &ConductionLinks) -> LinkView<'_> {
+    LinkView {
+        i: &links.i,
+        j: &links.j,
+        weight: &links.conductance,
+    }
+}
+
 /// Whether there is anything to advance: `Ok(false)` for a zero duration, an error for a
 /// negative or non-finite one.
 pub(crate) fn check_duration(duration: Real) -> Result<bool, HeatError> {
@@ -568,6 +435,7 @@ pub(crate) fn check_duration(duration: Real) -> Result<bool, HeatError> {
     Ok(duration > 0.0)
 }
 
+/// The number n ≥ 1 of equal steps of `duration` with duration / n ≤ `h`, and duration / n.
 pub(crate) fn equal_steps(duration: Real, h: Real) -> (u64, Real) {
     let mut n = if h.is_finite() {
         (duration / h).ceil().max(1.0)

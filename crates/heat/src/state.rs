@@ -1,8 +1,8 @@
 //! Thermal state of the particles, boundary conditions and the heat account.
 
 use crate::links::fresh_generation;
-use crate::solver::CHUNK;
 use hotfrac_core::Real;
+use hotfrac_network::CHUNK;
 use serde::{Deserialize, Serialize};
 
 /// Thermal boundary condition of one particle.

@@ -1,5 +1,7 @@
 //! Backward-Euler (implicit) conduction steps, solved by Jacobi-preconditioned conjugate
-//! gradients over the solver's CSR incidence.
+//! gradients over the solver's CSR incidence (the shared solver of `hotfrac-network`,
+//! [`hotfrac_network::CgSolver`]; this file sets the Dirichlet values, calls it, and books the
+//! heat).
 //!
 //! One step, dt, from t^n to t^{n+1} = t^n + dt:
 //!
@@ -17,12 +19,13 @@
 //! writing only its own chunk and reducing per-chunk partial sums in chunk order, so every dot
 //! product — and so every iterate — is bit-identical at any thread count.
 
-use super::{check_duration, equal_steps, HeatError, HeatSolver, StepReport, CHUNK, PARALLEL_MIN};
+use super::{check_duration, equal_steps, view, HeatSolver, StepReport, CHUNK, PARALLEL_MIN};
+use crate::error::HeatError;
 use crate::links::ConductionLinks;
 use crate::params::ThermalParameters;
 use crate::state::{HeatAccount, HeatState};
 use hotfrac_core::Real;
-use rayon::prelude::*;
+use hotfrac_network::{chunked, reduce, BackwardEuler, CgSolver, Part};
 use serde::{Deserialize, Serialize};
 
 /// Time-stepping scheme of the conduction solver ([`HeatSolver::advance_with`]).
@@ -102,64 +105,26 @@ fn check_tolerance(tolerance: Real) -> Result<(), HeatError> {
     Ok(())
 }
 
-/// Per-chunk partial sums of one pass.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct Part {
-    s: [Real; 4],
-    bad: u32,
-}
+// NOTE PERF: heat keeps Jacobi-preconditioned CG rather than the sparse Cholesky of
+// `hotfrac_network::CholeskySolver`, by the rule that its results stay bit for bit (its tests
+// compare CG iteration counts and residuals). Measured with
+// `cargo run --release -p hotfrac-network --example solver_compare` (grid networks, best of
+// 10/3 runs, one core): at 10k nodes CG takes 1.6 / 15 / 62 ms at dt = 1 / 100 / 10⁴ × the
+// stable step against 5.3–5.9 ms for a Cholesky numeric factorisation + solve (symbolic 5 ms,
+// once); at 100k, 17 / 157 / 2503 ms against 209–252 ms (symbolic 156 ms). Furnace steps of
+// 30–500 s are 60–1000 × heat's stable step (≈ 0.5 s), where Cholesky would be 3–10× faster
+// at 10k particles: switching is a measured gain left for a change that may move heat's bits.
 
 /// Scratch of the backward-Euler solve, one entry per particle (grown, never shrunk).
 #[derive(Clone, Debug, Default)]
 pub(super) struct CgBuffers {
     /// T^n.
     told: Vec<Real>,
-    /// Jacobi preconditioner: the diagonal C_i/dt + Σ_j G_ij (1 for prescribed particles).
-    diag: Vec<Real>,
-    /// Residual b − A x (0 on prescribed particles).
-    r: Vec<Real>,
-    /// Search direction (0 on prescribed particles).
-    p: Vec<Real>,
-    /// A p; in the last pass the true residual.
+    /// In the last pass, the true residual.
     q: Vec<Real>,
     parts: Vec<Part>,
-}
-
-/// Run `$body` for every fixed chunk `$ci` of particles `$lo..$lo + len`, with `$b` the
-/// chunk's part of each mutable buffer `$buf` and `$part` its partial sums; in parallel over
-/// chunks when `$par`, else in chunk order on this thread (same bits either way).
-macro_rules! chunked {
-    ($par:expr, $n:expr, $parts:expr, [$($buf:expr),+],
-     |$ci:ident, $lo:ident, [$($b:ident),+], $part:ident| $body:block) => {{
-        let kernel = |$ci: usize, $($b: &mut [Real],)+ $part: &mut Part| {
-            let $lo = $ci * CHUNK;
-            $body
-        };
-        if $par {
-            ($($buf.par_chunks_mut(CHUNK),)+ $parts.par_iter_mut())
-                .into_par_iter()
-                .enumerate()
-                .for_each(|($ci, ($($b,)+ $part))| kernel($ci, $($b,)+ $part));
-        } else {
-            for ($ci, $part) in $parts.iter_mut().enumerate() {
-                let lo = $ci * CHUNK;
-                let hi = (lo + CHUNK).min($n);
-                kernel($ci, $(&mut $buf[lo..hi],)+ $part);
-            }
-        }
-    }};
-}
-
-/// Sum the partial sums in chunk order.
-fn reduce(parts: &[Part]) -> Part {
-    let mut t = Part::default();
-    for p in parts {
-        for (a, b) in t.s.iter_mut().zip(&p.s) {
-            *a += b;
-        }
-        t.bad += p.bad;
-    }
-    t
+    /// The shared CG solve (diagonal, residual, direction, A p).
+    cg: CgSolver,
 }
 
 impl HeatSolver {
@@ -261,15 +226,8 @@ impl HeatSolver {
         account.start_if_needed(state);
         let n = state.len();
         let par = n + links.len() >= PARALLEL_MIN;
-        let CgBuffers {
-            told,
-            diag,
-            r,
-            p,
-            q,
-            parts,
-        } = &mut self.cg;
-        for v in [&mut *told, &mut *diag, &mut *r, &mut *p, &mut *q] {
+        let CgBuffers { told, q, parts, cg } = &mut self.cg;
+        for v in [&mut *told, &mut *q] {
             v.clear();
             v.resize(n, 0.0);
         }
@@ -278,14 +236,10 @@ impl HeatSolver {
         if state.carry.len() != n {
             state.carry.resize(n, 0.0);
         }
-        let (offs, items) = (&self.offsets[..], &self.items[..]);
-        let (li, lj, g) = (&links.i[..], &links.j[..], &links.conductance[..]);
+        let inc = &self.incidence;
+        let links_v = view(links);
+        let g = &links.conductance[..];
         let (cap, bnd) = (&state.capacity[..], &state.boundary[..]);
-        let other = |it: u32| -> (usize, usize) {
-            let k = (it >> 1) as usize;
-            (k, if it & 1 == 0 { lj[k] } else { li[k] } as usize)
-        };
-        let links_of = |i: usize| &items[offs[i] as usize..offs[i + 1] as usize];
 
         // Pass 0: keep T^n, set the prescribed particles to their value at t^{n+1} (the
         // conducting ones start from T^n), clear the explicit scheme's rounding carry.
@@ -305,123 +259,25 @@ impl HeatSolver {
             }
         );
 
-        // Pass 1: diagonal, right-hand side norm, initial residual r = b − A x and direction
-        // p = r / diag.
-        {
-            let (temp, told) = (&state.temperature[..], &told[..]);
-            chunked!(
-                par,
-                n,
-                parts,
-                [diag, r, p],
-                |_ci, lo, [d, res, dir], part| {
-                    let mut s = [0.0; 4];
-                    for k in 0..d.len() {
-                        let i = lo + k;
-                        if bnd[i].is_prescribed() {
-                            (d[k], res[k], dir[k]) = (1.0, 0.0, 0.0);
-                            continue;
-                        }
-                        let (c, x) = (cap[i], temp[i]);
-                        let (mut gsum, mut flow, mut dirichlet) = (0.0, 0.0, 0.0);
-                        for &it in links_of(i) {
-                            let (l, o) = other(it);
-                            gsum += g[l];
-                            flow += g[l] * (temp[o] - x);
-                            if bnd[o].is_prescribed() {
-                                dirichlet += g[l] * temp[o];
-                            }
-                        }
-                        let di = c / dt + gsum;
-                        let ri = c * (told[i] - x) / dt + flow;
-                        let bi = c * told[i] / dt + dirichlet;
-                        (d[k], res[k], dir[k]) = (di, ri, ri / di);
-                        s[0] += ri * ri;
-                        s[1] += ri * ri / di;
-                        s[2] += bi * bi;
-                    }
-                    *part = Part { s, bad: 0 };
-                }
-            );
-        }
-        let first = reduce(parts);
-        let (mut rr, mut rz, bb) = (first.s[0], first.s[1], first.s[2]);
-        let threshold = tolerance * tolerance * bb;
+        // The solve: (C/dt + L) T^{n+1} = (C/dt) T^n + Dirichlet terms, by Jacobi-preconditioned
+        // CG warm-started from T^n, at most 2N + 100 iterations.
+        let sys = BackwardEuler {
+            incidence: inc,
+            links: links_v,
+            capacity: cap,
+            fixed: |p: usize| bnd[p].is_prescribed(),
+            source: None,
+            dt,
+        };
         let max_iterations = 2 * n as u64 + 100;
-        let mut iterations = 0u64;
-        while rr > threshold && iterations < max_iterations {
-            // q = A p and p·q.
-            {
-                let (p, d) = (&p[..], &diag[..]);
-                chunked!(par, n, parts, [q], |_ci, lo, [aq], part| {
-                    let mut pq = 0.0;
-                    for (k, out) in aq.iter_mut().enumerate() {
-                        let i = lo + k;
-                        if bnd[i].is_prescribed() {
-                            *out = 0.0;
-                            continue;
-                        }
-                        // p is 0 on prescribed particles: no test needed in the gather.
-                        let mut v = d[i] * p[i];
-                        for &it in links_of(i) {
-                            let (l, o) = other(it);
-                            v -= g[l] * p[o];
-                        }
-                        *out = v;
-                        pq += p[i] * v;
-                    }
-                    *part = Part {
-                        s: [pq, 0.0, 0.0, 0.0],
-                        bad: 0,
-                    };
-                });
-            }
-            let pq = reduce(parts).s[0];
-            let alpha = rz / pq;
-            if !(pq > 0.0 && alpha.is_finite()) {
-                break;
-            }
-            // x += α p, r −= α q, and the new r·r, r·z.
-            {
-                let (p, q, d) = (&p[..], &q[..], &diag[..]);
-                chunked!(
-                    par,
-                    n,
-                    parts,
-                    [state.temperature, r],
-                    |_ci, lo, [x, res], part| {
-                        let mut s = [0.0; 4];
-                        for k in 0..x.len() {
-                            let i = lo + k;
-                            x[k] += alpha * p[i];
-                            res[k] -= alpha * q[i];
-                            s[0] += res[k] * res[k];
-                            s[1] += res[k] * res[k] / d[i];
-                        }
-                        *part = Part { s, bad: 0 };
-                    }
-                );
-            }
-            iterations += 1;
-            let red = reduce(parts);
-            rr = red.s[0];
-            if rr <= threshold {
-                break;
-            }
-            let beta = red.s[1] / rz;
-            rz = red.s[1];
-            // p = z + β p, z = r / diag.
-            {
-                let (r, d) = (&r[..], &diag[..]);
-                chunked!(par, n, parts, [p], |_ci, lo, [dir], _part| {
-                    for (k, pk) in dir.iter_mut().enumerate() {
-                        let i = lo + k;
-                        *pk = r[i] / d[i] + beta * *pk;
-                    }
-                });
-            }
-        }
-        let converged = rr <= threshold;
+        let solved = cg.solve(
+            &sys,
+            told,
+            &mut state.temperature,
+            tolerance,
+            max_iterations,
+        );
+        let (iterations, converged, bb) = (solved.iterations, solved.converged, solved.bb);
 
         // Last pass: heat, its change, the boundary flux proper and the true residual.
         {
@@ -433,8 +289,8 @@ impl HeatSolver {
                     let i = lo + k;
                     let (c, x) = (cap[i], temp[i]);
                     let mut flow = 0.0;
-                    for &it in links_of(i) {
-                        let (l, o) = other(it);
+                    for &it in inc.links_of(i) {
+                        let (l, o) = links_v.other(it);
                         flow += g[l] * (temp[o] - x);
                     }
                     let change = c * (x - told[i]);
