@@ -1,0 +1,125 @@
+//! Owned inputs for the tests: a particle set and its pairs.
+#![allow(dead_code)]
+
+use hotfrac_core::{Real, Vec2};
+use hotfrac_hydraulics::*;
+
+/// Particles and pairs owned, to borrow as a [`HydraulicInput`].
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    pub pos: Vec<Vec2>,
+    pub radius: Vec<Real>,
+    pub i: Vec<u32>,
+    pub j: Vec<u32>,
+    pub kind: Vec<PairKind>,
+    pub force: Vec<Real>,
+    pub gap: Vec<Real>,
+    pub kn: Vec<Real>,
+    pub walls: Option<WallBox>,
+    pub borehole: Option<Borehole>,
+}
+
+impl Scene {
+    pub fn input(&self) -> HydraulicInput<'_> {
+        HydraulicInput {
+            pos: &self.pos,
+            radius: &self.radius,
+            temperature: None,
+            pairs: PairView {
+                i: &self.i,
+                j: &self.j,
+                kind: &self.kind,
+                normal_force: &self.force,
+                gap: &self.gap,
+                normal_stiffness: &self.kn,
+            },
+            walls: self.walls,
+            borehole: self.borehole,
+        }
+    }
+
+    /// Pairs from (a, b) with a kind, sorted.
+    pub fn set_pairs(&mut self, mut pairs: Vec<(u32, u32, PairKind)>) {
+        for p in pairs.iter_mut() {
+            if p.0 > p.1 {
+                std::mem::swap(&mut p.0, &mut p.1);
+            }
+        }
+        pairs.sort_by_key(|p| (p.0, p.1));
+        pairs.dedup_by_key(|p| (p.0, p.1));
+        self.i = pairs.iter().map(|p| p.0).collect();
+        self.j = pairs.iter().map(|p| p.1).collect();
+        self.kind = pairs.iter().map(|p| p.2).collect();
+        let m = pairs.len();
+        self.force = vec![0.0; m];
+        self.gap = vec![0.0; m];
+        self.kn = vec![1e9; m];
+    }
+
+    /// Index of pair (a, b).
+    pub fn pair(&self, a: u32, b: u32) -> usize {
+        self.input().pairs.find(a, b).expect("pair exists")
+    }
+
+    /// Open pair k by gap g.
+    pub fn open(&mut self, k: usize, g: Real) {
+        self.kind[k] = PairKind::Open;
+        self.gap[k] = g;
+    }
+
+    /// A hexagonal lattice of touching discs, all bonded, walls touching the outer discs.
+    pub fn hex(width: Real, height: Real, r: Real) -> Self {
+        let p = hotfrac_packing::hex_lattice(width, height, r, 1e-6);
+        let mut s = Scene {
+            pos: p.pos.clone(),
+            radius: p.radius.clone(),
+            walls: Some(WallBox {
+                xmin: p.bounds[0],
+                ymin: p.bounds[1],
+                xmax: p.bounds[2],
+                ymax: p.bounds[3],
+            }),
+            ..Scene::default()
+        };
+        s.set_pairs(
+            p.bonds
+                .iter()
+                .map(|&(a, b)| (a, b, PairKind::Bonded))
+                .collect(),
+        );
+        s
+    }
+
+    /// A square lattice of nx × ny touching discs of radius r, bonded to right and upper
+    /// neighbours (square domains), walls touching the outer discs.
+    pub fn square(nx: usize, ny: usize, r: Real) -> Self {
+        let mut s = Scene::default();
+        for y in 0..ny {
+            for x in 0..nx {
+                s.pos
+                    .push(Vec2::new(r + 2.0 * r * x as Real, r + 2.0 * r * y as Real));
+                s.radius.push(r);
+            }
+        }
+        let mut pairs = Vec::new();
+        for y in 0..ny {
+            for x in 0..nx {
+                let p = (y * nx + x) as u32;
+                if x + 1 < nx {
+                    pairs.push((p, p + 1, PairKind::Bonded));
+                }
+                if y + 1 < ny {
+                    pairs.push((p, p + nx as u32, PairKind::Bonded));
+                }
+            }
+        }
+        s.set_pairs(pairs);
+        s.walls = Some(WallBox {
+            xmin: 0.0,
+            ymin: 0.0,
+            xmax: 2.0 * r * nx as Real,
+            ymax: 2.0 * r * ny as Real,
+        });
+        s
+    }
+}
