@@ -1,0 +1,384 @@
+//! Fluid against closed forms: Poiseuille flux, rigid borehole pressurisation, two domains
+//! equalising, conservation, the explicit bound, forces, splits, permeability (Eq. 29).
+
+mod common;
+use common::Scene;
+use hotfrac_core::{Real, Vec2};
+use hotfrac_hydraulics::*;
+
+/// Four discs of radius r: a rhombus of two equilateral triangles sharing edge 1–2.
+fn rhombus(r: Real) -> Scene {
+    let h = 3f64.sqrt() * r;
+    let mut s = Scene {
+        pos: vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(2.0 * r, 0.0),
+            Vec2::new(r, h),
+            Vec2::new(3.0 * r, h),
+        ],
+        radius: vec![r; 4],
+        ..Scene::default()
+    };
+    s.set_pairs(vec![
+        (0, 1, PairKind::Contact),
+        (0, 2, PairKind::Contact),
+        (1, 2, PairKind::Contact),
+        (1, 3, PairKind::Contact),
+        (2, 3, PairKind::Contact),
+    ]);
+    s
+}
+
+/// A ring of n touching discs of radius r around the origin (a borehole domain).
+fn ring(n: usize, r: Real) -> Scene {
+    let big = r / (std::f64::consts::PI / n as Real).sin();
+    let mut s = Scene::default();
+    for k in 0..n {
+        let a = 2.0 * std::f64::consts::PI * k as Real / n as Real;
+        s.pos.push(big * Vec2::new(a.cos(), a.sin()));
+        s.radius.push(r);
+    }
+    s.set_pairs(
+        (0..n as u32)
+            .map(|k| (k, (k + 1) % n as u32, PairKind::Bonded))
+            .collect(),
+    );
+    s.borehole = Some(Borehole {
+        centre: Vec2::ZERO,
+        radius: big - r,
+    });
+    s
+}
+
+fn saturated(integrator: Integrator) -> HydraulicParameters {
+    HydraulicParameters {
+        initial_fill: 1.0,
+        integrator,
+        ..HydraulicParameters::default()
+    }
+}
+
+/// Set domain f to pressure p (saturated).
+fn set_pressure(h: &mut Hydraulics, f: u32, p: Real) {
+    let v = h.capacity(f) + p * h.apparent_volume(f) / h.params.bulk_modulus_pa;
+    h.set_fluid_volume(f, v);
+}
+
+#[test]
+fn poiseuille_flux_through_one_channel() {
+    let r = 1e-3;
+    let mut s = rhombus(r);
+    // The shared pair carries a compressive force F: w = w0 F0/(F + F0), F0 = k_n w0/2.
+    let k = s.pair(1, 2);
+    s.force[k] = 300.0;
+    s.kn[k] = 2e9;
+    let p = saturated(Integrator::Implicit);
+    let mut h = Hydraulics::new(
+        p,
+        WallConditions::default(),
+        BoreholeDrive::Closed,
+        &s.input(),
+    )
+    .unwrap();
+    let d: Vec<u32> = (0..h.domains().slots() as u32)
+        .filter(|&f| h.domains().is_domain(f))
+        .collect();
+    assert_eq!(d.len(), 2);
+    set_pressure(&mut h, d[0], 3e6);
+    set_pressure(&mut h, d[1], 1e6);
+    h.stable_step(&s.input()).unwrap();
+    let flows = h.channel_flows();
+    assert_eq!(flows.len(), 1);
+    let w0 = p.initial_aperture_m;
+    let f0 = 2e9 * w0 / 2.0;
+    let w = w0 * f0 / (300.0 + f0);
+    // Centroids of the two triangles are 2r/√3 apart (< r_i + r_j = 2r: not capped).
+    let lc = 2.0 * r / 3f64.sqrt();
+    let c0 = h.domains().centroid(d[0]);
+    let c1 = h.domains().centroid(d[1]);
+    assert!((c0.distance(c1) - lc).abs() < 1e-12 * lc);
+    let (a, _, q) = flows[0];
+    let sign = if a == d[0] { 1.0 } else { -1.0 };
+    let expected = w.powi(3) / (12.0 * p.viscosity_pa_s) * 2e6 / lc;
+    assert!(
+        (sign * q - expected).abs() < 1e-12 * expected,
+        "{q:e} vs {expected:e}"
+    );
+}
+
+/// Rigid borehole fed at Q: P(t) = K_f Q t / V_b, in both integrators.
+#[test]
+fn rigid_borehole_pressurisation() {
+    let s = ring(24, 1e-3);
+    for integrator in [Integrator::Explicit, Integrator::Implicit] {
+        let q = 1e-3;
+        let mut h = Hydraulics::new(
+            saturated(integrator),
+            WallConditions::default(),
+            BoreholeDrive::Rate(q),
+            &s.input(),
+        )
+        .unwrap();
+        let b = h.borehole().expect("borehole found");
+        let n = 24.0;
+        let big = 1e-3 / (std::f64::consts::PI / n).sin();
+        let vb = 0.5 * n * big * big * (2.0 * std::f64::consts::PI / n).sin();
+        assert!((h.apparent_volume(b) - vb).abs() < 1e-12 * vb);
+        let dt = 1e-7;
+        for step in 1..=50 {
+            h.advance(&s.input(), dt).unwrap();
+            let t = step as Real * dt;
+            let exact = 2.0e9 * q * t / vb;
+            let got = h.borehole_pressure();
+            assert!(
+                (got - exact).abs() < 1e-9 * exact,
+                "{integrator:?} step {step}: {got:e} vs {exact:e}"
+            );
+        }
+        assert!(h.account().balance_error() < 1e-12);
+        assert!((h.account().injected - q * 50.0 * dt).abs() < 1e-15 * q);
+    }
+}
+
+/// Two saturated domains joined by one channel: ΔP decays as exp(−C (1/c₁ + 1/c₂) t), c = V_r/K_f.
+#[test]
+fn two_domains_equalise_at_the_linear_rate() {
+    let r = 1e-3;
+    let s = rhombus(r);
+    let mut results = Vec::new();
+    for integrator in [Integrator::Explicit, Integrator::Implicit] {
+        let p = saturated(integrator);
+        let mut h = Hydraulics::new(
+            p,
+            WallConditions::default(),
+            BoreholeDrive::Closed,
+            &s.input(),
+        )
+        .unwrap();
+        let d: Vec<u32> = (0..h.domains().slots() as u32)
+            .filter(|&f| h.domains().is_domain(f))
+            .collect();
+        set_pressure(&mut h, d[0], 5e6);
+        set_pressure(&mut h, d[1], 1e6);
+        let stable = h.stable_step(&s.input()).unwrap();
+        let flows = h.channel_flows();
+        let c = flows[0].2 / 4e6;
+        let cap = |f: u32| h.apparent_volume(f) / p.bulk_modulus_pa;
+        let rate = c * (1.0 / cap(d[0]) + 1.0 / cap(d[1]));
+        // Gershgorin of two equal nodes is exact: stable step 2/λ.
+        assert!((stable - 2.0 / rate).abs() < 1e-12 * stable);
+        let tau = 1.0 / rate;
+        let dt = tau / 2000.0;
+        for _ in 0..2000 {
+            h.advance(&s.input(), dt).unwrap();
+        }
+        let dp = h.pressure(d[0]) - h.pressure(d[1]);
+        let exact = 4e6 * (-1.0f64).exp();
+        // First-order schemes at dt = τ/2000: error ≈ t dt rate²/2 = 2.5e-4 relative.
+        assert!(
+            ((dp - exact) / exact).abs() < 4e-4,
+            "{integrator:?}: {dp:e} vs {exact:e}"
+        );
+        assert!(h.account().balance_error() < 1e-12);
+        results.push(dp);
+    }
+    // Forward and backward Euler bracket the exponential.
+    assert!(results[0] < 4e6 * (-1.0f64).exp() && results[1] > 4e6 * (-1.0f64).exp());
+}
+
+/// As dt → 0 the implicit result approaches the explicit one (first order: 10× smaller dt,
+/// ≈ 10× smaller gap).
+#[test]
+fn implicit_equals_explicit_as_dt_goes_to_zero() {
+    let s = rhombus(1e-3);
+    let run = |integrator: Integrator, steps: usize| {
+        let mut h = Hydraulics::new(
+            saturated(integrator),
+            WallConditions::default(),
+            BoreholeDrive::Closed,
+            &s.input(),
+        )
+        .unwrap();
+        let d: Vec<u32> = (0..h.domains().slots() as u32)
+            .filter(|&f| h.domains().is_domain(f))
+            .collect();
+        set_pressure(&mut h, d[0], 5e6);
+        set_pressure(&mut h, d[1], 1e6);
+        let tau = 0.5 * h.stable_step(&s.input()).unwrap();
+        for _ in 0..steps {
+            h.advance(&s.input(), tau / steps as Real).unwrap();
+        }
+        h.pressure(d[0])
+    };
+    let gap = |n| (run(Integrator::Explicit, n) - run(Integrator::Implicit, n)).abs();
+    let (g1, g2) = (gap(100), gap(1000));
+    assert!(g2 < 0.15 * g1 && g2 < 1e-3 * 5e6, "{g1:e} {g2:e}");
+}
+
+/// The explicit integrator refuses a step above its bound, and an advance that would need more
+/// sub-steps than allowed; the state is untouched.
+#[test]
+fn explicit_refuses_steps_above_its_bound() {
+    let s = rhombus(1e-3);
+    let p = HydraulicParameters {
+        max_substeps: 10,
+        ..saturated(Integrator::Explicit)
+    };
+    let mut h = Hydraulics::new(
+        p,
+        WallConditions::default(),
+        BoreholeDrive::Closed,
+        &s.input(),
+    )
+    .unwrap();
+    let d: Vec<u32> = (0..h.domains().slots() as u32)
+        .filter(|&f| h.domains().is_domain(f))
+        .collect();
+    set_pressure(&mut h, d[0], 5e6);
+    let stable = h.stable_step(&s.input()).unwrap();
+    let before = h.pressure(d[0]);
+    assert!(matches!(
+        h.substep_explicit(&s.input(), 1.01 * stable),
+        Err(HydraulicError::StepAboveStable { .. })
+    ));
+    assert!(matches!(
+        h.advance(&s.input(), 20.0 * stable),
+        Err(HydraulicError::TooManySubsteps { needed: 23, .. })
+    ));
+    assert_eq!(h.pressure(d[0]), before);
+    h.substep_explicit(&s.input(), stable).unwrap();
+    let rep = h.advance(&s.input(), 5.0 * stable).unwrap();
+    assert_eq!(rep.steps, 6);
+}
+
+/// Eq. 19 forces of one closed domain sum to zero, point outwards, and are added.
+#[test]
+fn pressure_forces_of_a_closed_domain_sum_to_zero() {
+    let s = ring(16, 1e-3);
+    let mut h = Hydraulics::new(
+        saturated(Integrator::Implicit),
+        WallConditions::default(),
+        BoreholeDrive::Rate(1e-3),
+        &s.input(),
+    )
+    .unwrap();
+    h.advance(&s.input(), 1e-6).unwrap();
+    let p = h.borehole_pressure();
+    assert!(p > 0.0);
+    let mut force = vec![Vec2::new(1.0, -2.0); s.pos.len()];
+    h.add_forces(&s.input(), &mut force);
+    let mut sum = Vec2::ZERO;
+    for (k, f) in force.iter().enumerate() {
+        let own = *f - Vec2::new(1.0, -2.0);
+        sum += own;
+        // Outwards (away from the borehole centre), magnitude P × chord (= P × 2r sin(π/16)·…).
+        assert!(own.dot(s.pos[k]) > 0.0);
+    }
+    let scale = p * 1e-3;
+    assert!(sum.length() < 1e-12 * scale, "{sum:?}");
+}
+
+/// Splits share V_f so that the pressures match; merges add; the fluid is conserved.
+#[test]
+fn merge_adds_and_split_shares() {
+    let r = 1e-3;
+    let mut s = rhombus(r);
+    let p = saturated(Integrator::Implicit);
+    let mut h = Hydraulics::new(
+        p,
+        WallConditions::default(),
+        BoreholeDrive::Closed,
+        &s.input(),
+    )
+    .unwrap();
+    let d: Vec<u32> = (0..h.domains().slots() as u32)
+        .filter(|&f| h.domains().is_domain(f))
+        .collect();
+    set_pressure(&mut h, d[0], 4e6);
+    set_pressure(&mut h, d[1], 2e6);
+    let before = h.account().stored;
+    let total = |h: &Hydraulics| -> Real {
+        (0..h.domains().slots() as u32)
+            .filter(|&f| h.domains().is_domain(f))
+            .map(|f| h.fluid_volume(f))
+            .sum()
+    };
+    let vf = total(&h);
+    // Merge: open the shared edge beyond the cut-off.
+    let k = s.pair(1, 2);
+    s.open(k, 1e-3);
+    h.sync_topology(&s.input()).unwrap();
+    let one: Vec<u32> = (0..h.domains().slots() as u32)
+        .filter(|&f| h.domains().is_domain(f))
+        .collect();
+    assert_eq!(one.len(), 1);
+    assert!((total(&h) - vf).abs() < 1e-15 * vf);
+    // Merged pressure: K_f (ΣV_f − ΣV_cap)/ΣV_r = V_r-weighted mean of 4 and 2 MPa (equal V_r).
+    assert!((h.pressure(one[0]) - 3e6).abs() < 1e-6 * 3e6);
+    // Split again: both halves at the same pressure.
+    s.kind[k] = PairKind::Contact;
+    h.sync_topology(&s.input()).unwrap();
+    let two: Vec<u32> = (0..h.domains().slots() as u32)
+        .filter(|&f| h.domains().is_domain(f))
+        .collect();
+    assert_eq!(two.len(), 2);
+    assert!((h.pressure(two[0]) - h.pressure(two[1])).abs() < 1e-9 * 3e6);
+    assert!((h.pressure(two[0]) - 3e6).abs() < 1e-6 * 3e6);
+    assert!((total(&h) - vf).abs() < 1e-15 * vf);
+    h.advance(&s.input(), 1e-6).unwrap();
+    assert!(
+        h.account().balance_error() < 1e-12,
+        "{:?} {before}",
+        h.account()
+    );
+}
+
+/// Eq. 29 on a regular network: a square lattice of touching discs, pressure fixed on top,
+/// drained at the bottom. Every channel has L_c = 2r and w = w0, so each of the nx − 1 columns
+/// of ny − 1 square domains is ny equal conductances C = w0³/(12 μ 2r) in series:
+/// Q = (nx − 1) C ΔP / ny, and k = ρ g Q H / (ΔP W) by Eq. 29.
+#[test]
+fn permeability_of_a_regular_network() {
+    let (nx, ny, r) = (12usize, 9usize, 1e-3);
+    let s = Scene::square(nx, ny, r);
+    let dp = 1e6;
+    let walls = WallConditions {
+        top: WallCondition::FixedPressure(dp),
+        bottom: WallCondition::Drained,
+        ..WallConditions::default()
+    };
+    let p = saturated(Integrator::Implicit);
+    let mut h = Hydraulics::new(p, walls, BoreholeDrive::Closed, &s.input()).unwrap();
+    h.domains().assert_well_formed(&s.pos);
+    assert_eq!(h.domains().domain_count(), (nx - 1) * (ny - 1));
+    // Steady state in three long backward-Euler steps, then steps of 20 s (≈ 25 × the slowest
+    // time scale, ≈ 0.8 s): the state-derived pressures after a step of dt carry a round-off of
+    // ε |Q| dt / (V_r/K_f), which the short steps relax away.
+    for _ in 0..3 {
+        h.advance(&s.input(), 1e6).unwrap();
+    }
+    for _ in 0..6 {
+        h.advance(&s.input(), 20.0).unwrap();
+    }
+    let slots = h.domains().slots() as u32;
+    let (mut q_in, mut q_out) = (0.0, 0.0);
+    for (_, b, q) in h.channel_flows() {
+        if b == slots + 3 {
+            q_in -= q;
+        } else if b == slots + 2 {
+            q_out += q;
+        }
+    }
+    let c = p.initial_aperture_m.powi(3) / (12.0 * p.viscosity_pa_s * 2.0 * r);
+    let exact = (nx - 1) as Real * c * dp / ny as Real;
+    assert!(
+        (q_out - exact).abs() < 1e-9 * exact,
+        "{q_out:e} vs {exact:e}"
+    );
+    assert!((q_in - q_out).abs() < 1e-9 * exact);
+    let (height, width) = (2.0 * r * ny as Real, 2.0 * r * nx as Real);
+    let k = hydraulic_conductivity(q_out, dp, height, width, p.density_kg_m3);
+    let k_exact = p.density_kg_m3 * GRAVITY * (nx - 1) as Real * c * height / (ny as Real * width);
+    assert!((k - k_exact).abs() < 1e-9 * k_exact);
+    assert!(h.account().balance_error() < 1e-9, "{:?}", h.account());
+}
