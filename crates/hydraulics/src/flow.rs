@@ -20,8 +20,8 @@
 //!   sub-steps h ≤ safety × 2/λ̂ (Gershgorin bound of c⁻¹L, = min V_r/(K_f ΣC) for uniform
 //!   domains), counting every free domain as saturated so the bound holds when one fills;
 //!   [`Hydraulics::substep_explicit`] refuses h above the bound;
-//! - **backward Euler** over the saturated domains: (c/dt)(P^{n+1} − P̃^n) = Σ C (P_j − P_i)^{n+1}
-//!   + s with P̃^n = K_f (V_f − V_cap)/V_r, unsaturated domains as P = 0 nodes; an active-set
+//! - **backward Euler** over the saturated domains:
+//!   (c/dt)(P^{n+1} − P̃^n) = Σ C (P_j − P_i)^{n+1} + s with P̃^n = K_f (V_f − V_cap)/V_r, unsaturated domains as P = 0 nodes; an active-set
 //!   loop adds a domain that the step would fill and drops one the step would drain below its
 //!   capacity, re-solving (sparse Cholesky, symbolic part kept while the channels are unchanged).
 //!
@@ -834,10 +834,12 @@ impl Hydraulics {
             };
             link_flux(links, &self.x, &mut self.flux, false);
             let mut changed = false;
-            for p in 0..slots {
-                if fixed_base[p] {
-                    continue;
-                }
+            for (p, _) in fixed_base
+                .iter()
+                .enumerate()
+                .take(slots)
+                .filter(|(_, &f)| !f)
+            {
                 if self.sat[p] {
                     if self.x[p] < 0.0 {
                         self.sat[p] = false;
@@ -855,8 +857,8 @@ impl Hydraulics {
                 break;
             }
         }
-        for p in 0..slots {
-            if !fixed_base[p] && !self.sat[p] {
+        for (p, &f) in fixed_base.iter().enumerate().take(slots) {
+            if !f && !self.sat[p] {
                 self.x[p] = 0.0;
             }
         }

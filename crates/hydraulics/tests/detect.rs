@@ -117,7 +117,7 @@ fn thousand_domains_merge_at_once() {
         let interior = x > 5.0 * r && x < 2.0 * r * 1002.0 - 8.0 * r;
         if (ra.min(rb), ra.max(rb)) == (10, 11) && interior {
             s.open(k, 1e-3);
-            changed.push((s.i[k] as u32, s.j[k] as u32));
+            changed.push((s.i[k], s.j[k]));
         }
     }
     let areas_before: f64 = (0..d.slots() as u32)
@@ -149,18 +149,20 @@ fn thousand_domains_merge_at_once() {
 #[test]
 fn degenerate_graphs() {
     let r = 1.0;
-    let mut s = Scene::default();
     // A unit square 0-1-2-3 with both diagonals (crossing: equal length, the larger (i, j)
     // (1, 3) is dropped), a dangling particle 4 off corner 2, an isolated particle 5.
-    s.pos = vec![
-        Vec2::new(0.0, 0.0),
-        Vec2::new(2.0, 0.0),
-        Vec2::new(2.0, 2.0),
-        Vec2::new(0.0, 2.0),
-        Vec2::new(3.0, 3.0),
-        Vec2::new(9.0, 9.0),
-    ];
-    s.radius = vec![r; 6];
+    let mut s = Scene {
+        pos: vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(2.0, 0.0),
+            Vec2::new(2.0, 2.0),
+            Vec2::new(0.0, 2.0),
+            Vec2::new(3.0, 3.0),
+            Vec2::new(9.0, 9.0),
+        ],
+        radius: vec![r; 6],
+        ..Scene::default()
+    };
     s.set_pairs(vec![
         (0, 1, PairKind::Contact),
         (1, 2, PairKind::Contact),

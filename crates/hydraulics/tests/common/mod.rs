@@ -122,4 +122,63 @@ impl Scene {
         });
         s
     }
+
+    /// Remove the particles whose centres lie within `radius` of `centre` (the caller's part of
+    /// a borehole), renumber the pairs, and record the borehole.
+    pub fn cut_borehole(&mut self, centre: Vec2, radius: Real) {
+        let keep: Vec<bool> = self
+            .pos
+            .iter()
+            .map(|p| p.distance(centre) >= radius)
+            .collect();
+        let mut new_id = vec![u32::MAX; self.pos.len()];
+        let mut n = 0u32;
+        for (k, &kp) in keep.iter().enumerate() {
+            if kp {
+                new_id[k] = n;
+                n += 1;
+            }
+        }
+        self.pos = self
+            .pos
+            .iter()
+            .zip(&keep)
+            .filter(|(_, &k)| k)
+            .map(|(p, _)| *p)
+            .collect();
+        self.radius = self
+            .radius
+            .iter()
+            .zip(&keep)
+            .filter(|(_, &k)| k)
+            .map(|(p, _)| *p)
+            .collect();
+        let pairs: Vec<(u32, u32, PairKind)> = (0..self.i.len())
+            .filter(|&k| keep[self.i[k] as usize] && keep[self.j[k] as usize])
+            .map(|k| {
+                (
+                    new_id[self.i[k] as usize],
+                    new_id[self.j[k] as usize],
+                    self.kind[k],
+                )
+            })
+            .collect();
+        self.set_pairs(pairs);
+        self.borehole = Some(Borehole { centre, radius });
+    }
+
+    /// Open every pair crossing the horizontal line y = `y` with x in [x0, x1] by `gap`.
+    pub fn open_crack(&mut self, y: Real, x0: Real, x1: Real, gap: Real) -> usize {
+        let mut count = 0;
+        for k in 0..self.i.len() {
+            let (a, b) = (self.pos[self.i[k] as usize], self.pos[self.j[k] as usize]);
+            let crosses = (a.y - y) * (b.y - y) < 0.0;
+            let x = 0.5 * (a.x + b.x);
+            if crosses && x >= x0 && x <= x1 {
+                self.open(k, gap);
+                count += 1;
+            }
+        }
+        count
+    }
 }
