@@ -199,6 +199,28 @@ pub struct Summary {
     /// Heating (and cooling) rate of the thermal treatment, °C/min.
     #[serde(default)]
     pub treatment_rate_c_per_min: Option<f64>,
+    /// Breakdown pressure of an injection (the peak borehole pressure, once the pressure fell
+    /// 5 % below it), MPa; none without breakdown.
+    #[serde(default)]
+    pub breakdown_pressure_mpa: Option<f64>,
+    /// Highest borehole pressure of an injection, MPa.
+    #[serde(default)]
+    pub peak_borehole_pressure_mpa: Option<f64>,
+    /// Fluid injected into the borehole, m³ per metre of thickness.
+    #[serde(default)]
+    pub injected_volume_m3: Option<f64>,
+    /// Relative fluid balance error |stored − initial − injected + drained + spilled| / scale.
+    #[serde(default)]
+    pub fluid_balance_error: Option<f64>,
+    /// Hydraulic conductivity of the permeability test (Eq. 29), m/s.
+    #[serde(default)]
+    pub hydraulic_conductivity_m_s: Option<f64>,
+    /// Steady inflow and outflow of the permeability test, m³/s per metre.
+    #[serde(default)]
+    pub steady_flow_in_out_m3_s: Option<[f64; 2]>,
+    /// Bonds broken with a pressurised domain beside them (cause `hydraulic`).
+    #[serde(default)]
+    pub hydraulic_cracks: usize,
     /// Runs and wall-clock seconds of every stage that ran (the schedule's counters).
     #[serde(default)]
     pub stages: Vec<StageCount>,

@@ -15,4 +15,7 @@ pub enum CouplerError {
     /// The heat transfer failed (bad parameter, step above the stable one, blow-up).
     #[error("heat: {0}")]
     Heat(#[from] hotfrac_heat::HeatError),
+    /// The fluid failed (bad parameter, inconsistent input, too many sub-steps, blow-up).
+    #[error("fluid: {0}")]
+    Fluid(hotfrac_hydraulics::HydraulicError),
 }

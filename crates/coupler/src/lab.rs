@@ -132,8 +132,6 @@ pub struct LabState {
     dn_over_omega_at_peak: Option<Real>,
     /// Temperatures of a treated specimen (after the treatment), for the frames.
     pub temperature: Option<Vec<Real>>,
-    /// The stable step computed before the first mechanical phase, s.
-    pub dt_stable: Real,
 }
 
 impl LabState {
@@ -157,7 +155,6 @@ impl LabState {
             peak_frame: None,
             dn_over_omega_at_peak: None,
             temperature: None,
-            dt_stable: 0.0,
         }
     }
 

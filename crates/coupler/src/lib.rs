@@ -36,6 +36,8 @@
 pub mod conduction;
 mod error;
 pub mod executor;
+pub mod fluid;
+pub mod injection;
 pub mod lab;
 pub mod measure;
 pub mod progress;

@@ -12,8 +12,9 @@ use crate::specimen::world_from_packing;
 use crate::stage::all_stages;
 use crate::thermal::ThermalRun;
 use crate::treatment::TreatState;
-use hotfrac_core::record::{RunRecord, Summary};
-use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
+use hotfrac_core::record::{CrackCause, RunRecord, Summary};
+use hotfrac_core::{Real, Vec2, ROOM_TEMPERATURE_C};
+use hotfrac_hydraulics::Borehole;
 use hotfrac_mechanics::{MechanicsPipeline, WallControl};
 use hotfrac_packing::Packing;
 use hotfrac_scenario::{LabTest, Scenario};
@@ -58,6 +59,24 @@ fn run_here(
         )
     })?;
     let b = packing.bounds;
+    // An injection scene's borehole is cut at the centre of the specimen (MODEL §1).
+    let cut;
+    let (packing, borehole) = match &s.test {
+        LabTest::Injection(inj) => {
+            let centre = Vec2::new(0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]));
+            let mut p = packing.clone();
+            p.cut_disc(centre, inj.borehole_radius_m);
+            cut = p;
+            (
+                &cut,
+                Some(Borehole {
+                    centre,
+                    radius: inj.borehole_radius_m,
+                }),
+            )
+        }
+        _ => (packing, None),
+    };
     let initial = match &s.test {
         LabTest::UniaxialCompression(_) => [
             WallControl::Fixed,
@@ -66,11 +85,23 @@ fn run_here(
             WallControl::Absent,
         ],
         LabTest::BiaxialCompression(bx) => [WallControl::Servo(bx.confining_mpa * 1e6); 4],
+        LabTest::Injection(inj) => {
+            let (x, y) = (inj.sigma_x_mpa * 1e6, inj.sigma_y_mpa * 1e6);
+            [
+                WallControl::Servo(y),
+                WallControl::Servo(y),
+                WallControl::Servo(x),
+                WallControl::Servo(x),
+            ]
+        }
+        // The permeability test: the rock frozen in a rigid box.
+        LabTest::Permeability(_) => [WallControl::Fixed; 4],
         LabTest::DirectTension(_) | LabTest::Conductivity(_) => [WallControl::Absent; 4],
     };
     let world = world_from_packing(packing, &s.material, &s.integration, initial)?;
     let pipe = MechanicsPipeline::new(&world);
     let mut scene = Scene::new(s, b, world, pipe, obs);
+    scene.borehole = borehole;
     let t_start = Instant::now();
     if let LabTest::Conductivity(k) = &s.test {
         let h = s
@@ -83,7 +114,9 @@ fn run_here(
         scene.cond = Some(CondState::new(&scene.world, &mut th, k));
         scene.heat = Some(th);
     } else {
-        scene.lab = Some(LabState::new(s, &scene.world, b));
+        if !matches!(s.test, LabTest::Injection(_) | LabTest::Permeability(_)) {
+            scene.lab = Some(LabState::new(s, &scene.world, b));
+        }
         if let (Some(h), Some(tr)) = (&s.heat, &s.treatment) {
             // The network includes touching contacts: fill the contact list first.
             scene.pipe.update_time_step(&mut scene.world);
@@ -150,12 +183,79 @@ fn assemble(
         };
     }
     let w = &scene.world;
+    let thermal = scene.treat.take().map(TreatState::into_record);
+    if let (Some(fluid), Some(m)) = (scene.fluid.take(), scene.fluid_measure.take()) {
+        let a = fluid.hyd.account();
+        let mut summary = Summary {
+            steps: w.step,
+            dt_s: w.dt,
+            dt_stable_s: scene.dt_stable,
+            simulated_time_s: fluid.hyd.time(),
+            particle_steps_per_second: w.particle_steps() as Real / wall.max(1e-9),
+            energy_balance_error: w.energy.balance_error(),
+            cracks_tensile: w
+                .cracks
+                .iter()
+                .filter(|c| c.mode == hotfrac_core::record::CrackMode::Tensile)
+                .count(),
+            cracks_shear: w
+                .cracks
+                .iter()
+                .filter(|c| c.mode == hotfrac_core::record::CrackMode::Shear)
+                .count(),
+            thermal_cracks: w
+                .cracks
+                .iter()
+                .filter(|c| c.cause == CrackCause::Thermal)
+                .count(),
+            hydraulic_cracks: w
+                .cracks
+                .iter()
+                .filter(|c| c.cause == CrackCause::Hydraulic)
+                .count(),
+            treatment_temperature_c: s.treatment.as_ref().map(|t| t.target_c),
+            treatment_rate_c_per_min: s.treatment.as_ref().map(|t| t.rate_c_per_min),
+            fluid_balance_error: Some(a.balance_error()),
+            ..common
+        };
+        match &s.test {
+            LabTest::Injection(_) => {
+                summary.peak_borehole_pressure_mpa = Some(m.peak.0 * 1e-6);
+                summary.breakdown_pressure_mpa = m.broke_down.then_some(m.peak.0 * 1e-6);
+                summary.injected_volume_m3 = Some(a.injected);
+            }
+            LabTest::Permeability(k) => {
+                let b = bounds;
+                let density = fluid.hyd.params.density_kg_m3;
+                if let Some((kh, qin, qout)) = m.conductivity(
+                    b[3] - b[1],
+                    b[2] - b[0],
+                    (k.bottom_pressure_pa - k.top_pressure_pa).abs(),
+                    density,
+                ) {
+                    summary.hydraulic_conductivity_m_s = Some(kh);
+                    summary.steady_flow_in_out_m3_s = Some([qin, qout]);
+                }
+            }
+            _ => {}
+        }
+        return RunRecord {
+            scenario: s.name.clone(),
+            schedule: schedule.lines(),
+            series: m.series,
+            frames: m.frames,
+            cracks: crate::lab::crack_rows(w),
+            specimen_box: bounds,
+            summary,
+            physics: thermal.into_iter().collect(),
+        };
+    }
     let mut lab = scene.lab.take().expect("a lab scene has a lab state");
     let (cracks, lab_summary) = lab.finish(s, w);
     let summary = Summary {
         steps: w.step,
         dt_s: w.dt,
-        dt_stable_s: lab.dt_stable,
+        dt_stable_s: scene.dt_stable,
         simulated_time_s: w.time,
         particle_steps_per_second: w.particle_steps() as Real / wall.max(1e-9),
         energy_balance_error: w.energy.balance_error(),
@@ -183,11 +283,6 @@ fn assemble(
         cracks,
         specimen_box: bounds,
         summary,
-        physics: scene
-            .treat
-            .take()
-            .map(TreatState::into_record)
-            .into_iter()
-            .collect(),
+        physics: thermal.into_iter().collect(),
     }
 }

@@ -17,6 +17,8 @@
 
 use crate::conduction::CondState;
 use crate::error::CouplerError;
+use crate::fluid::FluidRun;
+use crate::injection::FluidMeasure;
 use crate::lab::LabState;
 use crate::measure::particle_extent;
 use crate::progress::Observer;
@@ -25,8 +27,9 @@ use crate::thermal::ThermalRun;
 use crate::treatment::TreatState;
 use hotfrac_core::record::CrackCause;
 use hotfrac_core::Real;
+use hotfrac_hydraulics::{Borehole, BoreholeDrive, WallCondition, WallConditions};
 use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Side, WallControl};
-use hotfrac_scenario::{LabTest, Scenario};
+use hotfrac_scenario::{InjectionSource, LabTest, Scenario};
 
 /// Everything the stages of one run share.
 pub struct Scene<'a> {
@@ -46,6 +49,14 @@ pub struct Scene<'a> {
     pub treat: Option<TreatState>,
     /// The conductivity test, when the scene is one.
     pub cond: Option<CondState>,
+    /// The fluid, from the start of the first fluid phase.
+    pub fluid: Option<FluidRun>,
+    /// What the fluid phases measure.
+    pub fluid_measure: Option<FluidMeasure>,
+    /// The borehole of an injection scene.
+    pub borehole: Option<Borehole>,
+    /// The stable step computed at the start of the first mechanical phase, s.
+    pub dt_stable: Real,
     /// Progress reports.
     pub obs: &'a mut dyn Observer,
     /// Set by the stop-check stage when the phase's rule is met: why.
@@ -82,6 +93,10 @@ impl<'a> Scene<'a> {
             lab: None,
             treat: None,
             cond: None,
+            fluid: None,
+            fluid_measure: None,
+            borehole: None,
+            dt_stable: 0.0,
             obs,
             stop: None,
             tick: 0,
@@ -124,16 +139,37 @@ impl<'a> Scene<'a> {
                     return Err(missing("a conductivity test", phase));
                 }
             }
+            Boundary::Injection { source } => {
+                let drive = match *source {
+                    InjectionSource::Rate(q) => BoreholeDrive::Rate(q),
+                    InjectionSource::Pressure(p) => BoreholeDrive::Pressure(p),
+                };
+                if self.borehole.is_none() {
+                    return Err(missing("a borehole", phase));
+                }
+                self.start_fluid(phase, WallConditions::default(), drive)?;
+            }
+            Boundary::HeldPressures {
+                bottom_pa, top_pa, ..
+            } => {
+                let walls = WallConditions {
+                    bottom: WallCondition::FixedPressure(*bottom_pa),
+                    top: WallCondition::FixedPressure(*top_pa),
+                    ..Default::default()
+                };
+                // The rock is frozen: the contact list is filled once, no step is taken.
+                if !self.mechanical_started {
+                    self.mechanical_started = true;
+                    self.dt_stable = self.pipe.update_time_step(&mut self.world);
+                }
+                self.start_fluid(phase, walls, BoreholeDrive::Closed)?;
+            }
             Boundary::Mechanical {
                 walls,
                 grip_velocity_m_s,
                 loading,
             } => {
                 self.world.crack_cause = CrackCause::Mechanical;
-                let lab = self
-                    .lab
-                    .as_mut()
-                    .ok_or_else(|| missing("a lab test", phase))?;
                 match walls {
                     WallPlan::Keep => {}
                     WallPlan::Set(c) => {
@@ -156,27 +192,80 @@ impl<'a> Scene<'a> {
                             wl.velocity = 0.0;
                             wl.displacement = 0.0;
                         }
-                        lab.width0 = e[2] - e[0];
-                        lab.height0 = e[3] - e[1];
-                        if let Some(th) = &self.heat {
-                            lab.temperature = Some(th.state.temperature.clone());
+                        if let Some(lab) = self.lab.as_mut() {
+                            lab.width0 = e[2] - e[0];
+                            lab.height0 = e[3] - e[1];
+                            if let Some(th) = &self.heat {
+                                lab.temperature = Some(th.state.temperature.clone());
+                            }
                         }
                         self.pipe.invalidate_neighbors();
                     }
                 }
                 if !self.mechanical_started {
                     self.mechanical_started = true;
-                    if let LabTest::DirectTension(t) = &self.scenario.test {
+                    if let (LabTest::DirectTension(t), Some(lab)) =
+                        (&self.scenario.test, self.lab.as_mut())
+                    {
                         lab.set_grips(&mut self.world, t.grip_fraction, self.bounds);
                     }
-                    lab.dt_stable = self.pipe.update_time_step(&mut self.world);
+                    self.dt_stable = self.pipe.update_time_step(&mut self.world);
                 }
-                if let Some(v) = grip_velocity_m_s {
-                    lab.pull_grip(&mut self.world, *v);
+                if let Some(lab) = self.lab.as_mut() {
+                    if let Some(v) = grip_velocity_m_s {
+                        lab.pull_grip(&mut self.world, *v);
+                    }
+                    lab.begin_phase(&self.world, *loading);
+                } else if grip_velocity_m_s.is_some() || *loading {
+                    return Err(missing("a lab test", phase));
                 }
-                lab.begin_phase(&self.world, *loading);
             }
         }
+        Ok(())
+    }
+
+    /// The temperatures of the heat state, if the scene has heat.
+    pub fn temperatures(&self) -> Option<&[Real]> {
+        self.heat.as_ref().map(|th| th.state.temperature.as_slice())
+    }
+
+    /// The fluid and its measurements, or an error naming the phase.
+    pub fn fluid_parts(&self, phase: &Phase) -> Result<(&FluidRun, &FluidMeasure), CouplerError> {
+        match (&self.fluid, &self.fluid_measure) {
+            (Some(f), Some(m)) => Ok((f, m)),
+            _ => Err(missing("the fluid", phase)),
+        }
+    }
+
+    /// Start the fluid of a fluid phase on the current state of the rock: the domains are
+    /// detected now, so they follow the consolidated (or treated) specimen.
+    fn start_fluid(
+        &mut self,
+        phase: &Phase,
+        walls: WallConditions,
+        drive: BoreholeDrive,
+    ) -> Result<(), CouplerError> {
+        let params = self
+            .scenario
+            .fluid
+            .ok_or_else(|| missing("a `fluid` section", phase))?;
+        let temps = self.heat.as_ref().map(|th| th.state.temperature.clone());
+        let fluid = FluidRun::new(
+            &self.world,
+            params,
+            walls,
+            drive,
+            self.borehole,
+            true,
+            temps.as_deref(),
+        )?;
+        self.world.crack_cause = CrackCause::Mechanical;
+        let measure = FluidMeasure {
+            t0: fluid.hyd.time(),
+            ..Default::default()
+        };
+        self.fluid = Some(fluid);
+        self.fluid_measure = Some(measure);
         Ok(())
     }
 
@@ -196,16 +285,32 @@ impl<'a> Scene<'a> {
         Ok(match &phase.until {
             Until::Ticks(n) => (tick >= *n).then(|| format!("{n} steps")),
             Until::Consolidated {
-                target_mpa,
+                targets_mpa,
                 tolerance,
                 ..
             } => {
                 let w = &self.world.walls;
                 let ok = Side::ALL.iter().all(|&sd| {
                     let st = w.stress(sd) * 1e-6;
-                    (st - target_mpa).abs() <= tolerance * target_mpa.max(0.1)
+                    let target = targets_mpa[sd.index()];
+                    (st - target).abs() <= tolerance * target.max(0.1)
                 });
                 ok.then(|| "consolidated".to_string())
+            }
+            Until::Stabilised {
+                tolerance,
+                window_s,
+                max_time_s,
+            } => {
+                let (f, m) = self.fluid_parts(phase)?;
+                m.injection_done(f.hyd.time(), *max_time_s, *window_s, *tolerance)
+            }
+            Until::SteadyFlow {
+                tolerance,
+                max_time_s,
+            } => {
+                let (f, m) = self.fluid_parts(phase)?;
+                m.steady(f.hyd.time(), *max_time_s, *tolerance)
             }
             Until::LabStop {
                 post_peak_fraction,

@@ -10,7 +10,7 @@
 
 use hotfrac_core::Real;
 use hotfrac_mechanics::WallControl;
-use hotfrac_scenario::{LabTest, Scenario};
+use hotfrac_scenario::{InjectionSource, LabTest, Scenario};
 use std::fmt;
 
 /// A stage of the step loop. Each is run by a value implementing
@@ -31,11 +31,15 @@ pub enum Stage {
     Temperature,
     /// Relax the mechanics to the unbalanced-force tolerance.
     Relax,
+    /// Fluid (MODEL §5): domains re-derived where the pairs changed, the fluid advanced on
+    /// its cadence, crack causes tagged, pressure and channel-shear forces (Eq. 19–20) written
+    /// into the particles' external force for the next mechanical step.
+    Fluid,
 }
 
 impl Stage {
     /// Every stage, in declaration order (the index of the executor's counters).
-    pub const ALL: [Stage; 7] = [
+    pub const ALL: [Stage; 8] = [
         Stage::Mechanics,
         Stage::Measure,
         Stage::Snapshot,
@@ -43,6 +47,7 @@ impl Stage {
         Stage::Heat,
         Stage::Temperature,
         Stage::Relax,
+        Stage::Fluid,
     ];
 
     /// Name used in printed schedules and counters.
@@ -55,6 +60,7 @@ impl Stage {
             Stage::Heat => "heat",
             Stage::Temperature => "temperature",
             Stage::Relax => "relax",
+            Stage::Fluid => "fluid",
         }
     }
 
@@ -72,6 +78,9 @@ pub enum Clock {
     /// The thermal clock of a treatment or a heat-only scene, counted in increments of real
     /// time.
     Thermal,
+    /// The fluid's own clock with the rock frozen (the permeability test), counted in fluid
+    /// steps.
+    Fluid,
 }
 
 impl Clock {
@@ -80,6 +89,7 @@ impl Clock {
         match self {
             Clock::Mechanical => "mechanical",
             Clock::Thermal => "thermal",
+            Clock::Fluid => "fluid",
         }
     }
 }
@@ -135,6 +145,20 @@ pub enum Boundary {
         /// The treatment stage report this phase adds to (`heat`, `soak`, `cool`).
         report: &'static str,
     },
+    /// Fluid injected into the borehole (walls as the phase before).
+    Injection {
+        /// What feeds the borehole.
+        source: InjectionSource,
+    },
+    /// Pressures held at the bottom and top walls, the rock frozen (Eq. 29).
+    HeldPressures {
+        /// Bottom reservoir pressure, Pa.
+        bottom_pa: Real,
+        /// Top reservoir pressure, Pa.
+        top_pa: Real,
+        /// Fluid step of one tick of the fluid clock, s.
+        step_s: Real,
+    },
     /// A band of particles held at a temperature without thermal expansion (conductivity
     /// test, Eq. 30).
     HeldBand {
@@ -150,11 +174,11 @@ pub enum Boundary {
 pub enum Until {
     /// A number of ticks of the phase's clock.
     Ticks(u64),
-    /// Every wall's stress within `tolerance × max(σ, 0.1 MPa)` of `target_mpa`, or
+    /// Every wall's stress within `tolerance × max(σ, 0.1 MPa)` of its target, or
     /// `max_steps`.
     Consolidated {
-        /// Target stress, MPa.
-        target_mpa: Real,
+        /// Target stress of each wall (bottom, top, left, right), MPa.
+        targets_mpa: [Real; 4],
         /// Relative tolerance.
         tolerance: Real,
         /// Step limit.
@@ -181,6 +205,23 @@ pub enum Until {
         /// Hold limit.
         max_ticks: u64,
     },
+    /// The injection stop rule: the borehole pressure stabilised after breakdown (changed by
+    /// less than `tolerance` × the peak over `window_s`), or `max_time_s` of injection.
+    Stabilised {
+        /// Relative tolerance.
+        tolerance: Real,
+        /// Window, s.
+        window_s: Real,
+        /// Time limit, s.
+        max_time_s: Real,
+    },
+    /// Steady flow: inflow and outflow within `tolerance` of each other, or `max_time_s`.
+    SteadyFlow {
+        /// Relative tolerance.
+        tolerance: Real,
+        /// Time limit, s.
+        max_time_s: Real,
+    },
 }
 
 impl Until {
@@ -201,7 +242,7 @@ impl Until {
             Until::Consolidated { max_steps, .. } | Until::LabStop { max_steps, .. } => {
                 (*max_steps).max(1)
             }
-            Until::FurnaceReached => u64::MAX,
+            Until::FurnaceReached | Until::Stabilised { .. } | Until::SteadyFlow { .. } => u64::MAX,
             Until::Soaked { max_ticks, .. } => *max_ticks,
         }
     }
@@ -232,6 +273,21 @@ impl fmt::Display for Until {
             } => write!(
                 f,
                 "every particle within {tolerance_c} °C of the furnace, or {max_ticks} holds"
+            ),
+            Until::Stabilised {
+                tolerance,
+                window_s,
+                max_time_s,
+            } => write!(
+                f,
+                "the borehole pressure changed by < {tolerance} × its peak over {window_s} s after breakdown, or {max_time_s} s"
+            ),
+            Until::SteadyFlow {
+                tolerance,
+                max_time_s,
+            } => write!(
+                f,
+                "inflow and outflow within {tolerance} of each other, or {max_time_s} s"
             ),
         }
     }
@@ -280,6 +336,75 @@ fn entries(clock: Clock, list: &[(Stage, u64)]) -> Vec<StageEntry> {
         .collect()
 }
 
+/// The furnace phases of a scene with heat and a treatment (MODEL §6): heat, soak and, when
+/// the treatment cools, cool and cool_soak, all on the thermal clock with the heat,
+/// temperature, relax and measure stages. None without heat or treatment.
+fn furnace_phases(s: &Scenario) -> Vec<Phase> {
+    let mut phases = Vec::new();
+    let (Some(_), Some(t)) = (&s.heat, &s.treatment) else {
+        return phases;
+    };
+    let thermal = entries(
+        Clock::Thermal,
+        &[
+            (Stage::Heat, 1),
+            (Stage::Temperature, 1),
+            (Stage::Relax, 1),
+            (Stage::Measure, 1),
+        ],
+    );
+    let furnace = |to_c, hold, report| Boundary::Furnace {
+        to_c,
+        rate_c_per_min: t.rate_c_per_min,
+        increment_c: t.increment_c,
+        hold,
+        report,
+    };
+    let soaked = Until::Soaked {
+        tolerance_c: t.soak_tolerance_c,
+        max_ticks: crate::treatment::MAX_SOAK_CHUNKS as u64,
+    };
+    phases.push(Phase {
+            name: "heat",
+            boundary: furnace(t.target_c, false, "heat"),
+            description: format!(
+                "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min; mechanics relaxed after every {} °C",
+                t.target_c, t.rate_c_per_min, t.increment_c
+            ),
+            until: Until::FurnaceReached,
+            clock: Clock::Thermal,
+            stages: thermal.clone(),
+        });
+    phases.push(Phase {
+        name: "soak",
+        boundary: furnace(t.target_c, true, "soak"),
+        description: format!("furnace held at {} °C", t.target_c),
+        until: soaked.clone(),
+        clock: Clock::Thermal,
+        stages: thermal.clone(),
+    });
+    if t.cool {
+        let room = hotfrac_core::ROOM_TEMPERATURE_C;
+        phases.push(Phase {
+            name: "cool",
+            boundary: furnace(room, false, "cool"),
+            description: format!("furnace cools to {room} °C at {} °C/min", t.rate_c_per_min),
+            until: Until::FurnaceReached,
+            clock: Clock::Thermal,
+            stages: thermal.clone(),
+        });
+        phases.push(Phase {
+            name: "cool_soak",
+            boundary: furnace(room, true, "cool"),
+            description: format!("furnace held at {room} °C"),
+            until: soaked,
+            clock: Clock::Thermal,
+            stages: thermal,
+        });
+    }
+    phases
+}
+
 impl Schedule {
     /// The schedule a scenario needs.
     pub fn for_scenario(s: &Scenario) -> Self {
@@ -302,6 +427,11 @@ impl Schedule {
                 }],
             };
         }
+        match &s.test {
+            LabTest::Injection(inj) => return Self::injection(s, inj),
+            LabTest::Permeability(k) => return Self::permeability(s, k),
+            _ => {}
+        }
         let mut phases = Vec::new();
         let lab_test = match &s.test {
             LabTest::UniaxialCompression(_) => [
@@ -311,71 +441,9 @@ impl Schedule {
                 WallControl::Absent,
             ],
             LabTest::BiaxialCompression(bx) => [WallControl::Servo(bx.confining_mpa * 1e6); 4],
-            LabTest::DirectTension(_) | LabTest::Conductivity(_) => [WallControl::Absent; 4],
+            _ => [WallControl::Absent; 4],
         };
-        if let (Some(_), Some(t)) = (&s.heat, &s.treatment) {
-            let thermal = entries(
-                Clock::Thermal,
-                &[
-                    (Stage::Heat, 1),
-                    (Stage::Temperature, 1),
-                    (Stage::Relax, 1),
-                    (Stage::Measure, 1),
-                ],
-            );
-            let furnace = |to_c, hold, report| Boundary::Furnace {
-                to_c,
-                rate_c_per_min: t.rate_c_per_min,
-                increment_c: t.increment_c,
-                hold,
-                report,
-            };
-            let soaked = Until::Soaked {
-                tolerance_c: t.soak_tolerance_c,
-                max_ticks: crate::treatment::MAX_SOAK_CHUNKS as u64,
-            };
-            phases.push(Phase {
-                name: "heat",
-                boundary: furnace(t.target_c, false, "heat"),
-                description: format!(
-                    "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min; mechanics relaxed after every {} °C",
-                    t.target_c, t.rate_c_per_min, t.increment_c
-                ),
-                until: Until::FurnaceReached,
-                clock: Clock::Thermal,
-                stages: thermal.clone(),
-            });
-            phases.push(Phase {
-                name: "soak",
-                boundary: furnace(t.target_c, true, "soak"),
-                description: format!("furnace held at {} °C", t.target_c),
-                until: soaked.clone(),
-                clock: Clock::Thermal,
-                stages: thermal.clone(),
-            });
-            if t.cool {
-                let room = hotfrac_core::ROOM_TEMPERATURE_C;
-                phases.push(Phase {
-                    name: "cool",
-                    boundary: furnace(room, false, "cool"),
-                    description: format!(
-                        "furnace cools to {room} °C at {} °C/min",
-                        t.rate_c_per_min
-                    ),
-                    until: Until::FurnaceReached,
-                    clock: Clock::Thermal,
-                    stages: thermal.clone(),
-                });
-                phases.push(Phase {
-                    name: "cool_soak",
-                    boundary: furnace(room, true, "cool"),
-                    description: format!("furnace held at {room} °C"),
-                    until: soaked,
-                    clock: Clock::Thermal,
-                    stages: thermal,
-                });
-            }
-        }
+        phases.extend(furnace_phases(s));
         let heated = s.heat.is_some() && s.treatment.is_some();
         let lab = entries(
             Clock::Mechanical,
@@ -455,7 +523,7 @@ impl Schedule {
                             b.confining_mpa
                         ),
                         until: Until::Consolidated {
-                            target_mpa: b.confining_mpa,
+                            targets_mpa: [b.confining_mpa; 4],
                             tolerance: b.consolidation_tolerance,
                             max_steps: b.consolidation_steps,
                         },
@@ -513,11 +581,123 @@ impl Schedule {
                     stages: load,
                 },
             ),
-            LabTest::Conductivity(_) => unreachable!("returned above"),
+            LabTest::Conductivity(_) | LabTest::Injection(_) | LabTest::Permeability(_) => {
+                unreachable!("returned above")
+            }
         };
         phases.push(first);
         phases.push(second);
         Self { phases }
+    }
+
+    /// Injection (paper §5): the furnace phases of a heated specimen (if any), consolidation
+    /// of the walls to σ_y (bottom, top) and σ_x (left, right), then injection with the
+    /// mechanics (left out for a rigid rock), the fluid on its cadence, measuring and the stop
+    /// rule.
+    fn injection(s: &Scenario, inj: &hotfrac_scenario::Injection) -> Self {
+        let every = s.record.every_steps.max(1);
+        let mut phases = furnace_phases(s);
+        let targets = [
+            inj.sigma_y_mpa,
+            inj.sigma_y_mpa,
+            inj.sigma_x_mpa,
+            inj.sigma_x_mpa,
+        ];
+        let walls = targets.map(|t| WallControl::Servo(t * 1e6));
+        let heated = s.heat.is_some() && s.treatment.is_some();
+        phases.push(Phase {
+            name: "consolidate",
+            boundary: Boundary::Mechanical {
+                walls: if heated {
+                    WallPlan::PlaceOnSpecimen(walls)
+                } else {
+                    WallPlan::Set(walls)
+                },
+                grip_velocity_m_s: None,
+                loading: false,
+            },
+            description: format!(
+                "walls servo-controlled to σ_x = {} MPa (left, right) and σ_y = {} MPa (bottom, top), borehole closed",
+                inj.sigma_x_mpa, inj.sigma_y_mpa
+            ),
+            until: Until::Consolidated {
+                targets_mpa: targets,
+                tolerance: inj.consolidation_tolerance,
+                max_steps: inj.consolidation_steps,
+            },
+            clock: Clock::Mechanical,
+            stages: entries(
+                Clock::Mechanical,
+                &[(Stage::Mechanics, 1), (Stage::StopCheck, every)],
+            ),
+        });
+        let mut stages = Vec::new();
+        if !inj.rigid {
+            stages.push((Stage::Mechanics, 1));
+        }
+        stages.extend([
+            (Stage::Fluid, inj.fluid_every_steps.max(1)),
+            (Stage::Measure, every),
+            (
+                Stage::Snapshot,
+                every * s.record.frame_every_rows.max(1) as u64,
+            ),
+            (Stage::StopCheck, every),
+        ]);
+        let source = match inj.source {
+            InjectionSource::Rate(q) => format!("fed at {q} m³/s per metre"),
+            InjectionSource::Pressure(p) => format!("held at {p} Pa"),
+        };
+        phases.push(Phase {
+            name: "inject",
+            boundary: Boundary::Injection { source: inj.source },
+            description: format!(
+                "walls servo as before, borehole of radius {} m {source}{}",
+                inj.borehole_radius_m,
+                if inj.rigid {
+                    "; the rock frozen (no mechanics stage)"
+                } else {
+                    ""
+                }
+            ),
+            until: Until::Stabilised {
+                tolerance: inj.stable_tolerance,
+                window_s: inj.stable_window_s,
+                max_time_s: inj.max_time_s,
+            },
+            clock: Clock::Mechanical,
+            stages: entries(Clock::Mechanical, &stages),
+        });
+        Self { phases }
+    }
+
+    /// The constant-head permeability test (Eq. 29): one phase on the fluid clock with the
+    /// rock frozen.
+    fn permeability(s: &Scenario, k: &hotfrac_scenario::Permeability) -> Self {
+        let every = s.record.every_steps.max(1);
+        Self {
+            phases: vec![Phase {
+                name: "flow",
+                boundary: Boundary::HeldPressures {
+                    bottom_pa: k.bottom_pressure_pa,
+                    top_pa: k.top_pressure_pa,
+                    step_s: k.step_s,
+                },
+                description: format!(
+                    "bottom held at {} Pa, top at {} Pa, sides impermeable, the rock frozen; fluid steps of {} s",
+                    k.bottom_pressure_pa, k.top_pressure_pa, k.step_s
+                ),
+                until: Until::SteadyFlow {
+                    tolerance: k.steady_tolerance,
+                    max_time_s: k.max_time_s,
+                },
+                clock: Clock::Fluid,
+                stages: entries(
+                    Clock::Fluid,
+                    &[(Stage::Fluid, 1), (Stage::Measure, every), (Stage::StopCheck, every)],
+                ),
+            }],
+        }
     }
 
     /// Whether any phase schedules `stage`.

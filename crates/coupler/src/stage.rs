@@ -68,6 +68,12 @@ impl CouplingStage for MeasureStage {
                     .ok_or_else(|| missing("a conductivity test", phase))?;
                 c.measure(th, &mut *scene.obs);
             }
+            Boundary::Injection { .. } | Boundary::HeldPressures { .. } => {
+                let (Some(f), Some(m)) = (&scene.fluid, scene.fluid_measure.as_mut()) else {
+                    return Err(missing("the fluid", phase));
+                };
+                m.measure(f, &scene.world, phase.name, &mut *scene.obs);
+            }
         }
         Ok(())
     }
@@ -81,11 +87,17 @@ impl CouplingStage for SnapshotStage {
         Stage::Snapshot
     }
     fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
-        let lab = scene
-            .lab
-            .as_mut()
-            .ok_or_else(|| missing("a lab test", phase))?;
-        lab.snapshot(&scene.world);
+        if let Some(lab) = scene.lab.as_mut() {
+            lab.snapshot(&scene.world);
+        } else if let Some(m) = scene.fluid_measure.as_mut() {
+            let temps = scene
+                .heat
+                .as_ref()
+                .map(|th| th.state.temperature.as_slice());
+            m.frames.push(crate::measure::frame_of(&scene.world, temps));
+        } else {
+            return Err(missing("a lab test or a fluid", phase));
+        }
         Ok(())
     }
 }
@@ -133,7 +145,9 @@ impl CouplingStage for HeatStage {
                     .ok_or_else(|| missing("a conductivity test", phase))?;
                 c.heat(th)
             }
-            Boundary::Mechanical { .. } => {
+            Boundary::Mechanical { .. }
+            | Boundary::Injection { .. }
+            | Boundary::HeldPressures { .. } => {
                 Err(missing("a thermal boundary for the heat stage", phase))
             }
         }
@@ -174,6 +188,41 @@ impl CouplingStage for RelaxStage {
     }
 }
 
+/// The fluid (MODEL §5) on its cadence: coupled to the mechanics in an injection phase
+/// (topology, fluid, crack causes, forces: [`crate::fluid::FluidRun::step`], over the
+/// mechanical time since its last run), alone with the rock frozen in a permeability phase.
+pub struct FluidStage;
+
+impl CouplingStage for FluidStage {
+    fn stage(&self) -> Stage {
+        Stage::Fluid
+    }
+    fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
+        let temps = scene
+            .heat
+            .as_ref()
+            .map(|th| th.state.temperature.as_slice());
+        let fluid = scene
+            .fluid
+            .as_mut()
+            .ok_or_else(|| missing("the fluid", phase))?;
+        match &phase.boundary {
+            Boundary::HeldPressures { step_s, .. } => {
+                fluid.advance_frozen(&scene.world, *step_s, temps)
+            }
+            _ => {
+                let every = phase
+                    .stages
+                    .iter()
+                    .find(|e| e.stage == Stage::Fluid)
+                    .map_or(1, |e| e.every.max(1));
+                let dt = scene.world.dt * every as hotfrac_core::Real;
+                fluid.step(&mut scene.world, dt, temps)
+            }
+        }
+    }
+}
+
 /// One value of every stage, in [`Stage::ALL`] order.
 pub fn all_stages() -> Vec<Box<dyn CouplingStage>> {
     vec![
@@ -184,6 +233,7 @@ pub fn all_stages() -> Vec<Box<dyn CouplingStage>> {
         Box::new(HeatStage),
         Box::new(TemperatureStage),
         Box::new(RelaxStage),
+        Box::new(FluidStage),
     ]
 }
 

@@ -78,7 +78,7 @@ pub enum BoreholeDrive {
 
 /// Fluid parameters. Every field: meaning, unit, default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(deny_unknown_fields, default)]
 pub struct HydraulicParameters {
     /// Fluid bulk modulus K_f of Eq. 18, Pa. Default 2.0e9 (Table 4).
     pub bulk_modulus_pa: Real,

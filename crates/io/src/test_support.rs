@@ -72,6 +72,7 @@ pub(crate) fn sample_summary() -> Summary {
         treatment_temperature_c: Some(600.0),
         treatment_rate_c_per_min: Some(0.45),
         stages: Vec::new(),
+        ..Summary::default()
     }
 }
 

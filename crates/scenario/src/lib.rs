@@ -16,6 +16,9 @@
 use hotfrac_mechanics::{IntegrationParameters, MaterialParameters};
 use serde::{Deserialize, Serialize};
 
+mod fluid;
+pub use fluid::{Injection, InjectionSource, Permeability};
+
 /// A whole scene.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -42,6 +45,9 @@ pub struct Scenario {
     /// A thermal treatment (heat, soak, cool) run before the lab test (MODEL §6, paper §4).
     /// Needs `heat`. Default none.
     pub treatment: Option<Treatment>,
+    /// The fluid in the pores and cracks (MODEL §5). Needed by the `injection` and
+    /// `permeability` tests; a scene without it carries no fluid state. Default none.
+    pub fluid: Option<hotfrac_hydraulics::HydraulicParameters>,
 }
 
 impl Default for Scenario {
@@ -57,6 +63,7 @@ impl Default for Scenario {
             record: RecordSettings::default(),
             heat: None,
             treatment: None,
+            fluid: None,
         }
     }
 }
@@ -166,6 +173,12 @@ pub enum LabTest {
     /// Heat conduction only (paper Fig. 3): a bottom band held hot, no thermal expansion, the
     /// model conductivity measured by Eq. 30. Needs `heat`.
     Conductivity(Conductivity),
+    /// Injection into a central borehole under servo-controlled confinement (paper §5).
+    /// Needs `fluid`.
+    Injection(Injection),
+    /// Constant-head permeability test (Eq. 29): pressures held top and bottom, rock frozen.
+    /// Needs `fluid`.
+    Permeability(Permeability),
 }
 
 impl Default for LabTest {
@@ -182,6 +195,8 @@ impl LabTest {
             LabTest::BiaxialCompression(_) => "biaxial_compression",
             LabTest::DirectTension(_) => "direct_tension",
             LabTest::Conductivity(_) => "conductivity",
+            LabTest::Injection(_) => "injection",
+            LabTest::Permeability(_) => "permeability",
         }
     }
 }
@@ -639,6 +654,37 @@ impl Scenario {
                 );
             }
             LabTest::Conductivity(_) => {}
+            LabTest::Injection(i) => i.validate(sp.width_m, sp.height_m, &mut c.0),
+            LabTest::Permeability(k) => k.validate(&mut c.0),
+        }
+        if matches!(self.test, LabTest::Injection(_) | LabTest::Permeability(_)) {
+            c.check(
+                self.fluid.is_some(),
+                "fluid",
+                "none",
+                "a `fluid: (...)` section: injection and permeability tests need a fluid",
+            );
+        }
+        if let Some(f) = &self.fluid {
+            if let Err(e) = f.validate() {
+                let (field, value, allowed) = match &e {
+                    hotfrac_hydraulics::HydraulicError::BadParameter {
+                        field,
+                        value,
+                        allowed,
+                    } => (
+                        format!("fluid.{field}"),
+                        format!("{value:e}"),
+                        allowed.to_string(),
+                    ),
+                    other => ("fluid".to_string(), String::new(), other.to_string()),
+                };
+                c.0.push(FieldError {
+                    field,
+                    value,
+                    allowed,
+                });
+            }
         }
         if let LabTest::Conductivity(k) = &self.test {
             c.check(

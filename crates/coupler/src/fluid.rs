@@ -1,0 +1,293 @@
+//! Fluid in the rock, seen from the coupler (MODEL §5, §7): what the hydraulics crate reads of
+//! the mechanics and what it writes back.
+//!
+//! [`FluidRun`] owns the hydraulic state ([`Hydraulics`]) and the plain slices it reads each
+//! fluid step: the pairs, merged from the bonds and the contact candidates (both sorted by
+//! `(i, j)`) into one sorted list with their kind (bonded, in contact, open broken bond), the
+//! compressive normal force of closed pairs (bond and contact in parallel, MODEL §2), the gap
+//! of open ones and each pair's contact stiffness k_n = E D t / (r_i + r_j) × the Eq. 10
+//! factor (for F0 of Eq. 17). One fluid step ([`FluidRun::step`]):
+//!
+//! 1. the pairs are gathered and the domains re-derived where their edges changed
+//!    (`sync_topology`: broken bonds, contacts made or lost, gaps crossing the cut-off);
+//! 2. the fluid advances by the step (explicit sub-steps under the computed bound, or backward
+//!    Euler);
+//! 3. the bonds broken since the last fluid step with a pressurised domain beside them are
+//!    tagged [`CrackCause::Hydraulic`] (the coupler owns the crack cause);
+//! 4. the particles' `external_force` is zeroed and the pressure and channel-shear forces of
+//!    Eq. 19–20 are added: the only contribution to it in an injection scene.
+
+use crate::error::CouplerError;
+use hotfrac_core::record::CrackCause;
+use hotfrac_core::{Real, Vec2, THICKNESS};
+use hotfrac_hydraulics::{
+    Borehole, BoreholeDrive, FluidStepReport, HydraulicInput, HydraulicParameters, Hydraulics,
+    PairKind, PairView, WallBox, WallConditions,
+};
+use hotfrac_mechanics::contacts::touching;
+use hotfrac_mechanics::{BreakCursor, MechanicsWorld, Side};
+
+impl From<hotfrac_hydraulics::HydraulicError> for CouplerError {
+    fn from(e: hotfrac_hydraulics::HydraulicError) -> Self {
+        CouplerError::Fluid(e)
+    }
+}
+
+/// The pair slices of one fluid step (structure of arrays, reused between steps).
+#[derive(Clone, Debug, Default)]
+struct Pairs {
+    i: Vec<u32>,
+    j: Vec<u32>,
+    kind: Vec<PairKind>,
+    force: Vec<Real>,
+    gap: Vec<Real>,
+    kn: Vec<Real>,
+}
+
+/// The fluid of a scene and its view of the mechanics.
+pub struct FluidRun {
+    /// The hydraulic state.
+    pub hyd: Hydraulics,
+    pairs: Pairs,
+    /// Broken bonds `(i, j)`, sorted: the pairs that may be open edges.
+    broken: Vec<(u32, u32)>,
+    breaks: BreakCursor,
+    /// The borehole, if the scene has one.
+    pub borehole: Option<Borehole>,
+    /// Whether the walls bound the domains (their box is passed to the hydraulics).
+    walls: bool,
+    /// Bonds broken by fluid pressure so far.
+    pub hydraulic_cracks: usize,
+    /// The last step's report.
+    pub last: FluidStepReport,
+}
+
+fn wall_box(w: &MechanicsWorld) -> WallBox {
+    let b = w.walls.bounds();
+    WallBox {
+        xmin: b[0],
+        ymin: b[1],
+        xmax: b[2],
+        ymax: b[3],
+    }
+}
+
+impl FluidRun {
+    /// The fluid of `w` with the given parameters, wall conditions, borehole drive and
+    /// borehole; `walls` says whether the wall box bounds the domains.
+    pub fn new(
+        w: &MechanicsWorld,
+        params: HydraulicParameters,
+        conditions: WallConditions,
+        drive: BoreholeDrive,
+        borehole: Option<Borehole>,
+        walls: bool,
+        temperature: Option<&[Real]>,
+    ) -> Result<Self, CouplerError> {
+        let mut pairs = Pairs::default();
+        let mut broken: Vec<(u32, u32)> = w
+            .cracks
+            .iter()
+            .map(|c| (c.i.min(c.j), c.i.max(c.j)))
+            .collect();
+        broken.sort_unstable();
+        broken.dedup();
+        gather(w, &broken, &mut pairs);
+        let input = input_of(w, &pairs, borehole, walls, temperature);
+        input.validate()?;
+        let hyd = Hydraulics::new(params, conditions, drive, &input)?;
+        Ok(Self {
+            hyd,
+            pairs,
+            broken,
+            breaks: BreakCursor::at_end(w),
+            borehole,
+            walls,
+            hydraulic_cracks: 0,
+            last: FluidStepReport::default(),
+        })
+    }
+
+    /// One fluid step of `dt` s (module docs: topology, fluid, crack causes, forces).
+    pub fn step(
+        &mut self,
+        w: &mut MechanicsWorld,
+        dt: Real,
+        temperature: Option<&[Real]>,
+    ) -> Result<(), CouplerError> {
+        // The bonds broken since the last step become candidate open edges; the ones next to
+        // a pressurised domain were broken by the fluid.
+        let first_new = w.cracks.len() - self.breaks.drain(w).len();
+        for k in first_new..w.cracks.len() {
+            let c = &w.cracks[k];
+            let key = (c.i.min(c.j), c.i.max(c.j));
+            if let Err(pos) = self.broken.binary_search(&key) {
+                self.broken.insert(pos, key);
+            }
+            let d = self.hyd.domains();
+            let wet = [d.face_of(c.i, c.j), d.face_of(c.j, c.i)]
+                .into_iter()
+                .flatten()
+                .any(|f| self.hyd.pressure(f) > 0.0);
+            if wet && w.cracks[k].cause == CrackCause::Mechanical {
+                w.cracks[k].cause = CrackCause::Hydraulic;
+                self.hydraulic_cracks += 1;
+            }
+        }
+        gather(w, &self.broken, &mut self.pairs);
+        // The external force is written while the input borrows the rest of the world.
+        let mut ext = std::mem::take(&mut w.particles.external_force);
+        let result = (|| {
+            let input = input_of(w, &self.pairs, self.borehole, self.walls, temperature);
+            self.hyd.sync_topology(&input)?;
+            self.last = self.hyd.advance(&input, dt)?;
+            for f in ext.iter_mut() {
+                *f = Vec2::ZERO;
+            }
+            self.hyd.add_forces(&input, &mut ext);
+            Ok(())
+        })();
+        w.particles.external_force = ext;
+        result
+    }
+
+    /// Advance the fluid alone (the rock frozen: no re-gathering of pairs), by `dt` s.
+    pub fn advance_frozen(
+        &mut self,
+        w: &MechanicsWorld,
+        dt: Real,
+        temperature: Option<&[Real]>,
+    ) -> Result<(), CouplerError> {
+        let input = input_of(w, &self.pairs, self.borehole, self.walls, temperature);
+        self.last = self.hyd.advance(&input, dt)?;
+        Ok(())
+    }
+
+    /// Flows through the four wall reservoirs now, m³/s per metre, into the specimen
+    /// positive, in [`Side::ALL`] order (bottom, top, left, right).
+    pub fn wall_inflows(&self) -> [Real; 4] {
+        let slots = self.hyd.domains().slots() as u32;
+        // The hydraulics numbers wall nodes left, right, bottom, top after the slots.
+        let side_of = [Side::Left, Side::Right, Side::Bottom, Side::Top];
+        let mut q = [0.0; 4];
+        for (a, b, flow) in self.hyd.channel_flows() {
+            if b >= slots {
+                q[side_of[(b - slots) as usize].index()] -= flow;
+            } else if a >= slots {
+                q[side_of[(a - slots) as usize].index()] += flow;
+            }
+        }
+        q
+    }
+}
+
+/// The hydraulic input of `w` with the gathered `pairs`.
+fn input_of<'a>(
+    w: &'a MechanicsWorld,
+    pairs: &'a Pairs,
+    borehole: Option<Borehole>,
+    walls: bool,
+    temperature: Option<&'a [Real]>,
+) -> HydraulicInput<'a> {
+    HydraulicInput {
+        pos: &w.particles.pos,
+        radius: &w.particles.radius,
+        temperature,
+        pairs: PairView {
+            i: &pairs.i,
+            j: &pairs.j,
+            kind: &pairs.kind,
+            normal_force: &pairs.force,
+            gap: &pairs.gap,
+            normal_stiffness: &pairs.kn,
+        },
+        walls: walls.then(|| wall_box(w)),
+        borehole,
+    }
+}
+
+/// Merge the alive bonds and the contact candidates (both sorted by `(i, j)`) into `out`:
+/// bonded pairs (with the contact's compressive force added when the pair also touches),
+/// touching contacts, and broken bonds not in touch as open pairs with their gap.
+fn gather(w: &MechanicsWorld, broken: &[(u32, u32)], out: &mut Pairs) {
+    let p = &w.particles;
+    let e = w.material.youngs_modulus_pa;
+    let kn = |i: usize, j: usize| {
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let factor = 0.5 * (p.stiffness_factor[i] + p.stiffness_factor[j]);
+        e * 4.0 * ri * rj / (ri + rj) * THICKNESS / (ri + rj) * factor
+    };
+    let Pairs {
+        i: oi,
+        j: oj,
+        kind: ok,
+        force: of,
+        gap: og,
+        kn: okn,
+    } = out;
+    for v in [&mut *of, &mut *og, &mut *okn] {
+        v.clear();
+    }
+    oi.clear();
+    oj.clear();
+    ok.clear();
+    let b = &w.bonds;
+    let c = &w.contacts;
+    let (mut x, mut y) = (0usize, 0usize);
+    let bond_key = |k: usize| (b.i[k].min(b.j[k]), b.i[k].max(b.j[k]));
+    let contact_key = |k: usize| (c.i[k].min(c.j[k]), c.i[k].max(c.j[k]));
+    loop {
+        while x < b.len() && !b.state[x].alive {
+            x += 1;
+        }
+        let kb = (x < b.len()).then(|| bond_key(x));
+        let kc = (y < c.len()).then(|| contact_key(y));
+        let (key, bond, contact) = match (kb, kc) {
+            (None, None) => break,
+            (Some(u), None) => (u, Some(x), None),
+            (None, Some(v)) => (v, None, Some(y)),
+            (Some(u), Some(v)) if u < v => (u, Some(x), None),
+            (Some(u), Some(v)) if v < u => (v, None, Some(y)),
+            (Some(u), Some(_)) => (u, Some(x), Some(y)),
+        };
+        if bond.is_some() {
+            x += 1;
+        }
+        if contact.is_some() {
+            y += 1;
+        }
+        let (i, j) = (key.0 as usize, key.1 as usize);
+        let touch = contact.map(|k| {
+            let s = &c.state[k];
+            (
+                touching(s, p.pos[i], p.pos[j], p.radius[i], p.radius[j]),
+                s.fn_.max(0.0),
+            )
+        });
+        let (kind, force, gap) = match (bond, touch) {
+            (Some(k), t) => {
+                let contact_force = t.filter(|t| t.0).map_or(0.0, |t| t.1);
+                (
+                    PairKind::Bonded,
+                    (-b.state[k].fn_).max(0.0) + contact_force,
+                    0.0,
+                )
+            }
+            (None, Some((true, f))) => (PairKind::Contact, f, 0.0),
+            (None, Some((false, _))) => {
+                if broken.binary_search(&key).is_err() {
+                    continue;
+                }
+                let d = (p.pos[j] - p.pos[i]).length() - p.radius[i] - p.radius[j];
+                (PairKind::Open, 0.0, d.max(0.0))
+            }
+            (None, None) => unreachable!("a key comes from a bond or a contact"),
+        };
+        oi.push(key.0);
+        oj.push(key.1);
+        ok.push(kind);
+        of.push(force);
+        og.push(gap);
+        okn.push(kn(i, j));
+    }
+}

@@ -1,0 +1,200 @@
+//! What the fluid scenes measure (MODEL §8): injection into the borehole (borehole pressure,
+//! breakdown, the fluid balance) and the constant-head permeability test (Eq. 29).
+//!
+//! **Breakdown** (paper §5): the borehole pressure rises while the rock holds, then falls as
+//! fluid enters the cracks it opened. The breakdown pressure is the peak borehole pressure once
+//! the pressure has fallen [`BREAKDOWN_DROP`] below it; a run whose pressure never fell has no
+//! breakdown. **Stabilised** (the stop rule): after breakdown, the borehole pressure changed
+//! by less than `stable_tolerance` × the peak over the last `stable_window_s`.
+
+use crate::fluid::FluidRun;
+use crate::progress::{Observer, Progress};
+use hotfrac_core::record::{CrackCause, ParticleFrame, ScalarSeries};
+use hotfrac_core::Real;
+use hotfrac_hydraulics::hydraulic_conductivity;
+use hotfrac_mechanics::{MechanicsWorld, Side};
+
+/// Fraction below the peak the borehole pressure must fall for the peak to count as the
+/// breakdown pressure.
+pub const BREAKDOWN_DROP: Real = 0.05;
+
+/// Columns of the fluid series.
+pub const FLUID_COLUMNS: &[(&str, &str)] = &[
+    ("time_s", "s (fluid clock)"),
+    ("step", "1 (mechanical steps)"),
+    ("borehole_pressure_mpa", "MPa"),
+    ("injected_m3", "m³ per metre of thickness"),
+    ("stored_m3", "m³ per metre of thickness"),
+    (
+        "drained_m3",
+        "m³ per metre (out through walls; negative: in)",
+    ),
+    ("fluid_balance_error", "1 (relative)"),
+    ("domains", "1"),
+    ("saturated_domains", "1"),
+    ("cracks", "1 (all causes)"),
+    (
+        "hydraulic_cracks",
+        "1 (a pressurised domain beside the bond when it broke)",
+    ),
+    (
+        "sigma_x_mpa",
+        "MPa (compression positive; mean of left and right walls)",
+    ),
+    (
+        "sigma_y_mpa",
+        "MPa (compression positive; mean of bottom and top walls)",
+    ),
+    (
+        "inflow_bottom_m3_s",
+        "m³/s per metre into the specimen through the bottom",
+    ),
+    (
+        "outflow_top_m3_s",
+        "m³/s per metre out of the specimen through the top",
+    ),
+];
+
+/// What the fluid stages measure into.
+#[derive(Clone, Debug)]
+pub struct FluidMeasure {
+    /// The series.
+    pub series: ScalarSeries,
+    /// Peak borehole pressure so far, Pa, and its time, s.
+    pub peak: (Real, Real),
+    /// Whether the pressure fell [`BREAKDOWN_DROP`] below the peak.
+    pub broke_down: bool,
+    /// Time the measuring started (the fluid clock at the start of the phase), s.
+    pub t0: Real,
+    /// Particle snapshots of the fluid phase.
+    pub frames: Vec<ParticleFrame>,
+}
+
+impl Default for FluidMeasure {
+    fn default() -> Self {
+        Self {
+            series: ScalarSeries::new(FLUID_COLUMNS),
+            peak: (0.0, 0.0),
+            broke_down: false,
+            t0: 0.0,
+            frames: Vec::new(),
+        }
+    }
+}
+
+impl FluidMeasure {
+    /// The Measure stage of a fluid phase: a row of the series; the peak and breakdown.
+    pub fn measure(
+        &mut self,
+        fluid: &FluidRun,
+        w: &MechanicsWorld,
+        phase: &'static str,
+        obs: &mut dyn Observer,
+    ) {
+        let h = &fluid.hyd;
+        let a = h.account();
+        let p = h.borehole_pressure();
+        let t = h.time();
+        if p > self.peak.0 {
+            self.peak = (p, t);
+        }
+        if self.peak.0 > 0.0 && p < (1.0 - BREAKDOWN_DROP) * self.peak.0 {
+            self.broke_down = true;
+        }
+        let q = fluid.wall_inflows();
+        let hydraulic = w
+            .cracks
+            .iter()
+            .filter(|c| c.cause == CrackCause::Hydraulic)
+            .count();
+        let wl = &w.walls;
+        self.series.push(vec![
+            t,
+            w.step as Real,
+            p * 1e-6,
+            a.injected,
+            a.stored,
+            a.drained,
+            a.balance_error(),
+            h.domains().domain_count() as Real,
+            fluid.last.saturated as Real,
+            w.cracks.len() as Real,
+            hydraulic as Real,
+            0.5 * (wl.stress(Side::Left) + wl.stress(Side::Right)) * 1e-6,
+            0.5 * (wl.stress(Side::Bottom) + wl.stress(Side::Top)) * 1e-6,
+            q[Side::Bottom.index()],
+            -q[Side::Top.index()],
+        ]);
+        obs.progress(&Progress {
+            phase,
+            step: w.step,
+            max_steps: 0,
+            time_s: t,
+            stress_mpa: p * 1e-6,
+            peak_mpa: self.peak.0 * 1e-6,
+            strain: 0.0,
+            cracks: w.cracks.len(),
+            furnace_c: None,
+        });
+    }
+
+    /// The injection stop rule: the time limit, or a stabilised pressure after breakdown.
+    pub fn injection_done(
+        &self,
+        time_s: Real,
+        max_time_s: Real,
+        window_s: Real,
+        tolerance: Real,
+    ) -> Option<String> {
+        if time_s - self.t0 >= max_time_s {
+            return Some(format!("{max_time_s} s of injection"));
+        }
+        if !self.broke_down {
+            return None;
+        }
+        let k = self.series.column_index("borehole_pressure_mpa")?;
+        let rows = &self.series.rows;
+        let now = rows.last()?;
+        let then = rows.iter().rev().find(|r| now[0] - r[0] >= window_s)?;
+        let change = (now[k] - then[k]).abs();
+        (change <= tolerance * self.peak.0 * 1e-6).then(|| {
+            format!(
+                "pressure stabilised at {:.3} MPa after breakdown at {:.3} MPa",
+                now[k],
+                self.peak.0 * 1e-6
+            )
+        })
+    }
+
+    /// The permeability stop rule: flow in and flow out within `tolerance` of each other
+    /// (with flow), or the time limit.
+    pub fn steady(&self, time_s: Real, max_time_s: Real, tolerance: Real) -> Option<String> {
+        if time_s - self.t0 >= max_time_s {
+            return Some(format!("{max_time_s} s of flow"));
+        }
+        let r = self.series.rows.last()?;
+        let (qin, qout) = (r[13], r[14]);
+        (qin > 0.0 && (qin - qout).abs() <= tolerance * qin)
+            .then(|| format!("steady: inflow {qin:e}, outflow {qout:e} m³/s per metre"))
+    }
+
+    /// Eq. 29 from the last row: (hydraulic conductivity m/s, inflow, outflow), for a
+    /// specimen of `length` along the flow and `width` across, with `drop_pa` between the
+    /// held pressures.
+    pub fn conductivity(
+        &self,
+        length: Real,
+        width: Real,
+        drop_pa: Real,
+        density: Real,
+    ) -> Option<(Real, Real, Real)> {
+        let r = self.series.rows.last()?;
+        let (qin, qout) = (r[13], r[14]);
+        let q = 0.5 * (qin + qout);
+        Some((
+            hydraulic_conductivity(q, drop_pa, length, width, density),
+            qin,
+            qout,
+        ))
+    }
+}
