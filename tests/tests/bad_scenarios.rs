@@ -261,3 +261,205 @@ fn good_run_writes_every_output_atomically_and_the_recording_reads_back() {
     assert_eq!(file_names(&out).len(), 5);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// ---- issue 11 item 3: `check` refuses what `run` would, on copies of scenarios/ucs.ron ----
+
+/// The text of `scenarios/ucs.ron` with `from` replaced by `to` (which must occur once).
+fn ucs_with(from: &str, to: &str) -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/ucs.ron");
+    let text = std::fs::read_to_string(path).expect("scenarios/ucs.ron");
+    assert_eq!(text.matches(from).count(), 1, "`{from}` must occur once");
+    text.replace(from, to)
+}
+
+/// The 1-based line and column where `needle` starts in `text`.
+fn position_of(text: &str, needle: &str) -> (usize, usize) {
+    let at = text.find(needle).expect("needle");
+    let line = text[..at].matches('\n').count() + 1;
+    let col = at - text[..at].rfind('\n').map_or(0, |p| p + 1) + 1;
+    (line, col)
+}
+
+/// Refuse a copy of ucs.ron with `from` → `to`: exactly one problem, on the line and column
+/// of the changed field, naming `field`, the value in a short form (≤ 12 characters) and
+/// what is allowed (`allowed` appears in the message).
+fn refuse_ucs(dir: &str, from: &str, to: &str, field: &str, allowed: &str) -> String {
+    let text = ucs_with(from, to);
+    let key = to.split(':').next().unwrap();
+    let (line, col) = position_of(&text, key);
+    let (path, err, cli) = refuse(dir, &text);
+    assert_eq!(err.problems.len(), 1, "{err}");
+    assert_eq!(err.problems[0].line, Some(line), "{err}");
+    assert_eq!(err.problems[0].column, Some(col), "{err}");
+    let msg = err.to_string();
+    for m in [&msg, &cli] {
+        assert_located(&path, m, line, Some(col));
+        assert!(m.contains(&format!("field `{field}`")), "{m}");
+        assert!(m.contains(allowed), "{m}");
+        assert!(!m.contains("00000000000"), "a long number in: {m}");
+    }
+    msg
+}
+
+#[test]
+fn issue_example_huge_width_is_refused_on_its_line() {
+    let m = refuse_ucs(
+        "i11_width",
+        "width_m: 0.05",
+        "width_m: 1e26",
+        "specimen.width_m",
+        "≤ 1e3 m",
+    );
+    assert!(m.contains("= 1e26 "), "{m}");
+}
+
+#[test]
+fn issue_example_subnormal_density_is_refused_on_its_line() {
+    let m = refuse_ucs(
+        "i11_density",
+        "density: 2630.0",
+        "density: 1e-320",
+        "material.density",
+        "subnormal",
+    );
+    assert!(m.contains("= 1e-320 "), "{m}");
+}
+
+#[test]
+fn issue_example_subnormal_r_min_is_refused_without_a_330_digit_number() {
+    let m = refuse_ucs(
+        "i11_rmin",
+        "r_min_m: 5e-4",
+        "r_min_m: 1e-320",
+        "specimen.packing.random.r_min_m",
+        "subnormal",
+    );
+    assert!(m.len() < 300, "{m}");
+}
+
+#[test]
+fn issue_example_loading_faster_than_the_waves_allow_is_refused_unless_dynamic() {
+    let m = refuse_ucs(
+        "i11_velocity",
+        "velocity_m_s: 0.05",
+        "velocity_m_s: 1.8e19",
+        "test.uniaxial_compression.velocity_m_s",
+        "dynamic_loading",
+    );
+    // The limit is stated: 1e-3 × √(37e9/2630) = 3.7508 m/s.
+    assert!(m.contains("3.7508 m/s"), "{m}");
+    // 5 m/s is refused as quasi-static but accepted as a dynamic test; 1.8e19 never.
+    let fast = ucs_with("velocity_m_s: 0.05", "velocity_m_s: 5.0");
+    let dir = fresh_dir("i11_dynamic");
+    let p = write_file(&dir, "q.ron", &fast);
+    assert!(hotfrac_io::scenario::load_scenario(&p).is_err());
+    let dynamic = fast.replacen(
+        "name: \"ucs\",",
+        "name: \"ucs\",\n    dynamic_loading: true,",
+        1,
+    );
+    let p = write_file(&dir, "d.ron", &dynamic);
+    let s = hotfrac_io::scenario::load_scenario(&p).expect("a dynamic test may load fast");
+    assert!(s.dynamic_loading);
+    let never = ucs_with("velocity_m_s: 0.05", "velocity_m_s: 1.8e19").replacen(
+        "name: \"ucs\",",
+        "name: \"ucs\",\n    dynamic_loading: true,",
+        1,
+    );
+    let p = write_file(&dir, "n.ron", &never);
+    let e = hotfrac_io::scenario::load_scenario(&p).unwrap_err();
+    assert!(e.to_string().contains("the wave speed"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn issue_example_subnormal_stiffness_ratio_is_refused_on_its_line() {
+    refuse_ucs(
+        "i11_ks",
+        "stiffness_ratio: 0.6",
+        "stiffness_ratio: 1e-320",
+        "material.stiffness_ratio",
+        "subnormal",
+    );
+}
+
+#[test]
+fn issue_example_values_that_ran_for_minutes_without_progress_are_refused() {
+    // Each of these ran for over 20 s (`hotfrac run`, before this check) without finishing:
+    // E = 1e300 (the packing never converges), a wall at 1e-300 m/s, and a zero packing stress
+    // the packing refuses only after it started.
+    refuse_ucs(
+        "i11_e",
+        "youngs_modulus_pa: 37e9",
+        "youngs_modulus_pa: 1e300",
+        "material.youngs_modulus_pa",
+        "≤ 1e13 Pa",
+    );
+    refuse_ucs(
+        "i11_slow",
+        "velocity_m_s: 0.05",
+        "velocity_m_s: 1e-300",
+        "test.uniaxial_compression.velocity_m_s",
+        "1e-9 ≤ v",
+    );
+    refuse_ucs(
+        "i11_iso",
+        "isotropic_stress_pa: 1e6",
+        "isotropic_stress_pa: 0.0",
+        "specimen.packing.random.isotropic_stress_pa",
+        "0 < stress",
+    );
+    refuse_ucs(
+        "i11_sigma",
+        "bond_tensile_strength_pa: 11.5e6",
+        "bond_tensile_strength_pa: 1e-300",
+        "material.bond_tensile_strength_pa",
+        "1 ≤ σ_c",
+    );
+}
+
+#[test]
+fn the_disc_limit_is_the_packings() {
+    assert_eq!(
+        hotfrac_scenario::MAX_DISCS,
+        hotfrac_packing::random::MAX_PARTICLES
+    );
+}
+
+#[test]
+fn a_file_that_is_not_utf8_is_refused_with_its_byte_offset() {
+    let dir = fresh_dir("not_utf8");
+    let mut bytes = small_ron("").into_bytes();
+    let at = bytes.windows(4).position(|w| w == b"seed").unwrap();
+    bytes.splice(at..at, [0xff, 0xfe]);
+    let path = dir.join("bad.ron");
+    std::fs::write(&path, &bytes).unwrap();
+    let e = hotfrac_io::scenario::load_scenario(&path).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("not UTF-8"), "{msg}");
+    assert!(msg.contains(&format!("byte offset {at}")), "{msg}");
+    assert!(msg.contains("0xFF"), "{msg}");
+    assert_located(&path.display().to_string(), &msg, 11, Some(3));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn check_derives_the_stable_step_the_run_uses() {
+    // On a hexagonal lattice the patch of `hotfrac check` has the specimen's discs, so its
+    // Gershgorin step must equal the run's to rounding.
+    let dir = fresh_dir("derive_dt");
+    let path = write_file(&dir, "s.ron", &small_ron(""));
+    let s = hotfrac_io::scenario::load_scenario(&path).unwrap();
+    let d = hotfrac_cli::check::derive(&s, &dir).expect("derived quantities");
+    let rec = hotfrac_cli::run_file(&path, &dir.join("out"), false).unwrap();
+    let rel = (d.dt_stable_s - rec.summary.dt_stable_s).abs() / rec.summary.dt_stable_s;
+    assert!(
+        rel < 1e-9,
+        "patch {} vs run {}",
+        d.dt_stable_s,
+        rec.summary.dt_stable_s
+    );
+    assert_eq!(d.discs, rec.summary.particles as f64);
+    assert!(d.memory_bytes > hotfrac_cli::check::MEMORY_BASE_BYTES);
+    let _ = std::fs::remove_dir_all(&dir);
+}

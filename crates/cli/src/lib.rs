@@ -13,6 +13,8 @@
 //! println!("UCS {:?} MPa", out.summary.peak_stress_mpa);
 //! ```
 
+pub mod check;
+
 use anyhow::{Context, Result};
 use hotfrac_core::record::RunRecord;
 use hotfrac_coupler::{Observer, Progress};

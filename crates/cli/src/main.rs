@@ -30,7 +30,8 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Validate a scenario without running it; prints the schedule.
+    /// Validate a scenario without running it (every limit `run` applies); prints the schedule,
+    /// the stable step, the disc count, the loading steps and a memory estimate.
     Check {
         /// The scenario file(s) (RON).
         #[arg(required = true)]
@@ -91,9 +92,21 @@ fn real_main() -> Result<()> {
             for path in &scenario {
                 match hotfrac_io::scenario::load_scenario(path) {
                     Ok(s) => {
-                        println!("{}: ok ({}, {})", path.display(), s.name, s.test.kind());
-                        for l in Schedule::for_scenario(&s).lines() {
-                            println!("  {l}");
+                        let base = hotfrac_cli::base_dir(path);
+                        match hotfrac_cli::check::derive(&s, &base) {
+                            Ok(d) => {
+                                println!("{}: ok ({}, {})", path.display(), s.name, s.test.kind());
+                                for l in Schedule::for_scenario(&s).lines() {
+                                    println!("  {l}");
+                                }
+                                for l in d.lines(&s) {
+                                    println!("  {l}");
+                                }
+                            }
+                            Err(e) => {
+                                eprintln!("{}: {e:#}", path.display());
+                                bad += 1;
+                            }
                         }
                     }
                     Err(e) => {

@@ -90,9 +90,44 @@ pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, ScenarioError
     Ok(s)
 }
 
+/// Parse the bytes of a scenario file; `path` is only used in messages. Bytes that are not
+/// UTF-8 are refused with their byte offset (and the line and column where they start).
+pub fn parse_scenario_bytes(bytes: &[u8], path: &Path) -> Result<Scenario, ScenarioError> {
+    match std::str::from_utf8(bytes) {
+        Ok(text) => parse_scenario(text, path),
+        Err(e) => {
+            let at = e.valid_up_to();
+            // The prefix up to `at` is valid UTF-8 by the definition of `valid_up_to`.
+            let before = std::str::from_utf8(&bytes[..at]).unwrap_or("");
+            let line = before.matches('\n').count() + 1;
+            let column = before[before.rfind('\n').map_or(0, |p| p + 1)..]
+                .chars()
+                .count()
+                + 1;
+            let shown: Vec<String> = bytes[at..]
+                .iter()
+                .take(e.error_len().unwrap_or(bytes.len() - at).clamp(1, 4))
+                .map(|b| format!("0x{b:02X}"))
+                .collect();
+            Err(ScenarioError {
+                path: path.to_path_buf(),
+                problems: vec![ScenarioProblem {
+                    line: Some(line),
+                    column: Some(column),
+                    message: format!(
+                        "the file is not UTF-8 text: invalid byte(s) {} at byte offset {at}; \
+                         scenario files must be UTF-8",
+                        shown.join(" ")
+                    ),
+                }],
+            })
+        }
+    }
+}
+
 /// Read and parse a scenario file.
 pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+    let bytes = std::fs::read(path).map_err(|e| ScenarioError {
         path: path.to_path_buf(),
         problems: vec![ScenarioProblem {
             line: None,
@@ -100,7 +135,7 @@ pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
             message: format!("cannot read the scenario file: {e}"),
         }],
     })?;
-    parse_scenario(&text, path)
+    parse_scenario_bytes(&bytes, path)
 }
 
 /// The field whose value starts at (line, col): the identifier before the nearest `:` behind

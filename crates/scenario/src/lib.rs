@@ -42,6 +42,11 @@ pub struct Scenario {
     /// A thermal treatment (heat, soak, cool) run before the lab test (MODEL §6, paper §4).
     /// Needs `heat`. Default none.
     pub treatment: Option<Treatment>,
+    /// The test is meant to be dynamic: the loading wall may move faster than
+    /// [`QUASI_STATIC_FRACTION`] (1e-3) × the rock's wave speed √(E/(ρ·density_scaling)), up to
+    /// the wave speed itself. Without it such a speed is refused, because the stress is then not
+    /// uniform over the specimen when it fails. Default false.
+    pub dynamic_loading: bool,
 }
 
 impl Default for Scenario {
@@ -57,6 +62,7 @@ impl Default for Scenario {
             record: RecordSettings::default(),
             heat: None,
             treatment: None,
+            dynamic_loading: false,
         }
     }
 }
@@ -440,6 +446,10 @@ pub struct RecordSettings {
     /// Store a particle snapshot every this many recorded rows (the initial, peak and final
     /// states are always stored). Default 25.
     pub frame_every_rows: u32,
+    /// Also write the particle snapshots, cracks and walls as a ParaView time series
+    /// (`particles.pvd` with one VTK XML file per snapshot, `cracks.vtp`, `walls.vtp`; open it
+    /// with `paraview OUT/particles.pvd`). Default false.
+    pub vtk: bool,
 }
 
 impl Default for RecordSettings {
@@ -447,6 +457,7 @@ impl Default for RecordSettings {
         Self {
             every_steps: 200,
             frame_every_rows: 25,
+            vtk: false,
         }
     }
 }
@@ -472,67 +483,329 @@ impl std::fmt::Display for FieldError {
     }
 }
 
+/// Largest number of discs a specimen may hold, the limit of the random packing
+/// (`hotfrac_packing::random::MAX_PARTICLES`; the two are checked equal in
+/// `tests/tests/bad_scenarios.rs`). The same limit applies to hexagonal lattices.
+pub const MAX_DISCS: f64 = 5e6;
+
+/// A loading wall may move at most this fraction of the rock's bar-wave speed
+/// c = √(E/(ρ·density_scaling)) unless the scenario sets `dynamic_loading: true`.
+///
+/// Why 1e-3: a wall at speed v strains the specimen by v/c during one transit of a wave
+/// across it. Granite peaks at an axial strain of about 5e-3 (σ_c/E ≈ 200 MPa / 40 GPa), so at
+/// v = 1e-3 c the stress wave crosses the specimen only about five times before the peak; at
+/// higher speeds the stress is no longer uniform over the specimen when it fails and the test
+/// measures inertia, not strength. The calibrated scenes load at 0.05 m/s ≈ 1.3e-5 c.
+pub const QUASI_STATIC_FRACTION: f64 = 1e-3;
+
+/// The smallest loading speed accepted, m/s (slower walls would not move a disc by a
+/// measurable strain within any step budget `stop.max_steps` allows).
+pub const MIN_VELOCITY_M_S: f64 = 1e-9;
+
+/// A number printed in a short form with at most five significant digits: plain from 1e-3 to
+/// 1e6 (`0.05`, `1.5`, `3750.8`), otherwise in scientific notation (`1e-320`, `1.8e19`,
+/// `3.3333e-7`, `5e7`). Never hundreds of digits.
+///
+/// ```
+/// use hotfrac_scenario::short_number;
+/// assert_eq!(short_number(0.05), "0.05");
+/// assert_eq!(short_number(1e-320), "1e-320");
+/// assert_eq!(short_number(1.8e19), "1.8e19");
+/// assert_eq!(short_number(3750.799), "3750.8");
+/// assert_eq!(short_number(5e7), "5e7");
+/// assert_eq!(short_number(-1.0), "-1");
+/// assert_eq!(short_number(f64::NAN), "NaN");
+/// ```
+pub fn short_number(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let trim = |t: String| -> String {
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    };
+    // The shortest text that reads back as `v` (`1e-320` for 1e-320, although that is
+    // stored as 9.99989e-321), if it has at most five significant digits.
+    let digits = |t: &str| {
+        t.split('e')
+            .next()
+            .unwrap_or("")
+            .trim_start_matches('-')
+            .replace('.', "")
+            .trim_start_matches('0')
+            .len()
+    };
+    let exp = v.abs().log10().floor();
+    let shortest = if (-3.0..6.0).contains(&exp) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    };
+    if digits(&shortest) <= 5 {
+        return shortest;
+    }
+    if (-3.0..6.0).contains(&exp) {
+        // Five significant digits.
+        let decimals = (4.0 - exp).max(0.0) as usize;
+        return trim(format!("{v:.decimals$}"));
+    }
+    let sci = format!("{v:.4e}");
+    match sci.split_once('e') {
+        Some((mant, e)) => format!("{}e{e}", trim(mant.to_string())),
+        None => sci,
+    }
+}
+
+/// A value shown in a [`FieldError`].
+trait Shown {
+    fn shown(&self) -> String;
+}
+
+impl Shown for f64 {
+    fn shown(&self) -> String {
+        short_number(*self)
+    }
+}
+
+impl Shown for u64 {
+    fn shown(&self) -> String {
+        self.to_string()
+    }
+}
+
+impl Shown for u32 {
+    fn shown(&self) -> String {
+        self.to_string()
+    }
+}
+
+impl Shown for &str {
+    fn shown(&self) -> String {
+        (*self).to_string()
+    }
+}
+
+impl Shown for String {
+    fn shown(&self) -> String {
+        self.clone()
+    }
+}
+
+/// Whether `v` is finite and not subnormal (0 itself is allowed).
+fn normal_or_zero(v: f64) -> bool {
+    v.is_finite() && (v == 0.0 || v.abs() >= f64::MIN_POSITIVE)
+}
+
 struct Checker(Vec<FieldError>);
 
 impl Checker {
-    fn check(&mut self, ok: bool, field: &str, value: impl std::fmt::Display, allowed: &str) {
+    fn check(&mut self, ok: bool, field: &str, value: impl Shown, allowed: impl AsRef<str>) {
         if !ok {
             self.0.push(FieldError {
                 field: field.into(),
-                value: value.to_string(),
-                allowed: allowed.into(),
+                value: value.shown(),
+                allowed: allowed.as_ref().into(),
             });
         }
     }
+
+    /// A finite, normal number in [lo, hi]; a subnormal, infinite or NaN value is named as such.
+    fn range(&mut self, v: f64, lo: f64, hi: f64, field: &str, allowed: impl AsRef<str>) {
+        if !normal_or_zero(v) {
+            let what = if v.is_nan() {
+                "NaN"
+            } else if v.is_infinite() {
+                "infinite"
+            } else {
+                "subnormal (0 < |v| < 2.2e-308: too small to compute with)"
+            };
+            self.check(
+                false,
+                field,
+                v,
+                format!("{}; this value is {what}", allowed.as_ref()),
+            );
+        } else {
+            self.check(v >= lo && v <= hi, field, v, allowed);
+        }
+    }
+
+    /// A finite number > 0 that is not subnormal.
     fn positive(&mut self, v: f64, field: &str) {
-        self.check(v > 0.0 && v.is_finite(), field, v, "a finite number > 0");
+        self.range(v, f64::MIN_POSITIVE, f64::MAX, field, "a finite number > 0");
     }
 }
 
 impl Scenario {
-    /// Check every value for its allowed range. All problems are reported at once.
+    /// The bar-wave speed c = √(E/(ρ·density_scaling)) of the rock's micro-modulus, m/s: the
+    /// speed a loading wall is compared with ([`QUASI_STATIC_FRACTION`]).
+    pub fn wave_speed_m_s(&self) -> f64 {
+        (self.material.youngs_modulus_pa
+            / (self.material.density * self.integration.density_scaling))
+            .sqrt()
+    }
+
+    /// The loading wall's speed, m/s, if the test has one.
+    pub fn loading_velocity_m_s(&self) -> Option<f64> {
+        match &self.test {
+            LabTest::UniaxialCompression(l) => Some(l.velocity_m_s),
+            LabTest::BiaxialCompression(b) => Some(b.velocity_m_s),
+            LabTest::DirectTension(t) => Some(t.velocity_m_s),
+            LabTest::Conductivity(_) => None,
+        }
+    }
+
+    /// Estimated number of discs of a generated specimen: for a random packing the solid area
+    /// (1 − porosity) × width × height over the mean disc area π R_min² (1 + k + k²)/3 of radii
+    /// uniform in [R_min, k R_min] (the estimate of the packing itself); for a hexagonal
+    /// lattice its rows × discs per row. `None` for packings read from files.
+    pub fn estimated_discs(&self) -> Option<f64> {
+        let sp = &self.specimen;
+        match &sp.packing {
+            PackingSource::Random(r) => {
+                let k = r.radius_ratio;
+                let mean_area =
+                    std::f64::consts::PI * r.r_min_m * r.r_min_m * (1.0 + k + k * k) / 3.0;
+                Some((1.0 - r.target_porosity) * sp.width_m * sp.height_m / mean_area)
+            }
+            PackingSource::Hexagonal(h) => {
+                // The lattice of `hotfrac_packing::hex_lattice`: rows √3 r apart, every other
+                // row shifted by r (and so one disc shorter when the width is tight).
+                let r = h.radius_m;
+                let eps = 1e-9;
+                let count = |span: f64, pitch: f64| (span / pitch + eps).floor().max(-1.0) + 1.0;
+                let rows = count(sp.height_m - 2.0 * r, 3f64.sqrt() * r);
+                let even = count(sp.width_m - 2.0 * r, 2.0 * r);
+                let odd = count(sp.width_m - 3.0 * r, 2.0 * r);
+                Some((rows / 2.0).ceil() * even + (rows / 2.0).floor() * odd)
+            }
+            PackingSource::File(_) | PackingSource::Table(_) => None,
+        }
+    }
+
+    /// Check every value for its allowed range, before anything is packed or run: every limit
+    /// the packing, the mechanical world, the time step and the heat solver apply is checked
+    /// here, so that `hotfrac check` refuses what `hotfrac run` would. Subnormal, infinite and
+    /// NaN values and absurd magnitudes are refused. All problems are reported at once.
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
         let mut c = Checker(Vec::new());
         c.check(!self.name.is_empty(), "name", "\"\"", "a non-empty name");
         let sp = &self.specimen;
-        c.positive(sp.width_m, "specimen.width_m");
-        c.positive(sp.height_m, "specimen.height_m");
-        c.check(
-            sp.bond_gap_tolerance >= 0.0 && sp.bond_gap_tolerance < 0.5,
-            "specimen.bond_gap_tolerance",
+        c.range(
+            sp.width_m,
+            1e-4,
+            1e3,
+            "specimen.width_m",
+            "1e-4 ≤ width ≤ 1e3 m (a finite number > 0)",
+        );
+        c.range(
+            sp.height_m,
+            1e-4,
+            1e3,
+            "specimen.height_m",
+            "1e-4 ≤ height ≤ 1e3 m (a finite number > 0)",
+        );
+        let side = sp.width_m.min(sp.height_m);
+        let sizes_ok = [sp.width_m, sp.height_m]
+            .iter()
+            .all(|v| normal_or_zero(*v) && (1e-4..=1e3).contains(v));
+        c.range(
             sp.bond_gap_tolerance,
+            0.0,
+            0.5 - f64::EPSILON,
+            "specimen.bond_gap_tolerance",
             "0 ≤ tolerance < 0.5",
         );
+        let discs = self.estimated_discs();
         match &sp.packing {
             PackingSource::Random(r) => {
-                c.positive(r.r_min_m, "specimen.packing.random.r_min_m");
-                c.check(
-                    r.r_min_m < 0.2 * sp.width_m.min(sp.height_m),
-                    "specimen.packing.random.r_min_m",
-                    r.r_min_m,
-                    "a radius below a fifth of the specimen's smaller side",
-                );
-                c.check(
-                    (1.0..=5.0).contains(&r.radius_ratio),
-                    "specimen.packing.random.radius_ratio",
+                let f = "specimen.packing.random.r_min_m";
+                c.positive(r.r_min_m, f);
+                c.range(
                     r.radius_ratio,
+                    1.0,
+                    5.0,
+                    "specimen.packing.random.radius_ratio",
                     "1 ≤ ratio ≤ 5",
                 );
-                c.check(
-                    (0.1..=0.4).contains(&r.target_porosity),
-                    "specimen.packing.random.target_porosity",
+                if sizes_ok && normal_or_zero(r.r_min_m) && r.r_min_m > 0.0 {
+                    c.check(
+                        4.0 * r.r_min_m * r.radius_ratio <= side,
+                        f,
+                        r.r_min_m,
+                        format!(
+                            "a radius whose largest disc (radius_ratio × r_min_m) has a diameter \
+                             of at most half the specimen's smaller side: r_min_m ≤ {} m",
+                            short_number(side / (4.0 * r.radius_ratio))
+                        ),
+                    );
+                }
+                c.range(
                     r.target_porosity,
+                    0.1,
+                    0.4,
+                    "specimen.packing.random.target_porosity",
                     "0.1 ≤ porosity ≤ 0.4 (2D disc packings)",
                 );
-                c.check(
-                    r.isotropic_stress_pa >= 0.0 && r.isotropic_stress_pa <= 50e6,
-                    "specimen.packing.random.isotropic_stress_pa",
+                let cap = 50e6_f64.min(0.01 * self.material.youngs_modulus_pa);
+                c.range(
                     r.isotropic_stress_pa,
-                    "0 ≤ stress ≤ 5e7 Pa (a small stress, MODEL §1)",
+                    f64::MIN_POSITIVE,
+                    cap,
+                    "specimen.packing.random.isotropic_stress_pa",
+                    format!(
+                        "0 < stress ≤ {} Pa (a small stress, MODEL §1: at most 5e7 Pa and 1 % of \
+                         material.youngs_modulus_pa, so that overlaps stay small)",
+                        short_number(cap)
+                    ),
                 );
+                if let (Some(n), true) = (discs, sizes_ok && normal_or_zero(r.r_min_m)) {
+                    c.check(
+                        n <= MAX_DISCS,
+                        f,
+                        r.r_min_m,
+                        format!(
+                            "a radius large enough that the specimen holds at most {} discs \
+                             (this one would hold ≈ {})",
+                            short_number(MAX_DISCS),
+                            short_number(n)
+                        ),
+                    );
+                }
             }
             PackingSource::Hexagonal(h) => {
-                c.positive(h.radius_m, "specimen.packing.hexagonal.radius_m");
+                let f = "specimen.packing.hexagonal.radius_m";
+                c.positive(h.radius_m, f);
+                if sizes_ok && normal_or_zero(h.radius_m) && h.radius_m > 0.0 {
+                    c.check(
+                        2.0 * h.radius_m <= side,
+                        f,
+                        h.radius_m,
+                        format!(
+                            "a radius whose disc fits the specimen: radius_m ≤ {} m",
+                            short_number(side / 2.0)
+                        ),
+                    );
+                    if let (Some(n), true) = (discs, sizes_ok) {
+                        c.check(
+                            n <= MAX_DISCS,
+                            f,
+                            h.radius_m,
+                            format!(
+                                "a radius large enough that the specimen holds at most {} discs \
+                                 (this one would hold ≈ {})",
+                                short_number(MAX_DISCS),
+                                short_number(n)
+                            ),
+                        );
+                    }
+                }
             }
             PackingSource::File(f) | PackingSource::Table(f) => {
                 c.check(
@@ -544,97 +817,158 @@ impl Scenario {
             }
         }
         let m = &self.material;
-        c.positive(m.density, "material.density");
-        c.positive(m.youngs_modulus_pa, "material.youngs_modulus_pa");
-        c.positive(m.stiffness_ratio, "material.stiffness_ratio");
-        c.positive(
+        c.range(
+            m.density,
+            10.0,
+            1e5,
+            "material.density",
+            "10 ≤ ρ ≤ 1e5 kg/m³",
+        );
+        c.range(
+            m.youngs_modulus_pa,
+            1e5,
+            1e13,
+            "material.youngs_modulus_pa",
+            "1e5 ≤ E ≤ 1e13 Pa",
+        );
+        c.range(
+            m.stiffness_ratio,
+            1e-3,
+            10.0,
+            "material.stiffness_ratio",
+            "1e-3 ≤ k_s/k_n ≤ 10",
+        );
+        c.range(
             m.bond_tensile_strength_pa,
+            1.0,
+            1e11,
             "material.bond_tensile_strength_pa",
+            "1 ≤ σ_c ≤ 1e11 Pa",
         );
-        c.positive(m.bond_shear_strength_pa, "material.bond_shear_strength_pa");
-        c.check(
-            m.friction >= 0.0 && m.friction.is_finite(),
-            "material.friction",
+        c.range(
+            m.bond_shear_strength_pa,
+            1.0,
+            1e11,
+            "material.bond_shear_strength_pa",
+            "1 ≤ τ_c ≤ 1e11 Pa",
+        );
+        c.range(
             m.friction,
-            "a finite coefficient ≥ 0",
+            0.0,
+            10.0,
+            "material.friction",
+            "a finite coefficient, 0 ≤ μ_f ≤ 10",
         );
-        c.check(
-            (0.0..=1.0).contains(&m.bond_moment_factor),
-            "material.bond_moment_factor",
+        c.range(
             m.bond_moment_factor,
+            0.0,
+            1.0,
+            "material.bond_moment_factor",
             "0 ≤ β̄ ≤ 1",
         );
-        c.check(
-            m.degradation_n_d_per_mpa >= 0.0,
-            "material.degradation_n_d_per_mpa",
+        c.range(
             m.degradation_n_d_per_mpa,
-            "n_d ≥ 0 (1/MPa)",
+            0.0,
+            100.0,
+            "material.degradation_n_d_per_mpa",
+            "0 ≤ n_d ≤ 100 (1/MPa)",
         );
-        c.check(
-            (0.0..0.5).contains(&m.extra_gap_coefficient),
-            "material.extra_gap_coefficient",
+        if let hotfrac_mechanics::ConfinementSource::AppliedMpa(p) = m.confinement {
+            c.range(
+                p,
+                0.0,
+                1000.0,
+                "material.confinement.applied_mpa",
+                "0 ≤ σ3 ≤ 1000 MPa",
+            );
+        }
+        c.range(
             m.extra_gap_coefficient,
+            0.0,
+            0.5 - f64::EPSILON,
+            "material.extra_gap_coefficient",
             "0 ≤ K_gap < 0.5",
         );
         let ig = &self.integration;
-        c.check(
-            ig.safety_factor > 0.0 && ig.safety_factor <= 1.0,
-            "integration.safety_factor",
+        c.range(
             ig.safety_factor,
+            f64::MIN_POSITIVE,
+            1.0,
+            "integration.safety_factor",
             "0 < safety_factor ≤ 1: the computed stable step is the largest allowed",
         );
-        c.check(
-            ig.density_scaling >= 1.0 && ig.density_scaling.is_finite(),
-            "integration.density_scaling",
+        c.range(
             ig.density_scaling,
-            "a finite factor ≥ 1 (1 = off)",
+            1.0,
+            1e8,
+            "integration.density_scaling",
+            "a finite factor, 1 ≤ factor ≤ 1e8 (1 = off)",
         );
-        c.check(
-            ig.verlet_skin > 0.0 && ig.verlet_skin <= 2.0,
-            "integration.verlet_skin",
+        c.range(
             ig.verlet_skin,
-            "0 < skin ≤ 2 (fraction of the minimum radius)",
+            1e-3,
+            2.0,
+            "integration.verlet_skin",
+            "1e-3 ≤ skin ≤ 2 (fraction of the minimum radius)",
         );
         match ig.damping {
-            hotfrac_mechanics::DampingModel::Local { coefficient } => c.check(
-                (0.0..1.0).contains(&coefficient),
-                "integration.damping.local.coefficient",
+            hotfrac_mechanics::DampingModel::Local { coefficient } => c.range(
                 coefficient,
+                0.0,
+                1.0 - f64::EPSILON,
+                "integration.damping.local.coefficient",
                 "0 ≤ coefficient < 1",
             ),
-            hotfrac_mechanics::DampingModel::Viscous { ratio } => c.check(
-                (0.0..=10.0).contains(&ratio),
-                "integration.damping.viscous.ratio",
+            hotfrac_mechanics::DampingModel::Viscous { ratio } => c.range(
                 ratio,
+                0.0,
+                10.0,
+                "integration.damping.viscous.ratio",
                 "0 ≤ β ≤ 10",
             ),
             hotfrac_mechanics::DampingModel::None => {}
         }
+        let steps_allowed = "at most 1e8 steps";
         match &self.test {
             LabTest::UniaxialCompression(l) => {
-                c.positive(l.velocity_m_s, "test.uniaxial_compression.velocity_m_s")
+                self.check_velocity(&mut c, l.velocity_m_s, "test.uniaxial_compression");
+                c.check(
+                    l.settle_steps <= 100_000_000,
+                    "test.uniaxial_compression.settle_steps",
+                    l.settle_steps,
+                    steps_allowed,
+                );
             }
             LabTest::BiaxialCompression(b) => {
-                c.positive(b.velocity_m_s, "test.biaxial_compression.velocity_m_s");
-                c.check(
-                    (0.0..=1000.0).contains(&b.confining_mpa),
-                    "test.biaxial_compression.confining_mpa",
+                self.check_velocity(&mut c, b.velocity_m_s, "test.biaxial_compression");
+                c.range(
                     b.confining_mpa,
+                    0.0,
+                    1000.0,
+                    "test.biaxial_compression.confining_mpa",
                     "0 ≤ σ3 ≤ 1000 MPa",
                 );
-                c.check(
-                    b.consolidation_tolerance > 0.0 && b.consolidation_tolerance < 1.0,
-                    "test.biaxial_compression.consolidation_tolerance",
+                c.range(
                     b.consolidation_tolerance,
+                    f64::MIN_POSITIVE,
+                    1.0 - f64::EPSILON,
+                    "test.biaxial_compression.consolidation_tolerance",
                     "0 < tolerance < 1",
+                );
+                c.check(
+                    b.consolidation_steps <= 100_000_000,
+                    "test.biaxial_compression.consolidation_steps",
+                    b.consolidation_steps,
+                    steps_allowed,
                 );
             }
             LabTest::DirectTension(t) => {
-                c.positive(t.velocity_m_s, "test.direct_tension.velocity_m_s");
-                c.check(
-                    t.grip_fraction > 0.0 && t.grip_fraction < 0.4,
-                    "test.direct_tension.grip_fraction",
+                self.check_velocity(&mut c, t.velocity_m_s, "test.direct_tension");
+                c.range(
                     t.grip_fraction,
+                    f64::MIN_POSITIVE,
+                    0.4 - f64::EPSILON,
+                    "test.direct_tension.grip_fraction",
                     "0 < fraction < 0.4",
                 );
             }
@@ -647,19 +981,34 @@ impl Scenario {
                 "none",
                 "a `heat: (...)` section: the conductivity test needs heat settings",
             );
-            c.check(
-                k.hot_c.is_finite() && k.initial_c.is_finite(),
-                "test.conductivity.hot_c",
+            c.range(
                 k.hot_c,
-                "finite temperatures in °C",
+                -273.15,
+                2000.0,
+                "test.conductivity.hot_c",
+                "−273.15 ≤ T ≤ 2000 °C",
             );
-            c.check(
-                k.hot_band_fraction > 0.0 && k.hot_band_fraction < 0.5,
-                "test.conductivity.hot_band_fraction",
+            c.range(
+                k.initial_c,
+                -273.15,
+                2000.0,
+                "test.conductivity.initial_c",
+                "−273.15 ≤ T ≤ 2000 °C",
+            );
+            c.range(
                 k.hot_band_fraction,
+                f64::MIN_POSITIVE,
+                0.5 - f64::EPSILON,
+                "test.conductivity.hot_band_fraction",
                 "0 < fraction < 0.5",
             );
-            c.positive(k.duration_s, "test.conductivity.duration_s");
+            c.range(
+                k.duration_s,
+                f64::MIN_POSITIVE,
+                1e6,
+                "test.conductivity.duration_s",
+                "0 < duration ≤ 1e6 s",
+            );
             c.check(
                 (2..=100).contains(&k.layers),
                 "test.conductivity.layers",
@@ -674,63 +1023,99 @@ impl Scenario {
             );
         }
         if let Some(h) = &self.heat {
-            c.positive(h.conductivity_w_mk, "heat.conductivity_w_mk");
-            c.positive(h.specific_heat_j_kgk, "heat.specific_heat_j_kgk");
-            c.check(
-                h.safety_factor > 0.0 && h.safety_factor <= 1.0,
-                "heat.safety_factor",
+            c.range(
+                h.conductivity_w_mk,
+                1e-3,
+                1e3,
+                "heat.conductivity_w_mk",
+                "1e-3 ≤ k_t ≤ 1e3 W/(m·K)",
+            );
+            c.range(
+                h.specific_heat_j_kgk,
+                10.0,
+                1e5,
+                "heat.specific_heat_j_kgk",
+                "10 ≤ c_g ≤ 1e5 J/(kg·K)",
+            );
+            c.range(
                 h.safety_factor,
+                f64::MIN_POSITIVE,
+                1.0,
+                "heat.safety_factor",
                 "0 < safety_factor ≤ 1: the computed stable heat step is the largest allowed",
             );
             match h.expansion {
                 ExpansionDistribution::Uniform { min, max } => c.check(
-                    min >= 0.0 && max >= min && max < 1e-3,
+                    [min, max].iter().all(|v| normal_or_zero(*v))
+                        && min >= 0.0
+                        && max >= min
+                        && max < 1e-3,
                     "heat.expansion.uniform",
-                    format!("(min: {min}, max: {max})"),
-                    "0 ≤ min ≤ max < 1e-3 (1/K)",
+                    format!("(min: {}, max: {})", short_number(min), short_number(max)),
+                    "0 ≤ min ≤ max < 1e-3 (1/K), finite and not subnormal",
                 ),
                 ExpansionDistribution::TruncatedNormal { mean, sd, min, max } => c.check(
-                    min >= 0.0
+                    [mean, sd, min, max].iter().all(|v| normal_or_zero(*v))
+                        && min >= 0.0
                         && max > min
                         && max < 1e-3
                         && sd >= 0.0
                         && mean >= min
                         && mean <= max,
                     "heat.expansion.truncated_normal",
-                    format!("(mean: {mean}, sd: {sd}, min: {min}, max: {max})"),
-                    "0 ≤ min ≤ mean ≤ max < 1e-3 and sd ≥ 0 (1/K)",
+                    format!(
+                        "(mean: {}, sd: {}, min: {}, max: {})",
+                        short_number(mean),
+                        short_number(sd),
+                        short_number(min),
+                        short_number(max)
+                    ),
+                    "0 ≤ min ≤ mean ≤ max < 1e-3 and sd ≥ 0 (1/K), finite and not subnormal",
                 ),
             }
-            c.check(
-                h.expansion_slope_per_k2 >= 0.0 && h.expansion_slope_per_k2 < 1e-6,
-                "heat.expansion_slope_per_k2",
+            c.range(
                 h.expansion_slope_per_k2,
+                0.0,
+                1e-6 * (1.0 - f64::EPSILON),
+                "heat.expansion_slope_per_k2",
                 "0 ≤ k_t < 1e-6 (1/K²)",
             );
-            c.check(
-                h.strength_gain_per_k >= 0.0 && h.strength_gain_per_k < 0.01,
-                "heat.strength_gain_per_k",
+            c.range(
                 h.strength_gain_per_k,
+                0.0,
+                0.01 * (1.0 - f64::EPSILON),
+                "heat.strength_gain_per_k",
                 "0 ≤ γ_T1 < 0.01 (1/K)",
             );
-            c.check(
-                h.stiffness_loss_per_k >= 0.0 && h.stiffness_loss_per_k < 0.01,
-                "heat.stiffness_loss_per_k",
+            c.range(
                 h.stiffness_loss_per_k,
+                0.0,
+                0.01 * (1.0 - f64::EPSILON),
+                "heat.stiffness_loss_per_k",
                 "0 ≤ γ_T2 < 0.01 (1/K)",
             );
+            if let hotfrac_heat::HeatScheme::Implicit { max_step_s, .. } = h.scheme {
+                c.range(
+                    max_step_s,
+                    1e-9,
+                    1e7,
+                    "heat.scheme.implicit.max_step_s",
+                    "1e-9 ≤ max_step_s ≤ 1e7 s",
+                );
+            }
             if let Err(e) = h.scheme.validate() {
                 c.check(
                     false,
                     "heat.scheme",
                     format!("{:?}", h.scheme),
-                    &e.to_string(),
+                    e.to_string(),
                 );
             }
-            c.check(
-                (25.0..=2000.0).contains(&h.threshold_c),
-                "heat.threshold_c",
+            c.range(
                 h.threshold_c,
+                25.0,
+                2000.0,
+                "heat.threshold_c",
                 "25 ≤ T_th ≤ 2000 °C",
             );
         }
@@ -741,53 +1126,76 @@ impl Scenario {
                 "some",
                 "a `heat: (...)` section as well: a treatment needs heat settings",
             );
-            c.check(
-                (25.0..=1200.0).contains(&t.target_c),
-                "treatment.target_c",
+            c.range(
                 t.target_c,
+                25.0,
+                1200.0,
+                "treatment.target_c",
                 "25 ≤ target ≤ 1200 °C",
             );
-            c.check(
-                t.rate_c_per_min > 0.0 && t.rate_c_per_min <= 100.0,
-                "treatment.rate_c_per_min",
+            c.range(
                 t.rate_c_per_min,
-                "0 < rate ≤ 100 °C/min",
+                1e-6,
+                100.0,
+                "treatment.rate_c_per_min",
+                "0 < rate ≤ 100 °C/min (at least 1e-6)",
             );
-            c.positive(t.soak_tolerance_c, "treatment.soak_tolerance_c");
-            c.check(
-                t.increment_c > 0.0 && t.increment_c <= 100.0,
-                "treatment.increment_c",
+            c.range(
+                t.soak_tolerance_c,
+                1e-6,
+                100.0,
+                "treatment.soak_tolerance_c",
+                "1e-6 ≤ tolerance ≤ 100 °C",
+            );
+            c.range(
                 t.increment_c,
-                "0 < increment ≤ 100 °C",
+                1e-3,
+                100.0,
+                "treatment.increment_c",
+                "0 < increment ≤ 100 °C (at least 1e-3)",
             );
-            c.check(
-                t.relax_tolerance > 0.0 && t.relax_tolerance < 1.0,
-                "treatment.relax_tolerance",
+            c.range(
                 t.relax_tolerance,
-                "0 < tolerance < 1",
+                1e-12,
+                1.0 - f64::EPSILON,
+                "treatment.relax_tolerance",
+                "0 < tolerance < 1 (at least 1e-12)",
             );
             c.check(
-                t.relax_max_steps > 0,
+                (1..=100_000_000).contains(&t.relax_max_steps),
                 "treatment.relax_max_steps",
                 t.relax_max_steps,
-                "at least 1",
+                "1 ≤ steps ≤ 1e8",
             );
         }
         let s = &self.stop;
-        c.check(
-            s.post_peak_fraction > 0.0 && s.post_peak_fraction < 1.0,
-            "stop.post_peak_fraction",
+        c.range(
             s.post_peak_fraction,
+            f64::MIN_POSITIVE,
+            1.0 - f64::EPSILON,
+            "stop.post_peak_fraction",
             "0 < fraction < 1",
         );
-        c.positive(s.max_strain, "stop.max_strain");
-        c.check(
-            s.post_peak_min_strain >= 0.0 && s.post_peak_min_strain < s.max_strain,
-            "stop.post_peak_min_strain",
+        c.range(
+            s.max_strain,
+            1e-9,
+            0.5,
+            "stop.max_strain",
+            "1e-9 ≤ strain ≤ 0.5",
+        );
+        c.range(
             s.post_peak_min_strain,
+            0.0,
+            s.max_strain * (1.0 - f64::EPSILON),
+            "stop.post_peak_min_strain",
             "0 ≤ strain < stop.max_strain",
         );
-        c.check(s.max_steps > 0, "stop.max_steps", s.max_steps, "at least 1");
+        c.check(
+            (1..=10_000_000_000).contains(&s.max_steps),
+            "stop.max_steps",
+            s.max_steps,
+            "1 ≤ steps ≤ 1e10",
+        );
         c.check(
             self.record.every_steps > 0,
             "record.every_steps",
@@ -799,6 +1207,47 @@ impl Scenario {
         } else {
             Err(c.0)
         }
+    }
+
+    /// The loading speed of `test.<kind>.velocity_m_s`: at least [`MIN_VELOCITY_M_S`], at most
+    /// [`QUASI_STATIC_FRACTION`] × the wave speed (the wave speed itself with
+    /// `dynamic_loading`).
+    fn check_velocity(&self, c: &mut Checker, v: f64, test: &str) {
+        let field = format!("{test}.velocity_m_s");
+        let wave = self.wave_speed_m_s();
+        if !wave.is_finite() || wave <= 0.0 {
+            // The material is refused on its own fields; no limit can be stated.
+            c.positive(v, &field);
+            return;
+        }
+        let (limit, why) = if self.dynamic_loading {
+            (
+                wave,
+                "the wave speed (a dynamic test, `dynamic_loading: true`)".to_string(),
+            )
+        } else {
+            (
+                QUASI_STATIC_FRACTION * wave,
+                format!(
+                    "{} × the wave speed (quasi-static; set `dynamic_loading: true` for a \
+                     dynamic test)",
+                    short_number(QUASI_STATIC_FRACTION)
+                ),
+            )
+        };
+        c.range(
+            v,
+            MIN_VELOCITY_M_S,
+            limit,
+            &field,
+            format!(
+                "{} ≤ v ≤ {} m/s: {why}; the wave speed √(E/(ρ·density_scaling)) of this rock is \
+                 {} m/s",
+                short_number(MIN_VELOCITY_M_S),
+                short_number(limit),
+                short_number(wave)
+            ),
+        );
     }
 }
 
@@ -867,5 +1316,136 @@ mod tests {
         };
         let fields = failing_fields(&c);
         assert_eq!(fields, ["heat"]);
+    }
+
+    #[test]
+    fn subnormal_and_absurd_magnitudes_are_refused_by_name_in_short_form() {
+        type Setter = fn(&mut Scenario);
+        let cases: [(&str, Setter); 6] = [
+            ("specimen.width_m", |s| s.specimen.width_m = 1e26),
+            ("material.density", |s| s.material.density = 1e-320),
+            ("specimen.packing.random.r_min_m", |s| {
+                s.specimen.packing = PackingSource::Random(RandomPacking {
+                    r_min_m: 1e-320,
+                    ..RandomPacking::default()
+                })
+            }),
+            ("material.stiffness_ratio", |s| {
+                s.material.stiffness_ratio = 1e-320
+            }),
+            ("material.youngs_modulus_pa", |s| {
+                s.material.youngs_modulus_pa = 1e300
+            }),
+            ("test.uniaxial_compression.velocity_m_s", |s| {
+                s.test = LabTest::UniaxialCompression(Loading {
+                    velocity_m_s: 1.8e19,
+                    settle_steps: 10,
+                })
+            }),
+        ];
+        for (field, set) in cases {
+            let mut s = Scenario::default();
+            set(&mut s);
+            let e = s.validate().unwrap_err();
+            assert_eq!(e.len(), 1, "{field}: {e:?}");
+            assert_eq!(e[0].field, field);
+            let msg = e[0].to_string();
+            assert!(msg.len() < 400, "{msg}");
+            assert!(e[0].value.len() <= 12, "{msg}");
+        }
+        let mut s = Scenario::default();
+        s.material.density = 1e-320;
+        assert!(s.validate().unwrap_err()[0].allowed.contains("subnormal"));
+    }
+
+    #[test]
+    fn a_fast_loading_wall_needs_dynamic_loading() {
+        let mut s = Scenario::default();
+        let c = s.wave_speed_m_s();
+        assert!((c - (45e9_f64 / 2630.0).sqrt()).abs() < 1e-9 * c);
+        // Just below and above the quasi-static limit.
+        s.test = LabTest::UniaxialCompression(Loading {
+            velocity_m_s: 0.99 * QUASI_STATIC_FRACTION * c,
+            settle_steps: 10,
+        });
+        assert!(s.validate().is_ok());
+        s.test = LabTest::UniaxialCompression(Loading {
+            velocity_m_s: 1.01 * QUASI_STATIC_FRACTION * c,
+            settle_steps: 10,
+        });
+        let e = s.validate().unwrap_err();
+        assert!(e[0].allowed.contains("dynamic_loading"), "{}", e[0]);
+        s.dynamic_loading = true;
+        assert!(s.validate().is_ok());
+        // Even a dynamic test stays below the wave speed.
+        s.test = LabTest::UniaxialCompression(Loading {
+            velocity_m_s: 1.01 * c,
+            settle_steps: 10,
+        });
+        assert!(s.validate().is_err());
+        // Density scaling slows the waves and lowers the limit.
+        let mut q = Scenario::default();
+        q.integration.density_scaling = 100.0;
+        q.test = LabTest::UniaxialCompression(Loading {
+            velocity_m_s: 0.2 * QUASI_STATIC_FRACTION * c,
+            settle_steps: 10,
+        });
+        assert!(q.validate().is_err());
+    }
+
+    #[test]
+    fn limits_of_the_packing_are_checked_up_front() {
+        let mut s = Scenario::default();
+        s.specimen.packing = PackingSource::Random(RandomPacking {
+            isotropic_stress_pa: 0.0,
+            ..RandomPacking::default()
+        });
+        assert_eq!(
+            failing_fields(&s),
+            ["specimen.packing.random.isotropic_stress_pa"]
+        );
+        // The largest disc must fit a quarter of the smaller side (the packing's rule).
+        s.specimen.packing = PackingSource::Random(RandomPacking {
+            r_min_m: 0.05 / (4.0 * 1.66) * 1.01,
+            ..RandomPacking::default()
+        });
+        assert_eq!(failing_fields(&s), ["specimen.packing.random.r_min_m"]);
+        // Too many discs.
+        s.specimen.packing = PackingSource::Random(RandomPacking {
+            r_min_m: 1e-5,
+            ..RandomPacking::default()
+        });
+        let e = s.validate().unwrap_err();
+        assert_eq!(e[0].field, "specimen.packing.random.r_min_m");
+        assert!(e[0].allowed.contains("5e6 discs"), "{}", e[0]);
+        // A hexagonal disc larger than the specimen (the lattice would panic).
+        s.specimen.packing = PackingSource::Hexagonal(HexagonalPacking { radius_m: 0.03 });
+        assert_eq!(failing_fields(&s), ["specimen.packing.hexagonal.radius_m"]);
+        // NaN is named as such.
+        s.specimen.packing = Specimen::default().packing;
+        s.material.friction = f64::NAN;
+        let e = s.validate().unwrap_err();
+        assert!(e[0].allowed.contains("NaN"), "{}", e[0]);
+    }
+
+    #[test]
+    fn short_numbers_read_back_close_to_the_value() {
+        for v in [
+            0.05,
+            1.5,
+            2630.0,
+            3750.799,
+            1e-320,
+            1.8e19,
+            -1.0,
+            5e7,
+            1.0 / 3.0,
+            1e-9,
+        ] {
+            let t = short_number(v);
+            assert!(t.len() <= 11, "{t}");
+            let back: f64 = t.parse().unwrap();
+            assert!((back - v).abs() <= 1e-4 * v.abs(), "{v} → {t}");
+        }
     }
 }
