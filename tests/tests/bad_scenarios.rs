@@ -463,3 +463,49 @@ fn check_derives_the_stable_step_the_run_uses() {
     assert!(d.memory_bytes > hotfrac_cli::check::MEMORY_BASE_BYTES);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn record_vtk_writes_a_paraview_series_that_reads_back() {
+    let dir = fresh_dir("vtk_run");
+    let text = small_ron("").replace(
+        "record: (every_steps: 50)",
+        "record: (every_steps: 50, vtk: true)",
+    );
+    let path = write_file(&dir, "vtk.ron", &text);
+    let out = dir.join("out");
+    let rec = hotfrac_cli::run_file(&path, &out, false).expect("a run with VTK output");
+    let entries = hotfrac_io::read_pvd(&out.join("run.pvd")).expect("run.pvd");
+    assert_eq!(entries.len(), 3 * rec.frames.len());
+    assert!(rec.frames.len() >= 2);
+    for (k, frame) in rec.frames.iter().enumerate() {
+        let e = &entries[3 * k];
+        assert_eq!(e.time_s, frame.time_s);
+        let p = hotfrac_io::read_polydata(&out.join(&e.file)).expect("particles");
+        assert_eq!(p.num_points(), rec.summary.particles);
+        let mut names = Vec::new();
+        for a in &p.data.point {
+            if let vtkio::model::Attribute::DataArray(d) = a {
+                names.push(d.name.clone());
+                let v: Vec<f64> = d.data.clone().cast_into().unwrap();
+                let want = if d.name == "radius_m" {
+                    &frame.radius
+                } else {
+                    &frame.fields.iter().find(|f| f.0 == d.name).unwrap().1
+                };
+                assert_eq!(&v, want, "{}", d.name);
+            }
+        }
+        assert_eq!(names, ["radius_m", "speed_m_s", "sigma3_mpa"]);
+    }
+    // The crack file of the last frame holds every crack of the run.
+    let last = &entries[entries.len() - 2];
+    let c = hotfrac_io::read_polydata(&out.join(&last.file)).expect("cracks");
+    assert_eq!(c.num_points(), 2 * rec.cracks.len());
+    // summary.json is still written (last), and nothing temporary is left.
+    assert!(out.join("summary.json").exists());
+    for e in std::fs::read_dir(out.join("vtk")).unwrap() {
+        let n = e.unwrap().file_name().into_string().unwrap();
+        assert!(!n.contains(".tmp"), "{n}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

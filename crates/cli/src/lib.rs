@@ -101,7 +101,11 @@ pub fn run_scenario(s: &Scenario, base: &Path, out: &Path, progress: bool) -> Re
     let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
     bar.finish();
     let rec = rec.with_context(|| format!("running `{}`", s.name))?;
-    hotfrac_io::outputs::write_run_dir(out, &rec)?;
+    hotfrac_io::outputs::write_run_dir_with(
+        out,
+        &rec,
+        &hotfrac_io::OutputOptions { vtk: s.record.vtk },
+    )?;
     Ok(rec)
 }
 

@@ -10,7 +10,9 @@
 //! * [`plot`]: PNG figures ([`line_plot_png`], [`crack_pattern_png`], [`particle_field_png`],
 //!   [`particle_field_scaled_png`], [`temperature_map_png`]);
 //! * [`outputs`]: the output directory of a run ([`write_run_dir`]), including the thermal
-//!   treatment's files ([`temperature_snapshots`], [`temperature_range`]).
+//!   treatment's files ([`temperature_snapshots`], [`temperature_range`]);
+//! * [`vtk`]: ParaView files (VTK XML with `vtkio`, a `.pvd` time series) of particles, cracks,
+//!   walls and, later, fluid domains ([`write_run_vtk`], [`write_domains_vtk`]).
 //!
 //! Every write is atomic ([`atomic`]): an interrupted run never leaves a truncated file. Every
 //! failure is an [`IoError`] naming the file and what was wrong; bad files never panic.
@@ -46,14 +48,18 @@ pub mod scenario;
 mod style;
 #[cfg(test)]
 mod test_support;
+pub mod vtk;
 
 pub use crate::atomic::{with_temp_path, write_atomic};
 pub use crate::csv::{read_series_csv, write_series_csv};
 pub use crate::error::IoError;
 pub use crate::json::{read_summary, write_summary};
 pub use crate::mcap::{describe_mcap, read_run_mcap, write_run_mcap};
-pub use crate::outputs::{temperature_range, temperature_snapshots, write_run_dir};
+pub use crate::outputs::{
+    temperature_range, temperature_snapshots, write_run_dir, write_run_dir_with, OutputOptions,
+};
 pub use crate::plot::{
     crack_pattern_png, line_plot_png, particle_field_png, particle_field_scaled_png,
     temperature_map_png, ColourMap, Curve, LinePlot,
 };
+pub use crate::vtk::{read_polydata, read_pvd, write_domains_vtk, write_run_vtk};

@@ -11,6 +11,8 @@
 //!   highest mean temperature). Only frames with a `temperature_c` field count;
 //! * when any crack is thermal: `cracks_thermal.png`, the thermal cracks alone (before loading)
 //!   on the last thermal frame, else on the last frame;
+//! * with [`OutputOptions::vtk`] (the scenario's `record.vtk`): the ParaView files of
+//!   [`crate::vtk::write_run_vtk`] (`run.pvd`, `thermal.pvd`, `vtk/*.vtp`);
 //! * `run.mcap`, then `summary.json` last, so its presence marks a complete run.
 
 use crate::error::IoError;
@@ -128,6 +130,23 @@ fn cracks_title(scenario: &str, cracks: &[CrackRow]) -> String {
 /// Write every output of a run into `dir` (created if needed); see the module documentation
 /// for the files.
 pub fn write_run_dir(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
+    write_run_dir_with(dir, run, &OutputOptions::default())
+}
+
+/// Which optional outputs [`write_run_dir_with`] writes.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct OutputOptions {
+    /// The ParaView files of [`crate::vtk::write_run_vtk`] (`run.pvd`, `vtk/*.vtp`; the
+    /// scenario's `record.vtk`). Default false.
+    pub vtk: bool,
+}
+
+/// [`write_run_dir`] with the optional outputs of `options`.
+pub fn write_run_dir_with(
+    dir: &Path,
+    run: &RunRecord,
+    options: &OutputOptions,
+) -> Result<(), IoError> {
     std::fs::create_dir_all(dir).map_err(|e| IoError::os(dir, "create directory", e))?;
     write_series_csv(&dir.join("series.csv"), &run.series)?;
     let tension = run.summary.test == "direct_tension";
@@ -193,6 +212,9 @@ pub fn write_run_dir(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
             run.specimen_box,
             &format!("{}: thermal cracks (before loading)", run.scenario),
         )?;
+    }
+    if options.vtk {
+        crate::vtk::write_run_vtk(dir, run)?;
     }
     write_run_mcap(&dir.join("run.mcap"), run)?;
     write_summary(&dir.join("summary.json"), &run.summary)?;
