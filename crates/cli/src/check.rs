@@ -17,16 +17,21 @@ use hotfrac_packing::Packing;
 use hotfrac_scenario::{short_number, HexagonalPacking, LabTest, Loading, PackingSource, Scenario};
 use std::path::Path;
 
-/// Fixed part of the peak resident memory of a run, bytes: the intercept of a linear fit of
-/// the peak RSS (`/usr/bin/time -v hotfrac run`) of `scenarios/ucs.ron` stopped after 1000
-/// loading steps, on 50 × 100 mm (2 916 discs: 10 788 kB) and 100 × 200 mm (11 790 discs:
-/// 24 532 kB).
-pub const MEMORY_BASE_BYTES: f64 = 6.42e6;
+/// Fixed part of the peak resident memory of a run, bytes. The three memory constants are the
+/// exact fit of base + a·N + b·N·F to the peak RSS (`/usr/bin/time -v hotfrac run`, kB of
+/// 1024 bytes) of three runs of `scenarios/ucs.ron`: stopped after 1000 loading steps on
+/// 50 × 100 mm (N = 2 916 discs, F = 2 snapshots: 10 788 kB) and on 100 × 200 mm (11 790
+/// discs, 3 snapshots: 24 532 kB), and run to its end (2 916 discs, 30 snapshots, 138 600
+/// steps: 34 344 kB).
+pub const MEMORY_BASE_BYTES: f64 = 7.57e6;
 
-/// Peak resident memory per disc, bytes: the slope of the same fit ((24 532 − 10 788) kB over
-/// 8 874 discs). It covers the packing, the mechanical world and its pipeline, the recorder
-/// with a few snapshots and the output writers.
-pub const MEMORY_BYTES_PER_DISC: f64 = 1586.0;
+/// Peak resident memory per disc, bytes (a of the fit of [`MEMORY_BASE_BYTES`]): the packing,
+/// the mechanical world and its pipeline and the output writers.
+pub const MEMORY_BYTES_PER_DISC: f64 = 603.0;
+
+/// Peak resident memory per disc and stored particle snapshot, bytes (b of the same fit): the
+/// snapshot in the run record and its encodings in the output writers.
+pub const MEMORY_BYTES_PER_DISC_SNAPSHOT: f64 = 295.0;
 
 /// Discs per side of the patch the stable step is computed on.
 const PATCH_DISCS: f64 = 12.0;
@@ -48,7 +53,11 @@ pub struct Derived {
     /// Mechanical steps of the loading to `stop.max_strain` at the wall speed (settling or
     /// consolidation included, capped at `stop.max_steps`); `None` without a loading wall.
     pub loading_steps: Option<f64>,
-    /// Estimated peak resident memory of the run, bytes.
+    /// Particle snapshots the run stores at most (initial, peak, final and one every
+    /// `record.frame_every_rows` rows of `loading_steps`).
+    pub snapshots: f64,
+    /// Estimated peak resident memory of the run, bytes (an upper bound as `loading_steps` is,
+    /// within the accuracy of the fit of [`MEMORY_BASE_BYTES`]).
     pub memory_bytes: f64,
     /// The rock's wave speed √(E/(ρ·density_scaling)), m/s.
     pub wave_speed_m_s: f64,
@@ -88,11 +97,13 @@ impl Derived {
             ));
         }
         v.push(format!(
-            "memory ≈ {} MB (linear fit of measured peak RSS: {} MB + {} kB per disc, plus the \
-             particle snapshots)",
+            "memory at most ≈ {} MB with {} snapshots (fit of measured peak RSS: {} MB + {} B \
+             per disc + {} B per disc and snapshot)",
             short_number((self.memory_bytes / 1e6 * 10.0).round() / 10.0),
+            short_number(self.snapshots.round()),
             short_number(MEMORY_BASE_BYTES / 1e6),
-            short_number(MEMORY_BYTES_PER_DISC / 1e3)
+            short_number(MEMORY_BYTES_PER_DISC),
+            short_number(MEMORY_BYTES_PER_DISC_SNAPSHOT)
         ));
         v
     }
@@ -153,18 +164,19 @@ pub fn derive(s: &Scenario, base: &Path) -> Result<Derived> {
         let to_strain = s.stop.max_strain * s.specimen.height_m / (v * dt_s);
         before + to_strain.min(s.stop.max_steps as f64)
     });
-    // Snapshots: initial, peak and final, and one every `frame_every_rows` rows; x, y, radius
-    // and the extra fields (speed, σ3, temperature with heat), 8 bytes each.
+    // Snapshots: initial, peak and final, and one every `frame_every_rows` rows of the
+    // (upper bound of the) loading steps.
     let rows = loading_steps.unwrap_or(0.0) / s.record.every_steps as f64;
     let frames = 3.0 + rows / f64::from(s.record.frame_every_rows.max(1));
-    let per_frame = 8.0 * if s.heat.is_some() { 6.0 } else { 5.0 };
-    let memory_bytes = MEMORY_BASE_BYTES + discs * (MEMORY_BYTES_PER_DISC + frames * per_frame);
+    let memory_bytes = MEMORY_BASE_BYTES
+        + discs * (MEMORY_BYTES_PER_DISC + frames * MEMORY_BYTES_PER_DISC_SNAPSHOT);
     Ok(Derived {
         dt_stable_s,
         dt_s,
         discs,
         discs_counted: counted,
         loading_steps,
+        snapshots: frames,
         memory_bytes,
         wave_speed_m_s: wave,
     })
