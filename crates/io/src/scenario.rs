@@ -5,7 +5,8 @@
 //! (`random(r_min_m: 4e-4)`; RON's `unwrap_variant_newtypes` extension is on by default).
 //! Errors say the file, line and column, the field, and what is allowed: syntax and unknown
 //! fields come from the RON parser with their position; out-of-range values come from
-//! [`Scenario::validate`] and are placed on the line where the field is written.
+//! [`Scenario::validate`] and are placed on the line where the field is written. Bytes that
+//! are not UTF-8 are refused with their byte offset ([`parse_scenario_bytes`]).
 
 use hotfrac_scenario::Scenario;
 use ron::extensions::Extensions;
