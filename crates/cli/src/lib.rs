@@ -13,6 +13,8 @@
 //! println!("UCS {:?} MPa", out.summary.peak_stress_mpa);
 //! ```
 
+pub mod check;
+
 use anyhow::{Context, Result};
 use hotfrac_core::record::RunRecord;
 use hotfrac_coupler::{Observer, Progress};
@@ -99,7 +101,11 @@ pub fn run_scenario(s: &Scenario, base: &Path, out: &Path, progress: bool) -> Re
     let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
     bar.finish();
     let rec = rec.with_context(|| format!("running `{}`", s.name))?;
-    hotfrac_io::outputs::write_run_dir(out, &rec)?;
+    hotfrac_io::outputs::write_run_dir_with(
+        out,
+        &rec,
+        &hotfrac_io::OutputOptions { vtk: s.record.vtk },
+    )?;
     Ok(rec)
 }
 
