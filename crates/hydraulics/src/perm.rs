@@ -37,6 +37,6 @@ mod tests {
         let k = hydraulic_conductivity(1e-9, 1e6, 0.1, 0.05, 1000.0);
         let i = 1e6 / (1000.0 * GRAVITY) / 0.1;
         assert!((k - 1e-9 / (0.05 * i)).abs() < 1e-24);
-        assert!((k - 1.961_33e-14).abs() < 1e-18);
+        assert!((k - 1.961_33e-11).abs() < 1e-16);
     }
 }
