@@ -913,7 +913,8 @@ fn drop_crossings(pos: &[Vec2], cand: &mut Vec<(u32, u32)>) -> usize {
                 let cc = y as usize * nx + x as usize;
                 for &o in &items[count[cc] as usize..count[cc + 1] as usize] {
                     let (c2, d2) = cand[o as usize];
-                    if o as usize == k || c2 == a || c2 == b || d2 == a || d2 == b {
+                    // Each unordered pair once (o > k); the loser is marked.
+                    if (o as usize) <= k || c2 == a || c2 == b || d2 == a || d2 == b {
                         continue;
                     }
                     let cr = crosses(
@@ -922,8 +923,12 @@ fn drop_crossings(pos: &[Vec2], cand: &mut Vec<(u32, u32)>) -> usize {
                         pos[c2 as usize],
                         pos[d2 as usize],
                     );
-                    if cr && loses(pos, (a, b), (c2, d2)) {
-                        drop[k] = true;
+                    if cr {
+                        if loses(pos, (a, b), (c2, d2)) {
+                            drop[k] = true;
+                        } else {
+                            drop[o as usize] = true;
+                        }
                     }
                 }
             }

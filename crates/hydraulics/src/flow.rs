@@ -136,6 +136,7 @@ pub struct Hydraulics {
     ch_b: Vec<u32>,
     ch_p: Vec<u32>,
     ch_q: Vec<u32>,
+    ch_pair: Vec<u32>,
     ch_w: Vec<Real>,
     ch_c: Vec<Real>,
     channels_revision: u64,
@@ -182,6 +183,7 @@ impl Hydraulics {
             ch_b: Vec::new(),
             ch_p: Vec::new(),
             ch_q: Vec::new(),
+            ch_pair: Vec::new(),
             ch_w: Vec::new(),
             ch_c: Vec::new(),
             channels_revision: u64::MAX,
@@ -203,6 +205,14 @@ impl Hydraulics {
         h.borehole = input
             .borehole
             .and_then(|b| h.domains.locate(input.pos, b.centre));
+        if h.borehole.is_none() && drive != BoreholeDrive::Closed {
+            return Err(HydraulicError::Inconsistent {
+                what: format!(
+                    "borehole drive {drive:?} but no domain contains the borehole centre {:?}",
+                    input.borehole.map(|b| b.centre)
+                ),
+            });
+        }
         let slots = h.domains.slots();
         h.resize(slots);
         for f in 0..slots as u32 {
@@ -499,6 +509,8 @@ impl Hydraulics {
                 }
             }
         });
+        self.ch_pair.clear();
+        self.ch_pair.resize(self.ch_a.len(), u32::MAX);
         self.ch_w.resize(self.ch_a.len(), 0.0);
         self.ch_c.resize(self.ch_a.len(), 0.0);
         self.incidence
@@ -513,7 +525,19 @@ impl Hydraulics {
         let pr = &input.pairs;
         for k in 0..self.ch_a.len() {
             let (p, q) = (self.ch_p[k], self.ch_q[k]);
-            let w = match pr.find(p, q) {
+            // NOTE PERF: the pair index of each channel is cached and checked in O(1); the
+            // binary search over the pairs (a cache miss per probe) cost ≈ 5 ms per step at 10k
+            // discs and runs only when the pair list was renumbered.
+            let cached = self.ch_pair[k] as usize;
+            let found = if cached < pr.len() && pr.i[cached] == p.min(q) && pr.j[cached] == p.max(q)
+            {
+                Some(cached)
+            } else {
+                let f = pr.find(p, q);
+                self.ch_pair[k] = f.map_or(u32::MAX, |t| t as u32);
+                f
+            };
+            let w = match found {
                 Some(t) => {
                     let closed = !matches!(pr.kind[t], crate::PairKind::Open);
                     self.params.aperture(
