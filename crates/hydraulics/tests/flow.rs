@@ -382,3 +382,67 @@ fn permeability_of_a_regular_network() {
     assert!((k - k_exact).abs() < 1e-9 * k_exact);
     assert!(h.account().balance_error() < 1e-9, "{:?}", h.account());
 }
+
+/// Eq. 18 integrated: a saturated domain whose ring expands by dV_r drops to
+/// P = K_f (V_f − V_cap − dV_r)/(V_r + dV_r) with no flow.
+#[test]
+fn volume_change_moves_the_pressure_by_eq18() {
+    let mut s = ring(12, 1e-3);
+    let p = saturated(Integrator::Implicit);
+    let mut h = Hydraulics::new(
+        p,
+        WallConditions::default(),
+        BoreholeDrive::Closed,
+        &s.input(),
+    )
+    .unwrap();
+    let b = h.borehole().unwrap();
+    set_pressure(&mut h, b, 2e7);
+    let (vf, vcap, vr) = (h.fluid_volume(b), h.capacity(b), h.apparent_volume(b));
+    for q in s.pos.iter_mut() {
+        *q *= 1.0 + 1e-5;
+    }
+    h.advance(&s.input(), 1e-6).unwrap();
+    let vr1 = vr * (1.0 + 1e-5) * (1.0 + 1e-5);
+    let dv = vr1 - vr;
+    assert!((h.apparent_volume(b) - vr1).abs() < 1e-12 * vr1);
+    let exact = p.bulk_modulus_pa * (vf - vcap - dv) / vr1;
+    assert!(
+        (h.pressure(b) - exact).abs() < 1e-9 * exact,
+        "{} vs {exact}",
+        h.pressure(b)
+    );
+    assert!(h.pressure(b) < 2e7);
+    assert_eq!(h.fluid_volume(b), vf);
+}
+
+/// Eq. 20: channel shear (w/2) ΔP on both particles of the channel; with Eq. 19 summing to zero
+/// per domain, the total fluid force is w ΔP along the line between the centroids.
+#[test]
+fn channel_shear_is_w_half_delta_p_on_both_particles() {
+    let r = 1e-3;
+    let s = rhombus(r);
+    let p = saturated(Integrator::Implicit);
+    let mut h = Hydraulics::new(
+        p,
+        WallConditions::default(),
+        BoreholeDrive::Closed,
+        &s.input(),
+    )
+    .unwrap();
+    let d: Vec<u32> = (0..h.domains().slots() as u32)
+        .filter(|&f| h.domains().is_domain(f))
+        .collect();
+    set_pressure(&mut h, d[0], 3e6);
+    set_pressure(&mut h, d[1], 1e6);
+    h.stable_step(&s.input()).unwrap();
+    let mut force = vec![Vec2::ZERO; 4];
+    h.add_forces(&s.input(), &mut force);
+    let total: Vec2 = force.iter().copied().sum();
+    let dir = (h.domains().centroid(d[1]) - h.domains().centroid(d[0])).normalize();
+    let expected = p.initial_aperture_m * 2e6 * dir;
+    assert!(
+        (total - expected).length() < 1e-9 * expected.length(),
+        "{total:?} vs {expected:?}"
+    );
+}
