@@ -651,6 +651,23 @@ impl Hydraulics {
     }
 
     fn prepare(&mut self, input: &HydraulicInput<'_>) -> Result<(), HydraulicError> {
+        let pr = &input.pairs;
+        let m = pr.i.len();
+        if input.radius.len() != input.pos.len()
+            || [
+                pr.j.len(),
+                pr.kind.len(),
+                pr.normal_force.len(),
+                pr.gap.len(),
+                pr.normal_stiffness.len(),
+            ]
+            .iter()
+            .any(|&l| l != m)
+        {
+            return Err(HydraulicError::Inconsistent {
+                what: "slice lengths differ (HydraulicInput::validate says which)".into(),
+            });
+        }
         if input.pos.len() != self.domains.vertex_count() {
             return Err(HydraulicError::Inconsistent {
                 what: format!(
