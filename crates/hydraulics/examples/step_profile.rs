@@ -83,9 +83,10 @@ fn main() {
             let t = Instant::now();
             let rep = h.advance(&input, 1e-6).unwrap();
             println!(
-                "fill {fill}: step {step}: {:.2} ms, {} solves, {} saturated of {} domains, P_b = {:.3e} Pa, balance error {:.1e}",
+                "fill {fill}: step {step}: {:.2} ms, {} solves (CG, Cholesky so far: {:?}), {} saturated of {} domains, P_b = {:.3e} Pa, balance error {:.1e}",
                 1e3 * t.elapsed().as_secs_f64(),
                 rep.solves,
+                h.solver_counts(),
                 rep.saturated,
                 h.domains().domain_count(),
                 h.borehole_pressure(),

@@ -35,7 +35,8 @@ use crate::{
 };
 use hotfrac_core::{Real, Vec2, THICKNESS};
 use hotfrac_network::{
-    link_flux, stability_bound, stable_step, BackwardEuler, CholeskySolver, Incidence, LinkView,
+    link_flux, stability_bound, stable_step, BackwardEuler, CgSolver, CholeskySolver, Incidence,
+    LinkView,
 };
 
 /// The fluid balance, m³ per metre of thickness.
@@ -142,6 +143,8 @@ pub struct Hydraulics {
     channels_revision: u64,
     incidence: Incidence,
     cholesky: CholeskySolver,
+    cg: CgSolver,
+    cg_solves: u64,
     // Scratch, one per node.
     cap: Vec<Real>,
     x: Vec<Real>,
@@ -189,6 +192,8 @@ impl Hydraulics {
             channels_revision: u64::MAX,
             incidence: Incidence::default(),
             cholesky: CholeskySolver::default(),
+            cg: CgSolver::default(),
+            cg_solves: 0,
             cap: Vec::new(),
             x: Vec::new(),
             x_old: Vec::new(),
@@ -321,6 +326,11 @@ impl Hydraulics {
             stored: self.stored(),
             ..FluidAccount::default()
         };
+    }
+
+    /// Backward-Euler solves so far by CG (few saturated domains) and by Cholesky.
+    pub fn solver_counts(&self) -> (u64, u64) {
+        (self.cg_solves, self.cholesky.factorisations())
     }
 
     /// Number of channels (domain–domain and domain–wall) at the last step.
@@ -865,7 +875,22 @@ impl Hydraulics {
             // hotfrac-network's `solver_compare` example (10k nodes at 10⁴ × stable: CG 62 ms,
             // Cholesky 5.9 ms; 100k: 2503 ms against 215 ms). The symbolic factorisation is
             // kept while the channels are unchanged (the saturated set changes only values).
-            self.cholesky.solve(&sys, &self.x_old, &mut self.x)?;
+            //
+            // While few domains are saturated (the start of an injection: the borehole and a
+            // few neighbours), the factorisation still runs over every node (identity rows), so
+            // CG — whose work per iteration on fixed nodes is one test — is tried first with a
+            // small iteration cap, falling back to Cholesky if it does not converge (fluid is
+            // conserved either way: V_f moves only by the antisymmetric channel flows).
+            let saturated = (0..slots).filter(|&q| !fixed_now[q]).count();
+            let mut done = false;
+            if saturated * 10 < slots {
+                let rep = self.cg.solve(&sys, &self.x_old, &mut self.x, 1e-12, 200);
+                done = rep.converged;
+                self.cg_solves += 1;
+            }
+            if !done {
+                self.cholesky.solve(&sys, &self.x_old, &mut self.x)?;
+            }
             solves += 1;
             // Active-set check.
             let links = LinkView {
