@@ -13,12 +13,14 @@
 //! Brittle–ductile (Eq. 14–15): D̃ = γ_d D, γ_d = exp(−n_d σ3), never decreasing.
 //! Forces (Eq. 7): stiffnesses × (1 − D̃); the tensile stress σ = F_n/A + β̄|M|(D/2)/I and the shear
 //! stress τ = |F_s|/A are capped at σ_c,T(1 − D̃), τ_c,T(1 − D̃); the excess becomes plastic
-//! displacement. The bond is removed when D̃ > 0.999 (MODEL §3.6).
+//! displacement. The bond is removed when the raw damage D > 0.999, whatever γ_d (MODEL §3.6 as
+//! corrected: the paper's Eq. 12 text breaks on D; confinement slows the loss of stiffness and
+//! strength through D̃ in Eq. 7 but never makes a bond unbreakable).
 
 use hotfrac_core::{Real, Vec2, THICKNESS};
 use wide::f64x2;
 
-/// Damage above which a bond is removed (MODEL §3.6).
+/// Raw damage D (Eq. 6, not D̃) above which a bond is removed (MODEL §3.6).
 pub const DAMAGE_REMOVAL: Real = 0.999;
 
 /// Hot per-bond state, updated together by the bond kernel.
@@ -576,9 +578,14 @@ pub fn bond_kernel(
                     s.damage = dt_;
                     s.normal_dominated = xn >= xs;
                 }
-            }
-            if s.damage > DAMAGE_REMOVAL {
-                return remove(s, out);
+                // MODEL §3.6 (the paper's Eq. 12 text): the bond is removed when the raw
+                // damage D of Eq. 6 exceeds 0.999, whatever γ_d; the crack's mode is that of
+                // the strains that make up D now. D̃ is the largest γ_d D so far and γ_d ≤ 1,
+                // so D̃ > 0.999 implies a step with D > 0.999: this one test covers both.
+                if dmg > DAMAGE_REMOVAL {
+                    s.normal_dominated = xn >= xs;
+                    return remove(s, out);
+                }
             }
             let keep = 1.0 - s.damage;
             let kn = kn0 * keep;
@@ -836,4 +843,165 @@ pub fn bond_kernel_pair<'a>(
         ..BondEvent::default()
     };
     Some([ev(0), ev(1)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const R: Real = 1e-3;
+    const E: Real = 45e9;
+    const SIG: Real = 11.5e6;
+    const TAU: Real = 20e6;
+    const N_D: Real = 0.02;
+
+    /// Kernel constants as `MechanicsPipeline` builds them, with σ3 from the local stress.
+    fn constants(dt: Real) -> BondConstants {
+        let ratio = 0.4;
+        BondConstants {
+            e: E,
+            ratio,
+            sigma_c: SIG,
+            tau_c: TAU,
+            n_d: N_D,
+            applied_sigma3_mpa: -1.0,
+            inv_e: 1.0 / E,
+            inv_ratio: 1.0 / ratio,
+            inv_sigma_c: 1.0 / SIG,
+            inv_tau_c: 1.0 / TAU,
+            moment_factor: 1.0,
+            onset_n: (1.0 - 1e-6) / (E / SIG),
+            onset_s: (1.0 - 1e-6) / (ratio * E / TAU),
+            elastic_shortcut: true,
+            brittle: false,
+            beta: 0.0,
+            dt,
+        }
+    }
+
+    struct Sheared {
+        /// Per step before the break: (x_s, D̃, |F_s|).
+        steps: Vec<(Real, Real, Real)>,
+        /// x_s at the step the bond broke.
+        x_break: Real,
+        /// D̃ at the break and the crack mode (normal dominated?).
+        damage_at_break: Real,
+        normal_dominated: bool,
+        /// Shear displacement per step, m.
+        du: Real,
+    }
+
+    /// Shear one bond between two fixed equal discs (no normal strain, no rotation) at a
+    /// constant rate, with the local σ3 = `sigma3_pa`, until it breaks.
+    fn shear(sigma3_pa: Real) -> Sheared {
+        let dt = 1e-6;
+        let v = 4e-4; // du = 4e-10 m per step: the break strain 8.8e-3 × 2 mm is ≈ 44 000 steps
+        let c = constants(dt);
+        let g = BondGeometry::new(R, R, 1.0, &c);
+        let p = PairInput {
+            xi: Vec2::ZERO,
+            xj: Vec2::new(2.0 * R, 0.0),
+            vi: Vec2::ZERO,
+            vj: Vec2::new(0.0, v),
+            wi: 0.0,
+            wj: 0.0,
+            ri: R,
+            rj: R,
+            strength: 1.0,
+            mc: 1.0,
+            ic: 1.0,
+        };
+        let mut s = BondState {
+            alive: true,
+            ..Default::default()
+        };
+        let mut pl = BondPlastic::default();
+        let mut out = PairOut::default();
+        let mut steps = Vec::new();
+        let eu = TAU / (0.4 * E);
+        let l = 2.0 * R;
+        for _ in 0..200_000 {
+            let ev = bond_kernel(&mut s, &mut pl, 0.0, &p, &g, &c, || sigma3_pa, &mut out);
+            let x = s.us.abs() / l / eu - 1.0;
+            if ev.broke {
+                return Sheared {
+                    steps,
+                    x_break: x,
+                    damage_at_break: s.damage,
+                    normal_dominated: s.normal_dominated,
+                    du: v * dt,
+                };
+            }
+            steps.push((x, s.damage, s.fs.abs()));
+        }
+        panic!("the bond never broke (σ3 = {sigma3_pa} Pa)");
+    }
+
+    #[test]
+    fn a_bond_sheared_under_100_mpa_breaks_where_d_reaches_0_999() {
+        let run = shear(100e6);
+        let gamma = (-N_D * 100.0).exp();
+        let area = 2.0 * R; // D = 2r for equal discs, t = 1 m
+        let eu = TAU / (0.4 * E);
+        let dx = run.du / (2.0 * R) / eu; // x per step
+                                          // Removed at the first step past D = 0.999, i.e. x = ln 1000, not at D̃ = 0.999
+                                          // (which γ_d = 0.135 would never reach).
+        let x0 = 1000f64.ln();
+        assert!(
+            run.x_break > x0 - 1e-9 && run.x_break <= x0 + 1.0001 * dx,
+            "broke at x = {} (ln 1000 = {x0}, step {dx})",
+            run.x_break
+        );
+        assert!((run.damage_at_break - gamma * 0.999).abs() < 1e-4 * gamma);
+        assert!(!run.normal_dominated, "a sheared bond gives a shear crack");
+        // Until then it carries (1 − D̃) of its capacity: |F_s| = τ_c A (1 − γ_d D) past onset.
+        let mut checked = 0;
+        for &(x, dmg, f) in run.steps.iter().filter(|s| s.0 > 1e-3) {
+            let d = 1.0 - (-x).exp();
+            assert!(
+                (dmg - gamma * d).abs() < 1e-9,
+                "D̃ {dmg} vs γ D {}",
+                gamma * d
+            );
+            let expected = TAU * area * (1.0 - gamma * d);
+            assert!(
+                (f / expected - 1.0).abs() < 1e-9,
+                "x {x}: |F_s| {f} vs {expected}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 10_000, "only {checked} post-onset steps");
+        // The last step before the break still held ≥ 86 % of the peak capacity.
+        let last = run.steps.last().unwrap();
+        assert!(last.2 > 0.86 * TAU * area, "{}", last.2 / (TAU * area));
+    }
+
+    #[test]
+    fn a_bond_at_zero_confinement_softens_and_breaks_as_before() {
+        // σ3 = 0: γ_d = 1, D̃ = D, and the old rule (D̃ > 0.999) and the new one (D > 0.999)
+        // are the same test on the same number. The kernel's damage and force are compared
+        // bit for bit with the Eq. 6–7 operations as the kernel orders them.
+        let run = shear(0.0);
+        let c = constants(1e-6);
+        let area = 2.0 * R;
+        let mut us = 0.0;
+        let l = 2.0 * R;
+        let mut prev_damage = 0.0;
+        for &(_, dmg, f) in &run.steps {
+            us += run.du;
+            let xs = (us * (1.0 / l) * c.ratio * c.e * c.inv_tau_c * 1.0 - 1.0).max(0.0);
+            let d = if xs > 0.0 { 1.0 - (-xs).exp() } else { 0.0 };
+            let d = if d > prev_damage { d } else { prev_damage };
+            prev_damage = d;
+            assert_eq!(dmg, d, "D̃ must equal D exactly at σ3 = 0");
+            if xs > 0.0 {
+                assert!((f / (TAU * area * (1.0 - d)) - 1.0).abs() < 1e-9);
+            }
+        }
+        let x0 = 1000f64.ln();
+        let dx = run.du / l / (TAU / (0.4 * E));
+        assert!(run.x_break > x0 - 1e-9 && run.x_break <= x0 + 1.0001 * dx);
+        assert!(run.damage_at_break > 0.999 && run.damage_at_break < 0.999 + 1e-5);
+        assert!(!run.normal_dominated);
+    }
 }

@@ -1058,16 +1058,20 @@ mod tests {
             let mut w = kicked_patch(80, 90, long);
             let mut pipe = MechanicsPipeline::new(&w);
             pipe.unfused = unfused;
+            // The most particles left for the end in any step's layout (the long bonds that
+            // cause them may break during the run).
+            let mut ntail = 0;
             for _ in 0..300 {
                 pipe.step(&mut w).unwrap();
+                ntail = ntail.max(
+                    (0..pipe.layout.n_segments())
+                        .map(|s| {
+                            (pipe.layout.seg_deferred[s + 1] - pipe.layout.seg_tail[s]) as usize
+                        })
+                        .sum::<usize>(),
+                );
             }
-            (
-                state(&w),
-                pipe.layout.n_segments(),
-                (0..pipe.layout.n_segments())
-                    .map(|s| (pipe.layout.seg_deferred[s + 1] - pipe.layout.seg_tail[s]) as usize)
-                    .sum::<usize>(),
-            )
+            (state(&w), pipe.layout.n_segments(), ntail)
         })
     }
 
@@ -1084,7 +1088,7 @@ mod tests {
             assert_eq!(
                 ntail > 0,
                 long,
-                "{ntail} deferred particles left for the end"
+                "{ntail} deferred particles left for the end (most in any step)"
             );
             let (fused1, ..) = run(1, false, long);
             let (fused2, ..) = run(2, false, long);

@@ -233,16 +233,42 @@ fn a_bond_past_its_strength_softens_exponentially() {
 }
 
 #[test]
-fn confinement_makes_the_bond_ductile() {
-    // γ_d = exp(−0.02 × 100) = 0.135: capacity stays at σ_c (1 − 0.135 D) ≥ 0.86 σ_c.
+fn confinement_makes_the_bond_ductile_and_it_still_breaks_on_d() {
+    // γ_d = exp(−0.02 × 100) = 0.135: the capacity follows σ_c A (1 − γ_d D) ≥ 0.865 σ_c A
+    // (Eq. 7 with D̃ = γ_d D), and the bond is removed when the raw D passes 0.999 (MODEL §3.6),
+    // at the same strain as without confinement, ε = ε_u (1 + ln 1000).
     let r = 1e-3;
+    let e = 45e9;
     let sc = 11.5e6;
+    let area = 2.0 * r;
+    let l = 2.0 * r;
+    let eu = sc / e;
+    let gamma = (-0.02f64 * 100.0).exp();
     let curve = pull_bond(Some(100.0));
-    let last = curve.last().unwrap();
+    let mut checked = 0;
+    for &(un, f) in curve
+        .iter()
+        .filter(|c| c.0 / l > 1.5 * eu && c.0 / l < 7.5 * eu)
+    {
+        let x = (un / l - eu) / eu;
+        let expected = sc * area * (1.0 - gamma * (1.0 - (-x).exp()));
+        assert!(
+            (f - expected).abs() / (sc * area) < 5e-3,
+            "ε/εu = {} f {f} expected {expected}",
+            un / l / eu
+        );
+        checked += 1;
+    }
+    assert!(checked > 100, "only {checked} points past the onset");
+    let (un_last, f_last) = *curve.last().unwrap();
+    let x = (un_last / l - eu) / eu;
+    assert!((x - 1000f64.ln()).abs() < 0.05, "broke at x = {x}");
+    assert!(f_last == 0.0, "a removed bond carries no force ({f_last})");
+    let before = curve[curve.len() - 2].1;
     assert!(
-        last.1 > 0.85 * sc * 2.0 * r,
-        "ductile bond kept {} of its strength",
-        last.1 / (sc * 2.0 * r)
+        before > 0.86 * sc * area,
+        "the ductile bond held {} of its strength just before the break",
+        before / (sc * area)
     );
 }
 
