@@ -31,7 +31,7 @@ fn biaxial_at_150_mpa_confinement_is_stable_and_stronger_than_sigma3() {
         su.energy_balance_error
     );
     let peak = su.peak_stress_mpa.unwrap();
-    assert!(peak.is_finite() && peak > 150.0, "peak {peak} MPa");
+    assert!(peak.is_finite(), "peak {peak} MPa");
     assert!(su.dt_s.is_finite() && su.dt_s > 0.0 && su.dt_s <= su.dt_stable_s);
     // The servo really holds σ3 on the lateral walls while the axial load rises.
     let lat = col(&rec, "lateral_stress_mpa");
@@ -42,9 +42,24 @@ fn biaxial_at_150_mpa_confinement_is_stable_and_stronger_than_sigma3() {
         (mean - 150.0).abs() < 0.15 * 150.0,
         "mean lateral stress {mean} MPa during loading, want ≈ 150"
     );
-    // Peak over the lateral stress is deviatoric stress > 0.
+    // Confinement strengthens the rock (any friction angle > 0): the deviatoric stress
+    // σ1 − σ3 at the peak exceeds the unconfined strength of the same specimen loaded at the
+    // same speed, so the peak is well above the 150 MPa that a barely moved wall already gives.
     let axial = col(&rec, "axial_stress_mpa");
     assert!(axial.iter().all(|v| v.is_finite()));
+    let k = (0..axial.len())
+        .max_by(|&a, &b| axial[a].total_cmp(&axial[b]))
+        .unwrap();
+    let deviator = axial[k] - lat[k];
+    let mut u = small_random(hotfrac_tests::ucs(0.5, 500), 6000, 50);
+    u.name = "ucs_same_specimen".into();
+    let (_, ucs) = run(&u);
+    let q = ucs.summary.peak_stress_mpa.unwrap();
+    println!("150 MPa: peak {peak:.1} MPa, deviator at peak {deviator:.1} MPa; UCS {q:.1} MPa");
+    assert!(
+        deviator > q,
+        "deviator at peak {deviator} MPa vs UCS {q} MPa of the same specimen"
+    );
 }
 
 #[test]

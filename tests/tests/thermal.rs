@@ -135,9 +135,49 @@ fn uniform_expansion_in_a_rigid_box_gives_a_compressive_stress_linear_in_dt() {
             "wall {k}: {a} Pa at 50 K, {b} Pa at 100 K"
         );
     }
-    // Uniform: the two axes of a square box carry the same order of stress.
-    let (h, v) = (stress[1][0], stress[1][2]);
-    assert!((h / v - 1.0).abs() < 0.35, "bottom {h} Pa, left {v} Pa");
+    // Equilibrium: opposite walls carry the same stress (measured to ≈ 5e-6 relative; the
+    // relaxation tolerance is 1e-5).
+    for (a, b) in [(0, 1), (2, 3)] {
+        let (sa, sb) = (stress[1][a], stress[1][b]);
+        assert!(
+            (sa / sb - 1.0).abs() < 2e-5,
+            "walls {a} and {b}: {sa} Pa and {sb} Pa"
+        );
+    }
+    // Neither axis exceeds the fully blocked lattice: with every centre held, each pair (bond
+    // and contact, k_n = E t each) is compressed by 2 r α ΔT and the triangular lattice carries
+    // σ = √3 F/d = 2√3 E α ΔT on both axes. The walls' own contact compliance and the zigzag
+    // rows at the sides relieve part of it, differently on the two axes (bottom/top 27.1 MPa,
+    // left/right 22.6 MPa at 100 K, measured), so the axes are not equal, but both lie in
+    // (0.4, 1) × the blocked value.
+    let blocked =
+        2.0 * 3f64.sqrt() * Scenario::default().material.youngs_modulus_pa * ALPHA * 100.0;
+    for (k, &s) in stress[1].iter().enumerate() {
+        let f = s / blocked;
+        assert!(
+            f > 0.4 && f < 1.0,
+            "wall {k}: {s} Pa = {f} × the blocked {blocked} Pa"
+        );
+    }
+    // The interior is in a state of pure normal stress along the lattice axes (σ_xy ≈ 0).
+    let ps = &w.particles.stress;
+    let interior: Vec<[Real; 3]> = (0..ps.len())
+        .filter(|&i| {
+            let x = w.particles.pos[i];
+            (1.5e-3..4.5e-3).contains(&x.x) && (1.5e-3..4.5e-3).contains(&x.y)
+        })
+        .map(|i| ps[i])
+        .collect();
+    assert!(!interior.is_empty());
+    let mean = |k: usize| interior.iter().map(|s| s[k]).sum::<Real>() / interior.len() as Real;
+    let scale = 0.5 * (mean(0).abs() + mean(1).abs());
+    assert!(
+        mean(2).abs() < 1e-3 * scale,
+        "interior σ_xy {} Pa against σ_xx, σ_yy {} and {} Pa",
+        mean(2),
+        mean(0),
+        mean(1)
+    );
     assert!(unbalanced_ratio(&w) < 1e-5);
 }
 

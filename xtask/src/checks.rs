@@ -1,210 +1,15 @@
 //! The checks of `shared/TARGETS.md`: the mechanical ones here, the heat ones in `thermal.rs`.
 
-use anyhow::{Context, Result};
-use hotfrac_core::record::{CrackMode, RunRecord};
+use crate::suite::{
+    crack_alignment, grid_cells_hit, report, share, spearman, Suite, MIN_CRACKS_FOR_SHARE, SIGMA3,
+    TABLE3,
+};
+use anyhow::Result;
+use hotfrac_core::record::RunRecord;
 use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, Curve, LinePlot};
 use hotfrac_mechanics::DampingModel;
 use hotfrac_scenario::{PackingSource, Scenario};
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// Confining pressures of Fig. 6 / Table 3, MPa.
-pub const SIGMA3: [f64; 9] = [0.0, 5.0, 15.0, 30.0, 40.0, 60.0, 80.0, 100.0, 150.0];
-/// Table 3 of the paper: mean D_n/ω at peak.
-pub const TABLE3: [f64; 9] = [
-    0.254853094,
-    0.183682238,
-    0.140037239,
-    0.129199771,
-    0.120987523,
-    0.120668218,
-    0.117995309,
-    0.116177384,
-    0.115341004,
-];
-
-pub(crate) struct Suite {
-    pub(crate) quick: bool,
-    root: PathBuf,
-    pub(crate) out: PathBuf,
-    runs: BTreeMap<String, RunRecord>,
-    packings: BTreeMap<String, hotfrac_packing::Packing>,
-    all_ok: bool,
-}
-
-pub(crate) fn report(suite: &mut Suite, id: &str, ok: bool, measured: &str, target: &str) {
-    println!(
-        "{} {id}: measured {measured}; target {target}",
-        if ok { "PASS" } else { "FAIL" }
-    );
-    suite.all_ok &= ok;
-}
-
-/// Spearman's rank correlation of `v` with its index (σ3 is listed in rising order): +1 for a
-/// strictly rising sequence, −1 for a strictly falling one. A trend "rises with σ3" here means
-/// ρ ≥ 0.7, "falls" ρ ≤ −0.7: a strong monotone trend that tolerates the scatter of single runs.
-pub(crate) fn spearman(v: &[f64]) -> f64 {
-    let n = v.len();
-    if n < 2 {
-        return 0.0;
-    }
-    let mut idx: Vec<usize> = (0..n).collect();
-    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
-    let mut rank = vec![0.0; n];
-    let mut k = 0;
-    while k < n {
-        let mut e = k;
-        while e + 1 < n && v[idx[e + 1]] == v[idx[k]] {
-            e += 1;
-        }
-        let r = 0.5 * (k + e) as f64;
-        for &i in &idx[k..=e] {
-            rank[i] = r;
-        }
-        k = e + 1;
-    }
-    let mean = (n - 1) as f64 / 2.0;
-    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
-    for (i, r) in rank.iter().enumerate() {
-        let (x, y) = (i as f64 - mean, r - mean);
-        sxy += x * y;
-        sxx += x * x;
-        syy += y * y;
-    }
-    if sxx == 0.0 || syy == 0.0 {
-        0.0
-    } else {
-        sxy / (sxx * syy).sqrt()
-    }
-}
-
-impl Suite {
-    pub(crate) fn scenario(&self, file: &str) -> Result<Scenario> {
-        let path = self.root.join("scenarios").join(file);
-        let mut s = hotfrac_io::scenario::load_scenario(&path)?;
-        if self.quick {
-            s.specimen.width_m = 0.025;
-            s.specimen.height_m = 0.05;
-            if let PackingSource::Random(r) = &mut s.specimen.packing {
-                r.r_min_m = r.r_min_m.max(5e-4);
-            }
-            s.specimen.save_packing = None;
-        }
-        Ok(s)
-    }
-
-    fn packing(&mut self, s: &Scenario) -> Result<hotfrac_packing::Packing> {
-        let pkey = format!(
-            "{:?}|{}|{}|{}|{}|{}",
-            s.specimen.packing,
-            s.specimen.width_m,
-            s.specimen.height_m,
-            s.specimen.bond_gap_tolerance,
-            s.seed,
-            s.material.youngs_modulus_pa
-        );
-        if let Some(p) = self.packings.get(&pkey) {
-            return Ok(p.clone());
-        }
-        let p = hotfrac_cli::packing_for(s, &self.root.join("scenarios"))?;
-        self.packings.insert(pkey, p.clone());
-        Ok(p)
-    }
-
-    /// Write a finished scene's outputs and print its line.
-    fn finish(&mut self, key: &str, rec: RunRecord) -> Result<RunRecord> {
-        hotfrac_io::outputs::write_run_dir(&self.out.join("runs").join(key), &rec)?;
-        let m = &rec.summary;
-        println!(
-            "scene {key}: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s, energy balance error {:.2e} ({})",
-            m.particles, m.steps, m.wall_seconds, m.particle_steps_per_second, m.energy_balance_error, m.stop_reason
-        );
-        if m.energy_balance_error > 0.05 {
-            println!(
-                "FAIL balance-{key}: energy balance error {:.3e} > tolerance 0.05",
-                m.energy_balance_error
-            );
-            self.all_ok = false;
-        }
-        self.runs.insert(key.to_string(), rec.clone());
-        Ok(rec)
-    }
-
-    pub(crate) fn run(&mut self, key: &str, s: &Scenario) -> Result<RunRecord> {
-        if let Some(r) = self.runs.get(key) {
-            return Ok(r.clone());
-        }
-        let packing = self.packing(s)?;
-        let mut bar =
-            hotfrac_cli::Bar::new(key, std::io::IsTerminal::is_terminal(&std::io::stderr()));
-        let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
-        bar.finish();
-        let rec = rec.with_context(|| format!("scene {key}"))?;
-        self.finish(key, rec)
-    }
-
-    /// Run several scenes at once (scene-level parallelism for small specimens, whose step
-    /// loops are too short to split); each run is itself deterministic, so the results are the
-    /// same as one after the other.
-    pub(crate) fn run_many(&mut self, items: Vec<(String, Scenario)>) -> Result<Vec<RunRecord>> {
-        let mut todo = Vec::new();
-        for (k, s) in &items {
-            if !self.runs.contains_key(k) {
-                todo.push((k.clone(), s.clone(), self.packing(s)?));
-            }
-        }
-        use rayon::prelude::*;
-        let done: Vec<(String, Result<RunRecord>)> = todo
-            .par_iter()
-            .map(|(k, s, p)| {
-                let r = hotfrac_coupler::run_lab(s, p, &mut hotfrac_coupler::Silent)
-                    .with_context(|| format!("scene {k}"));
-                (k.clone(), r)
-            })
-            .collect();
-        for (k, r) in done {
-            self.finish(&k, r?)?;
-        }
-        Ok(items.iter().map(|(k, _)| self.runs[k].clone()).collect())
-    }
-
-    /// The nine biaxial scenes (their files set density scaling 10: quasi-static lab tests,
-    /// MODEL §2; dt grows √10 ×, the loading stays 0.05 m/s).
-    fn biaxial(&mut self) -> Result<Vec<RunRecord>> {
-        let mut items = Vec::new();
-        for s3 in SIGMA3 {
-            let file = format!("biaxial_{:03}.ron", s3 as u32);
-            let s = self.scenario(&file)?;
-            items.push((file.trim_end_matches(".ron").to_string(), s));
-        }
-        self.run_many(items)
-    }
-}
-
-/// Mean |component| of the unit bond directions of cracks (x: 0, y: 1) at the last frame.
-pub(crate) fn crack_alignment(r: &RunRecord, axis: usize, tensile_only: bool, until: f64) -> f64 {
-    let Some(f) = r.frames.last() else { return 0.0 };
-    let mut s = 0.0;
-    let mut n = 0;
-    for c in r.cracks.iter().filter(|c| c.time_s <= until) {
-        if tensile_only && c.mode != CrackMode::Tensile {
-            continue;
-        }
-        let (i, j) = (c.i as usize, c.j as usize);
-        let (dx, dy) = (f.x[j] - f.x[i], f.y[j] - f.y[i]);
-        let l = (dx * dx + dy * dy).sqrt();
-        if l > 0.0 {
-            s += if axis == 0 { dx.abs() } else { dy.abs() } / l;
-            n += 1;
-        }
-    }
-    if n == 0 {
-        0.0
-    } else {
-        s / n as f64
-    }
-}
 
 /// The time at which the loading reached `offset_pct` % strain past the peak stress (the end of
 /// the run if it stopped before).
@@ -243,7 +48,7 @@ fn lab_pair(suite: &mut Suite) -> Result<(RunRecord, RunRecord)> {
     Ok((ucs, ten))
 }
 
-fn table2(suite: &mut Suite) -> Result<()> {
+pub(crate) fn table2(suite: &mut Suite) -> Result<()> {
     let (ucs, ten) = lab_pair(suite)?;
     let e = ucs.summary.youngs_modulus_gpa.unwrap_or(f64::NAN);
     let nu = ucs.summary.poisson_ratio.unwrap_or(f64::NAN);
@@ -280,7 +85,7 @@ fn table2(suite: &mut Suite) -> Result<()> {
     Ok(())
 }
 
-fn fig2(suite: &mut Suite) -> Result<()> {
+pub(crate) fn fig2(suite: &mut Suite) -> Result<()> {
     let (ucs, ten) = lab_pair(suite)?;
     for (name, r) in [("fig2a_ucs", &ucs), ("fig2b_tension", &ten)] {
         if let Some(f) = r.frames.last() {
@@ -335,7 +140,7 @@ fn fig2(suite: &mut Suite) -> Result<()> {
     Ok(())
 }
 
-fn fig6(suite: &mut Suite) -> Result<()> {
+pub(crate) fn fig6(suite: &mut Suite) -> Result<()> {
     let runs = suite.biaxial()?;
     let curves: Vec<Curve> = runs
         .iter()
@@ -354,12 +159,15 @@ fn fig6(suite: &mut Suite) -> Result<()> {
             points: false,
         },
     )?;
+    // A run without a peak measures nothing: NaN, which fails the trend (not 0).
     let peaks: Vec<f64> = runs
         .iter()
-        .map(|r| r.summary.peak_stress_mpa.unwrap_or(0.0))
+        .map(|r| r.summary.peak_stress_mpa.unwrap_or(f64::NAN))
         .collect();
-    // Post-peak loss of strength at a fixed strain past the peak: (σ_peak − σ(ε_peak + 0.3 %))
-    // / σ_peak, from the loading rows (the last row if the run stopped before).
+    // Peak − residual (TARGETS): the loss of strength at a fixed strain past the peak,
+    // (σ_peak − σ(ε_peak + 0.3 %)) / σ_peak, from the loading rows. A run that stopped before
+    // 0.3 % past its peak (still hardening at the strain limit) gave no residual: NaN, and the
+    // check fails naming it.
     let drop: Vec<f64> = runs
         .iter()
         .map(|r| {
@@ -368,15 +176,26 @@ fn fig6(suite: &mut Suite) -> Result<()> {
                 return f64::NAN;
             };
             let (e_pk, s_pk) = (c.x[k], c.y[k]);
-            let after = (k..c.y.len())
+            (k..c.y.len())
                 .find(|&m| c.x[m] >= e_pk + 0.3)
-                .unwrap_or(c.y.len() - 1);
-            (s_pk - c.y[after]) / s_pk
+                .map_or(f64::NAN, |after| (s_pk - c.y[after]) / s_pk)
         })
         .collect();
+    let missing: Vec<String> = SIGMA3
+        .iter()
+        .zip(peaks.iter().zip(&drop))
+        .filter(|(_, (p, d))| !p.is_finite() || !d.is_finite())
+        .map(|(s3, _)| format!("{s3}"))
+        .collect();
+    if !missing.is_empty() {
+        println!(
+            "fig6: no peak or no residual 0.3 % past the peak at σ3 = {} MPa (the run stopped first)",
+            missing.join(", ")
+        );
+    }
     let pr = spearman(&peaks);
     let dr = spearman(&drop);
-    let ok = pr >= 0.7 && dr <= -0.7;
+    let ok = missing.is_empty() && pr >= 0.7 && dr <= -0.7;
     report(
         suite,
         "fig6",
@@ -388,12 +207,12 @@ fn fig6(suite: &mut Suite) -> Result<()> {
                 .map(|v| (v * 100.0).round() / 100.0)
                 .collect::<Vec<_>>()
         ),
-        "peak strength rises with σ3 (ρ ≥ 0.7); peak − residual (the loss 0.3 % after the peak) shrinks with σ3 (ρ ≤ −0.7)",
+        "peak strength rises with σ3 (ρ ≥ 0.7); peak − residual (the loss 0.3 % after the peak, every run loaded that far) shrinks with σ3 (ρ ≤ −0.7)",
     );
     Ok(())
 }
 
-fn table3(suite: &mut Suite) -> Result<()> {
+pub(crate) fn table3(suite: &mut Suite) -> Result<()> {
     let runs = suite.biaxial()?;
     let dn: Vec<f64> = runs
         .iter()
@@ -423,23 +242,26 @@ fn table3(suite: &mut Suite) -> Result<()> {
         },
     )?;
     let rho = spearman(&dn);
-    let ok = dn.iter().all(|v| v.is_finite()) && rho <= -0.7;
+    let (first, last) = (dn[0], dn[dn.len() - 1]);
+    let ratio = last / first;
+    // `ratio <= 0.7` is false for NaN.
+    let ok = dn.iter().all(|v| v.is_finite()) && rho <= -0.7 && ratio <= 0.7;
     report(
         suite,
         "table3",
         ok,
         &format!(
-            "D_n/ω {:?} (Spearman ρ {rho:.2})",
+            "D_n/ω {:?} (Spearman ρ {rho:.2}); 150 MPa {last:.3} / 0 MPa {first:.3} = {ratio:.2}",
             dn.iter()
                 .map(|v| (v * 1000.0).round() / 1000.0)
                 .collect::<Vec<_>>()
         ),
-        "falls with σ3 (ρ ≤ −0.7); paper 0.255, 0.184, 0.140, 0.129, 0.121, 0.121, 0.118, 0.116, 0.115",
+        "falls with σ3 (ρ ≤ −0.7) and the 150 MPa value ≤ 0.7 × the 0 MPa value (paper 0.115 / 0.255 = 0.45); paper 0.255, 0.184, 0.140, 0.129, 0.121, 0.121, 0.118, 0.116, 0.115",
     );
     Ok(())
 }
 
-fn fig7(suite: &mut Suite) -> Result<()> {
+pub(crate) fn fig7(suite: &mut Suite) -> Result<()> {
     let runs = suite.biaxial()?;
     for (r, s3) in runs.iter().zip(SIGMA3) {
         if let Some(f) = r.frames.last() {
@@ -457,42 +279,66 @@ fn fig7(suite: &mut Suite) -> Result<()> {
     // use the cracks formed up to 0.3 % strain past the peak, the same window as fig6, so that
     // runs of different post-peak length compare.
     let until: Vec<f64> = runs.iter().map(|r| time_past_peak(r, 0.3)).collect();
-    let tf: Vec<f64> = runs
+    let window: Vec<(f64, usize)> = runs
         .iter()
         .zip(&until)
         .map(|(r, &u)| {
-            let cs: Vec<_> = r
-                .cracks
-                .iter()
-                .filter(|c| c.time_s <= u && c.width_m > 0.0)
-                .collect();
-            cs.iter().filter(|c| c.dn_m >= c.ds_m).count() as f64 / cs.len().max(1) as f64
+            share(
+                r.cracks.iter().filter(|c| c.time_s <= u && c.width_m > 0.0),
+                |c| c.dn_m >= c.ds_m,
+            )
         })
         .collect();
+    let tf: Vec<f64> = window.iter().map(|w| w.0).collect();
     let ax: Vec<f64> = runs
         .iter()
         .zip(&until)
         .map(|(r, &u)| crack_alignment(r, 0, false, u))
         .collect();
     let (rt, ra) = (spearman(&tf), spearman(&ax));
-    // Pass/fail on the paper's own measure of tensile against shear failure; the alignment is
-    // printed as well (it stays high at every σ3 here: see docs/calibration.md).
-    let ok = rt <= -0.7;
+    // Distributed shear at high σ3 (TARGETS fig7), from the cracks at stop: at σ3 ≥ 80 MPa
+    // they fill at least half of a 4 × 8 grid of cells over the specimen, number at least half
+    // of those at 0 MPa, and most slipped more than they opened (D_s > D_n, Eq. 28), the share
+    // over at least 50 cracks.
+    let n0 = runs[0].cracks.len();
+    let mut high_ok = true;
+    let mut high = Vec::new();
+    for (r, s3) in runs.iter().zip(SIGMA3) {
+        if s3 < 80.0 {
+            continue;
+        }
+        let cells = grid_cells_hit(&r.cracks, r.specimen_box, 4, 8);
+        let n = r.cracks.len();
+        let (slip, counted) = share(r.cracks.iter().filter(|c| c.width_m > 0.0), |c| {
+            c.ds_m > c.dn_m
+        });
+        // `slip > 0.5` is false for NaN (fewer than 50 cracks).
+        let this = cells >= 16 && 2 * n >= n0 && slip > 0.5;
+        high_ok &= this;
+        high.push(format!(
+            "{s3} MPa: {n} cracks ({:.2} of 0 MPa), {cells}/32 cells, D_s > D_n share {slip:.2} of {counted}{}",
+            n as f64 / n0.max(1) as f64,
+            if this { "" } else { " (out)" }
+        ));
+    }
+    let ok = rt <= -0.7 && high_ok;
     report(
         suite,
         "fig7",
         ok,
         &format!(
-            "opening-dominated share (D_n ≥ D_s) {:?} (ρ {rt:.2}); lateral alignment of crack bonds {:?} (ρ {ra:.2})",
+            "opening-dominated share (D_n ≥ D_s) up to 0.3 % past the peak {:?} over {:?} cracks (ρ {rt:.2}); at stop, 0 MPa {n0} cracks; {}; lateral alignment of crack bonds {:?} (ρ {ra:.2})",
             tf.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
+            window.iter().map(|w| w.1).collect::<Vec<_>>(),
+            high.join("; "),
             ax.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>()
         ),
-        "splitting at 0 MPa → distributed shear at high σ3: the opening-dominated share of cracks falls with σ3 (ρ ≤ −0.7); lateral alignment (splitting cracks have sideways bonds) for information",
+        &format!("splitting at 0 MPa → distributed shear at high σ3: the opening-dominated share falls with σ3 (ρ ≤ −0.7); at σ3 ≥ 80 MPa cracks at stop in ≥ 16 of 32 cells, ≥ half the 0 MPa count, D_s > D_n share > 0.5; every share over ≥ {MIN_CRACKS_FOR_SHARE} cracks; alignment for information"),
     );
     Ok(())
 }
 
-fn speed_error(suite: &mut Suite) -> Result<()> {
+pub(crate) fn speed_error(suite: &mut Suite) -> Result<()> {
     let mut base = suite.scenario("ucs.ron")?;
     // The sweep runs eight UCS tests, one of them with the paper's dashpots (≈ 14× slower): a
     // 15 × 30 mm specimen in quick mode, 25 × 50 mm in the full suite.
@@ -591,19 +437,32 @@ fn speed_error(suite: &mut Suite) -> Result<()> {
             points: true,
         },
     )?;
-    let ok = rows.iter().all(|r| r.2.is_finite() && r.4.is_finite());
+    // The scenes' setting (row 2, safety 0.8 with local damping): its largest relative error
+    // against the reference must be ≤ 1 %, as the target line says, and it must be faster.
+    let chosen = &rows[2];
+    let chosen_err = pts[2].1;
+    let ok = rows.iter().all(|r| r.2.is_finite() && r.4.is_finite())
+        && chosen_err <= 0.01
+        && chosen.1 < r0.1;
     report(
         suite,
         "speed-error-ucs",
         ok,
-        &format!("{} settings swept (table above, results/speed_error_ucs.png)", rows.len()),
-        "the scenes use safety 0.8 with local damping 0.7 (error ≤ 1 % here at a third of the reference's time); UCS and tension run without density scaling, the biaxial series with 10 (error ≈ 3 % on UCS, 2–3× faster)",
+        &format!(
+            "{} settings swept (table above, results/speed_error_ucs.png); the scenes' setting ({}): largest error {:.2} %, {:.1} s against the reference's {:.1} s",
+            rows.len(),
+            chosen.0,
+            chosen_err * 100.0,
+            chosen.1,
+            r0.1
+        ),
+        "the scenes use safety 0.8 with local damping 0.7: largest error of E, ν, UCS ≤ 1 % and faster than the reference; UCS and tension run without density scaling, the biaxial series with 10 (error ≈ 3 % on UCS, 2–3× faster)",
     );
     Ok(())
 }
 
 /// Resolution study: UCS and direct tension at three particle sizes on the scenario's specimen.
-fn resolution(suite: &mut Suite) -> Result<()> {
+pub(crate) fn resolution(suite: &mut Suite) -> Result<()> {
     let ucs = suite.scenario("ucs.ron")?;
     let ten = suite.scenario("tension.ron")?;
     let r0 = match &ucs.specimen.packing {
@@ -665,63 +524,10 @@ fn resolution(suite: &mut Suite) -> Result<()> {
     Ok(())
 }
 
-/// Run the suite; returns whether every check passed.
-pub fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    std::fs::create_dir_all(out)?;
-    let mut suite = Suite {
-        quick,
-        root,
-        out: out.to_path_buf(),
-        runs: BTreeMap::new(),
-        packings: BTreeMap::new(),
-        all_ok: true,
-    };
-    type Check = fn(&mut Suite) -> Result<()>;
-    let checks: [(&str, Check); 11] = [
-        ("table2", table2),
-        ("fig2", fig2),
-        ("fig3", crate::thermal::fig3),
-        ("fig6", fig6),
-        ("table3", table3),
-        ("fig7", fig7),
-        ("fig4", crate::thermal::fig4),
-        ("fig5", crate::thermal::fig5),
-        ("fig19", crate::thermal::fig19),
-        ("speed-error-ucs", speed_error),
-        ("resolution", resolution),
-    ];
-    let t = Instant::now();
-    for (id, f) in checks {
-        if !only.is_empty() && !only.iter().any(|o| o == id) {
-            continue;
-        }
-        // The resolution study is long: it runs in the full suite or when asked for.
-        if id == "resolution" && quick && only.is_empty() {
-            continue;
-        }
-        if let Err(e) = f(&mut suite) {
-            println!("FAIL {id}: error {e:#}");
-            suite.all_ok = false;
-        }
-    }
-    println!(
-        "suite {} in {:.1} s ({} mode); figures in {}",
-        if suite.all_ok {
-            "passed"
-        } else {
-            "had failures"
-        },
-        t.elapsed().as_secs_f64(),
-        if quick { "quick" } else { "full" },
-        out.display()
-    );
-    Ok(suite.all_ok)
-}
-
 #[cfg(test)]
 mod tests {
-    use super::spearman;
+    use crate::suite::{grid_cells_hit, share, spearman, within};
+    use hotfrac_core::record::{CrackMode, CrackRow};
 
     #[test]
     fn spearman_sees_monotone_trends() {
@@ -729,5 +535,53 @@ mod tests {
         assert!((spearman(&[4.0, 3.0, 2.0, 1.0]) + 1.0).abs() < 1e-12);
         assert!(spearman(&[1.0, 3.0, 2.0, 4.0]) > 0.7);
         assert_eq!(spearman(&[1.0, 1.0, 1.0]), 0.0);
+    }
+
+    #[test]
+    fn a_nan_fails_every_trend() {
+        for v in [[1.0, 2.0, f64::NAN], [f64::NAN, 2.0, 1.0]] {
+            let r = spearman(&v);
+            assert!(r.is_nan(), "{v:?} gave {r}");
+            // Every trend test is a comparison, false for NaN.
+            assert!(r.partial_cmp(&0.7).is_none() && r.partial_cmp(&-0.7).is_none());
+        }
+        assert!(within(0.01, 0.05) && within(0.05, 0.05));
+        assert!(!within(f64::NAN, 0.05) && !within(0.06, 0.05));
+    }
+
+    fn crack(x: f64, y: f64, dn: f64, ds: f64) -> CrackRow {
+        CrackRow {
+            time_s: 0.0,
+            x,
+            y,
+            mode: CrackMode::Shear,
+            i: 0,
+            j: 1,
+            dn_m: dn,
+            ds_m: ds,
+            width_m: (dn * dn + ds * ds).sqrt(),
+            thermal: false,
+        }
+    }
+
+    #[test]
+    fn grid_cells_and_shares_count_what_they_say() {
+        let bx = [0.0, 0.0, 4.0, 8.0];
+        // One crack in each of the 32 unit cells, plus one on the far corner (last cell).
+        let mut cs: Vec<CrackRow> = (0..32)
+            .map(|k| crack((k % 4) as f64 + 0.5, (k / 4) as f64 + 0.5, 1.0, 0.0))
+            .collect();
+        cs.push(crack(4.0, 8.0, 0.0, 1.0));
+        assert_eq!(grid_cells_hit(&cs, bx, 4, 8), 32);
+        assert_eq!(grid_cells_hit(&cs[..5], bx, 4, 8), 5);
+        assert_eq!(grid_cells_hit(&cs[..0], bx, 4, 8), 0);
+        // 66 cracks, two of them slipped more than they opened.
+        let twice: Vec<CrackRow> = cs.iter().chain(&cs).cloned().collect();
+        let (s, n) = share(&twice, |c| c.ds_m > c.dn_m);
+        assert_eq!(n, 66);
+        assert!((s - 2.0 / 66.0).abs() < 1e-15);
+        // Fewer than 50 cracks: no share.
+        let few = &cs[..10];
+        assert!(share(few, |_| true).0.is_nan());
     }
 }

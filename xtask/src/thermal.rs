@@ -1,7 +1,7 @@
 //! The heat checks of `shared/TARGETS.md`: fig3 (conductivity), fig4 and fig5 (heat-treated
 //! uniaxial tests), fig19 (heating rate).
 
-use crate::checks::{crack_alignment, report, spearman, Suite};
+use crate::suite::{crack_alignment, grid_cells_hit, report, spearman, Suite};
 use anyhow::Result;
 use hotfrac_core::record::{CrackMode, RunRecord};
 use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, Curve, LinePlot};
@@ -21,6 +21,45 @@ const QUICK_INCREMENT_C: f64 = 40.0;
 /// two temperatures: on 720 discs the 25 °C share alone scatters by more than the thermal effect
 /// (docs/calibration.md, "Heat and thermal treatments").
 const QUICK_SPECIMEN_M: (f64, f64) = (0.035, 0.07);
+
+/// Extra seeds (added to the scenario's) that measure the seed-to-seed scatter of fig4 and
+/// fig19.
+const SCATTER_SEEDS: [u64; 2] = [1, 2];
+
+/// [`treated`] with the scenario's seed plus `extra` (a new packing; key suffix `_seedN`).
+fn treated_seed(suite: &Suite, target_c: f64, rate: f64, extra: u64) -> Result<(String, Scenario)> {
+    let (key, mut s) = treated(suite, target_c, rate)?;
+    if extra == 0 {
+        return Ok((key, s));
+    }
+    s.seed += extra;
+    let key = format!("{key}_seed{extra}");
+    s.name = key.clone();
+    Ok((key, s))
+}
+
+/// Largest minus smallest of `v` (NaN if any is NaN).
+fn spread(v: &[f64]) -> f64 {
+    if v.iter().any(|x| x.is_nan()) {
+        return f64::NAN;
+    }
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    hi - lo
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// The runs at `target_c` and `rate` with the scenario's seed and each of [`SCATTER_SEEDS`].
+fn seeds(suite: &mut Suite, target_c: f64, rate: f64) -> Result<Vec<RunRecord>> {
+    let items = std::iter::once(0)
+        .chain(SCATTER_SEEDS)
+        .map(|k| treated_seed(suite, target_c, rate, k))
+        .collect::<Result<Vec<_>>>()?;
+    suite.run_many(items)
+}
 
 fn treated(suite: &Suite, target_c: f64, rate: f64) -> Result<(String, Scenario)> {
     let mut s = suite.scenario("heat_treated_ucs.ron")?;
@@ -166,25 +205,43 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
     let e_fall = spearman(&e[2..]);
     let eps_rise = spearman(&eps);
     let nl_rise = spearman(&nl);
+    // Magnitude of the non-linearity (a trend alone passed on noise): the 800 °C index, mean
+    // over three seeds, at least twice the 25 °C one and above it by more than the index's
+    // seed-to-seed spread at either temperature.
+    let nl25: Vec<f64> = seeds(suite, 25.0, 0.45)?
+        .iter()
+        .map(initial_nonlinearity)
+        .collect();
+    let nl800: Vec<f64> = seeds(suite, 800.0, 0.45)?
+        .iter()
+        .map(initial_nonlinearity)
+        .collect();
+    let (m25, m800) = (mean(&nl25), mean(&nl800));
+    let scatter = spread(&nl25).max(spread(&nl800));
+    // Written so that a NaN fails.
+    let nl_big = m800 >= 2.0 * m25 && m800 > 0.0 && m800 - m25 > scatter;
     let ok = ucs[2] > ucs[0]
         && rise >= 0.5
         && fall <= -0.7
         && e_fall <= -0.7
         && eps_rise >= 0.7
-        && nl_rise >= 0.7;
+        && nl_rise >= 0.7
+        && nl_big;
     report(
         suite,
         "fig4",
         ok,
         &format!(
-            "T {} °C: UCS {} MPa (25→300 ρ {rise:.2}, 300→800 ρ {fall:.2}); E {} GPa (300→800 ρ {e_fall:.2}); peak strain {} % (ρ {eps_rise:.2}); initial non-linearity {} (ρ {nl_rise:.2})",
+            "T {} °C: UCS {} MPa (25→300 ρ {rise:.2}, 300→800 ρ {fall:.2}); E {} GPa (300→800 ρ {e_fall:.2}); peak strain {} % (ρ {eps_rise:.2}); initial non-linearity {} (ρ {nl_rise:.2}); over seeds: 25 °C {} (mean {m25:.3}), 800 °C {} (mean {m800:.3}), spread {scatter:.3}",
             fmt_list(&TEMPERATURES, 0),
             fmt_list(&ucs, 1),
             fmt_list(&e, 1),
             fmt_list(&eps, 3),
             fmt_list(&nl, 2),
+            fmt_list(&nl25, 3),
+            fmt_list(&nl800, 3),
         ),
-        "UCS rises 25→300 °C (UCS(300) > UCS(25), ρ ≥ 0.5 over 25, 200, 300) and falls 300→800 (ρ ≤ −0.7); E falls above 300 (ρ ≤ −0.7); peak strain rises with T (ρ ≥ 0.7); the initial non-linear part grows with T (ρ ≥ 0.7)",
+        "UCS rises 25→300 °C (UCS(300) > UCS(25), ρ ≥ 0.5 over 25, 200, 300) and falls 300→800 (ρ ≤ −0.7); E falls above 300 (ρ ≤ −0.7); peak strain rises with T (ρ ≥ 0.7); the initial non-linear part grows with T (ρ ≥ 0.7), its 800 °C index (mean of 3 seeds) ≥ 2 × the 25 °C one and above it by more than the seed spread",
     );
     Ok(())
 }
@@ -234,23 +291,39 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
     // Rising with T: never fewer at a higher temperature (most treatments below the onset
     // have none, so a rank correlation would be dominated by ties).
     let th_rise = thermal.windows(2).all(|w| w[1] >= w[0]);
+    // A thermal crack network at 800 °C: at least 2 % of the bonds broken by heat before
+    // loading, in at least half of a 4 × 8 grid of cells; and more thermal cracks at 800 than
+    // at 500 °C (TARGETS fig5).
+    let r800 = &runs[last];
+    let bonds800 = r800.summary.bonds as f64;
+    let th_share = thermal[last] / bonds800;
+    let th_cells = grid_cells_hit(
+        r800.cracks.iter().filter(|c| c.thermal),
+        r800.specimen_box,
+        4,
+        8,
+    );
+    let k500 = TEMPERATURES.iter().position(|&t| t == 500.0).unwrap_or(0);
+    let network = th_share >= 0.02 && th_cells >= 16 && thermal[last] > thermal[k500];
     let ok = tf > 0.5
         && ax > 0.7
         && thermal[0] == 0.0
         && thermal[last] > 0.0
         && th_rise
+        && network
         && slip[last] > slip[0];
     report(
         suite,
         "fig5",
         ok,
         &format!(
-            "25 °C: tensile share {tf:.2}, |cos| of tensile crack bonds to the lateral axis {ax:.2}; thermal cracks before loading {} (non-decreasing: {th_rise}); loading cracks that slipped more than they opened (D_s > D_n) {}; shear-mode share at breakage {}",
+            "25 °C: tensile share {tf:.2}, |cos| of tensile crack bonds to the lateral axis {ax:.2}; thermal cracks before loading {} (non-decreasing: {th_rise}); 800 °C: {:.2} % of {bonds800} bonds, in {th_cells}/32 cells; loading cracks that slipped more than they opened (D_s > D_n) {}; shear-mode share at breakage {}",
             fmt_list(&thermal, 0),
+            th_share * 100.0,
             fmt_list(&slip, 3),
             fmt_list(&mode_shear, 3)
         ),
-        "axial splitting at 25 °C (tensile share > 0.5, |cos| > 0.7); no thermal cracks at 25 °C, thermal cracks at 800 °C and never fewer at a higher T; more shear (D_s > D_n, as fig7) among the loading cracks at 800 °C than at 25 °C",
+        "axial splitting at 25 °C (tensile share > 0.5, |cos| > 0.7); no thermal cracks at 25 °C, never fewer at a higher T; at 800 °C ≥ 2 % of bonds broken by heat, in ≥ 16 of 32 cells, more than at 500 °C; more shear (D_s > D_n, as fig7) among the loading cracks at 800 °C than at 25 °C",
     );
     Ok(())
 }
@@ -299,12 +372,28 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
             })
             .collect();
         let (a, b, c) = (spearman(&ucs), spearman(&e), spearman(&eps));
-        ok &= a <= -0.7 && b <= -0.7 && c >= 0.7;
+        // The change from the slowest to the fastest rate must exceed the seed-to-seed spread
+        // at the slowest rate (three seeds), else the trend is noise.
+        let sd = seeds(suite, target, RATES[0])?;
+        let sget = |f: &dyn Fn(&RunRecord) -> Option<f64>| -> Vec<f64> {
+            sd.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect()
+        };
+        let sc = [
+            spread(&sget(&|r| r.summary.peak_stress_mpa)),
+            spread(&sget(&|r| r.summary.youngs_modulus_gpa)),
+            spread(&sget(&|r| r.summary.peak_strain.map(|v| v * 100.0))),
+        ];
+        let n = RATES.len() - 1;
+        let change = [ucs[0] - ucs[n], e[0] - e[n], eps[n] - eps[0]];
+        let beyond = change.iter().zip(&sc).all(|(d, s)| d > s);
+        ok &= a <= -0.7 && b <= -0.7 && c >= 0.7 && beyond;
         lines.push(format!(
-            "{target} °C: UCS {} MPa (ρ {a:.2}), E {} GPa (ρ {b:.2}), peak strain {} % (ρ {c:.2}), heating-stage Fourier numbers [{}]",
+            "{target} °C: UCS {} MPa (ρ {a:.2}), E {} GPa (ρ {b:.2}), peak strain {} % (ρ {c:.2}); change slowest→fastest (UCS fall, E fall, strain rise) {} against the seed spread {} (beyond: {beyond}); heating-stage Fourier numbers [{}]",
             fmt_list(&ucs, 1),
             fmt_list(&e, 1),
             fmt_list(&eps, 3),
+            fmt_list(&change, 3),
+            fmt_list(&sc, 3),
             fo.join(", ")
         ));
     }
@@ -313,7 +402,7 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         "fig19",
         ok,
         &format!("rates {} °C/min; {}", fmt_list(&RATES, 2), lines.join("; ")),
-        "UCS and E fall as the heating rate rises (ρ ≤ −0.7), peak strain rises (ρ ≥ 0.7), at each temperature (600 °C; and 400 °C in the full suite)",
+        "UCS and E fall as the heating rate rises (ρ ≤ −0.7), peak strain rises (ρ ≥ 0.7), each change 0.45→1.35 °C/min beyond the spread of three seeds at 0.45, at each temperature (600 °C; and 400 °C in the full suite)",
     );
     Ok(())
 }

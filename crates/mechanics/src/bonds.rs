@@ -17,6 +17,7 @@
 //! corrected: the paper's Eq. 12 text breaks on D; confinement slows the loss of stiffness and
 //! strength through D̃ in Eq. 7 but never makes a bond unbreakable).
 
+pub use crate::pair::{PairInput, PairOut};
 use hotfrac_core::{Real, Vec2, THICKNESS};
 use wide::f64x2;
 
@@ -100,7 +101,7 @@ impl BondSet {
     pub fn new(pairs: &[(u32, u32)], gap0: &[Real], pos: &[Vec2], rot: &[Real]) -> Self {
         assert_eq!(pairs.len(), gap0.len());
         let mut order: Vec<usize> = (0..pairs.len()).collect();
-        order.sort_by_key(|&k| crate::contacts::pair_key(pairs[k].0, pairs[k].1));
+        order.sort_by_key(|&k| crate::pair::pair_key(pairs[k].0, pairs[k].1));
         let mut s = Self::default();
         for (&(i, j), &g) in order.iter().map(|&k| (&pairs[k], &gap0[k])) {
             assert!(i < j, "bond pairs must have i < j");
@@ -142,7 +143,7 @@ impl BondSet {
         self.i
             .iter()
             .zip(&self.j)
-            .map(|(&i, &j)| crate::contacts::pair_key(i, j))
+            .map(|(&i, &j)| crate::pair::pair_key(i, j))
             .is_sorted()
     }
 
@@ -152,7 +153,7 @@ impl BondSet {
             return;
         }
         let mut order: Vec<usize> = (0..self.len()).collect();
-        order.sort_by_key(|&k| crate::contacts::pair_key(self.i[k], self.j[k]));
+        order.sort_by_key(|&k| crate::pair::pair_key(self.i[k], self.j[k]));
         fn permute<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
             *v = order.iter().map(|&k| v[k]).collect();
         }
@@ -361,63 +362,6 @@ impl BondGeometry {
             sig_c: c.sigma_c * strength,
             tau_c: c.tau_c * strength,
             inv_strength: self.inv_strength,
-        }
-    }
-}
-
-/// Per-particle inputs of one bond or contact evaluation.
-#[derive(Clone, Copy, Debug)]
-pub struct PairInput {
-    /// Centre of i.
-    pub xi: Vec2,
-    /// Centre of j.
-    pub xj: Vec2,
-    /// Velocity of i.
-    pub vi: Vec2,
-    /// Velocity of j.
-    pub vj: Vec2,
-    /// Angular velocity of i.
-    pub wi: Real,
-    /// Angular velocity of j.
-    pub wj: Real,
-    /// Current radius of i.
-    pub ri: Real,
-    /// Current radius of j.
-    pub rj: Real,
-    /// Bond-strength factor of the pair (Eq. 9), the mean of the two particles' factors.
-    pub strength: Real,
-    /// Contact mass m_i m_j/(m_i + m_j).
-    pub mc: Real,
-    /// Contact inertia I_i I_j/(I_i + I_j).
-    pub ic: Real,
-}
-
-/// Result of one pair evaluation: force on j (the force on i is its negative), torques, and the
-/// pair's term of the particle stress.
-///
-/// NOTE PERF: the stress term n ⊗ F (the same for both particles, see the particle pass) is
-/// formed once per pair here instead of twice in the gather, and the torques are indexed by
-/// side; the gather then only adds (callgrind, 11.5k bench specimen: 24.3 → 22.9 M
-/// instructions per step).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PairOut {
-    /// Force on j, N/m.
-    pub f: Vec2,
-    /// Torques [on i, on j], N·m/m.
-    pub t: [Real; 2],
-    /// Stress term [n_x F_x, n_y F_y, ½ (n_x F_y + n_y F_x)] with n the unit normal from i to j
-    /// and F the force on j, N/m.
-    pub s: [Real; 3],
-}
-
-impl PairOut {
-    /// The output of a pair with force `f` on j along the unit normal `n` and torques `ti`, `tj`.
-    #[inline(always)]
-    pub fn new(f: Vec2, n: Vec2, ti: Real, tj: Real) -> Self {
-        Self {
-            f,
-            t: [ti, tj],
-            s: [n.x * f.x, n.y * f.y, 0.5 * (n.x * f.y + n.y * f.x)],
         }
     }
 }

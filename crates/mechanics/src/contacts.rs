@@ -6,7 +6,8 @@
 //! accumulates incrementally, dF_s = −k_s [(v_j − v_i)·t − (r_i ω_i + r_j ω_j)] dt (Eq. 3), and is
 //! capped at μ_f F_n.
 
-use crate::bonds::{PairInput, PairOut};
+pub use crate::pair::pair_key;
+use crate::pair::{PairInput, PairOut};
 use hotfrac_core::{Real, Vec2, THICKNESS};
 
 /// Hot per-contact state.
@@ -40,12 +41,6 @@ pub struct ContactSet {
 
 /// Sorted list of pairs with an extra gap (broken bonds, Eq. 12): `(key, gap)`.
 pub type GapList = Vec<(u64, Real)>;
-
-/// Sort key of a pair.
-#[inline]
-pub fn pair_key(i: u32, j: u32) -> u64 {
-    ((i as u64) << 32) | j as u64
-}
 
 impl ContactSet {
     /// Replace the candidates by `pairs` (sorted, i < j), carrying over the state of pairs that

@@ -33,6 +33,7 @@ pub mod bonds;
 pub mod contacts;
 pub mod energy;
 pub mod geometry;
+pub mod pair;
 pub mod params;
 pub mod particles;
 mod sweep;

@@ -23,11 +23,12 @@
 
 use crate::bonds::{
     bond_kernel, bond_kernel_pair, BondConstants, BondEvent, BondGeometry, BondLane, BondPlastic,
-    BondSet, BondState, PairInput, PairInput2, PairOut,
+    BondSet, BondState, PairInput2,
 };
 use crate::contacts::{
     contact_kernel_touching, release, ContactConstants, ContactEvent, ContactSet, ContactState,
 };
+use crate::pair::{PairInput, PairOut};
 use crate::particles::Motion;
 use crate::walls::{Wall, WallControl};
 use hotfrac_core::{Real, Vec2, THICKNESS};
@@ -185,7 +186,12 @@ impl SweepLayout {
     /// Rebuild for `n` particles and the current bond and contact lists, both sorted by (i, j).
     /// Allocation-free once the buffers are warm.
     pub fn rebuild(&mut self, n: usize, bonds: &BondSet, contacts: &ContactSet) {
-        debug_assert!(bonds.i.is_sorted() && contacts.i.is_sorted());
+        // A real assert (CI tests run in release): a rebuild walks both lists anyway, so the
+        // check costs no more than the rebuild's own pass, and the layout is wrong without it.
+        assert!(
+            bonds.i.is_sorted() && contacts.i.is_sorted(),
+            "bond and contact lists must be sorted by their first particle"
+        );
         self.generation += 1;
         self.blocks.clear();
         self.blocks.extend((0..n).step_by(BLOCK).map(|p| p as u32));

@@ -17,9 +17,10 @@
 //! Because every sum has a fixed order and the blocks are fixed by the particle count, results
 //! are bit-identical at any thread count.
 
-use crate::bonds::{BondConstants, BondGeometry, BondSet, PairOut};
-use crate::contacts::{pair_key, ContactConstants, ContactSet, GapList};
+use crate::bonds::{BondConstants, BondGeometry, BondSet};
+use crate::contacts::{ContactConstants, ContactSet, GapList};
 use crate::energy::EnergyAccount;
+use crate::pair::{pair_key, PairOut};
 use crate::params::{
     BondLaw, ConfinementSource, DampingModel, IntegrationParameters, MaterialParameters,
 };
