@@ -196,3 +196,31 @@ fn hexagonal_lattice_in_a_round_box_touches_its_walls() {
     let (_, rec) = run(&s);
     assert!(rec.summary.peak_stress_mpa.unwrap() > 1.0);
 }
+
+/// The calibrated rock of `scenarios/ucs.ron` on the quick specimen of the figure suite
+/// (25 × 50 mm, R_min 0.5 mm, 720 discs) has the laboratory's elastic constants and strength
+/// (Lac du Bonnet, paper Table 2: E 69 ± 5.8 GPa, ν 0.26 ± 0.04, UCS 200 ± 22 MPa): what the
+/// defaults of the small tests above only bound loosely, the scene must meet at the lab's
+/// tolerances (a stiffness or strength fault moves E or UCS out of them).
+#[test]
+fn the_calibrated_scene_meets_table_2() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut s = hotfrac_io::scenario::load_scenario(&root.join("scenarios/ucs.ron")).unwrap();
+    s.specimen.width_m = 0.025;
+    s.specimen.height_m = 0.05;
+    s.specimen.save_packing = None;
+    let p = hotfrac_cli::packing_for(&s, &root.join("scenarios")).unwrap();
+    let rec = hotfrac_coupler::run_lab(&s, &p, &mut hotfrac_coupler::Silent).unwrap();
+    let su = &rec.summary;
+    let e = su.youngs_modulus_gpa.unwrap();
+    let nu = su.poisson_ratio.unwrap();
+    let q = su.peak_stress_mpa.unwrap();
+    assert!((e - 69.0).abs() <= 5.8, "E {e} GPa");
+    assert!((nu - 0.26).abs() <= 0.04, "ν {nu}");
+    assert!((q - 200.0).abs() <= 22.0, "UCS {q} MPa");
+    assert!(
+        su.stop_reason.starts_with("post-peak"),
+        "{}",
+        su.stop_reason
+    );
+}
