@@ -307,11 +307,11 @@ pub enum ExpansionDistribution {
 
 impl Default for ExpansionDistribution {
     fn default() -> Self {
-        // Table 4's min/mean/max; the spread is *calibrated* against Fig. 4
-        // (docs/calibration.md).
+        // Table 4's min/mean/max; the spread is *calibrated* against Fig. 4 and Fig. 5
+        // (docs/calibration.md, issue 9: 1.5e-6 gives fig5's 2 % thermal cracks at 800 °C).
         ExpansionDistribution::TruncatedNormal {
             mean: 3e-6,
-            sd: 1.0e-6,
+            sd: 1.5e-6,
             min: 1e-7,
             max: 6e-6,
         }
@@ -330,7 +330,7 @@ pub struct HeatSettings {
     pub specific_heat_j_kgk: f64,
     /// Explicit heat step = this × the computed stable step, 0 < s ≤ 1. Default 0.9.
     pub safety_factor: f64,
-    /// Per-particle α_i at room temperature. Default truncated normal (mean 3e-6, sd 1.0e-6,
+    /// Per-particle α_i at room temperature. Default truncated normal (mean 3e-6, sd 1.5e-6,
     /// min 1e-7, max 6e-6 1/K; the spread is *calibrated*, docs/calibration.md).
     pub expansion: ExpansionDistribution,
     /// k_t of Eq. 11: α̃ = α + k_t (T − T_th) above T_th, 1/K². Default 0.75e-8 (MODEL §4).
