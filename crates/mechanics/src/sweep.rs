@@ -23,11 +23,12 @@
 
 use crate::bonds::{
     bond_kernel, bond_kernel_pair, BondConstants, BondEvent, BondGeometry, BondLane, BondPlastic,
-    BondSet, BondState, PairInput, PairInput2, PairOut,
+    BondSet, BondState, PairInput2,
 };
 use crate::contacts::{
     contact_kernel_touching, release, ContactConstants, ContactEvent, ContactSet, ContactState,
 };
+use crate::pair::{PairInput, PairOut};
 use crate::particles::Motion;
 use crate::walls::{Wall, WallControl};
 use hotfrac_core::{Real, Vec2, THICKNESS};
@@ -185,7 +186,12 @@ impl SweepLayout {
     /// Rebuild for `n` particles and the current bond and contact lists, both sorted by (i, j).
     /// Allocation-free once the buffers are warm.
     pub fn rebuild(&mut self, n: usize, bonds: &BondSet, contacts: &ContactSet) {
-        debug_assert!(bonds.i.is_sorted() && contacts.i.is_sorted());
+        // A real assert (CI tests run in release): a rebuild walks both lists anyway, so the
+        // check costs no more than the rebuild's own pass, and the layout is wrong without it.
+        assert!(
+            bonds.i.is_sorted() && contacts.i.is_sorted(),
+            "bond and contact lists must be sorted by their first particle"
+        );
         self.generation += 1;
         self.blocks.clear();
         self.blocks.extend((0..n).step_by(BLOCK).map(|p| p as u32));
@@ -1058,16 +1064,20 @@ mod tests {
             let mut w = kicked_patch(80, 90, long);
             let mut pipe = MechanicsPipeline::new(&w);
             pipe.unfused = unfused;
+            // The most particles left for the end in any step's layout (the long bonds that
+            // cause them may break during the run).
+            let mut ntail = 0;
             for _ in 0..300 {
                 pipe.step(&mut w).unwrap();
+                ntail = ntail.max(
+                    (0..pipe.layout.n_segments())
+                        .map(|s| {
+                            (pipe.layout.seg_deferred[s + 1] - pipe.layout.seg_tail[s]) as usize
+                        })
+                        .sum::<usize>(),
+                );
             }
-            (
-                state(&w),
-                pipe.layout.n_segments(),
-                (0..pipe.layout.n_segments())
-                    .map(|s| (pipe.layout.seg_deferred[s + 1] - pipe.layout.seg_tail[s]) as usize)
-                    .sum::<usize>(),
-            )
+            (state(&w), pipe.layout.n_segments(), ntail)
         })
     }
 
@@ -1084,7 +1094,7 @@ mod tests {
             assert_eq!(
                 ntail > 0,
                 long,
-                "{ntail} deferred particles left for the end"
+                "{ntail} deferred particles left for the end (most in any step)"
             );
             let (fused1, ..) = run(1, false, long);
             let (fused2, ..) = run(2, false, long);
