@@ -3,8 +3,12 @@
 //! Before the coupler was driven by its schedule, lab tests, furnace treatments and the
 //! conductivity test each ran their own loop. The fingerprints below (the summary's numbers as
 //! bit patterns and an FNV-1a hash of every series row, thermal series included) were recorded
-//! with those loops at commit 1a5ed72 on these small scenes; the executor must give the same
-//! bits. A change of physics that moves them on purpose must re-record them and say why.
+//! with those loops at commit 1a5ed72 on these small scenes, and the executor gave the same
+//! bits. A change of physics that moves them on purpose must re-record them and say why:
+//! - the break rule of MODEL §3.6 as corrected (bonds break on D, not D̃; issue 9) moved the
+//!   UCS, biaxial and treated scenes, whose bonds are confined (37 → 51, 21 → 114 and 16 → 36
+//!   cracks); they were re-recorded then. Tension and conductivity, which it cannot move, still
+//!   carry the old loops' values.
 
 use hotfrac_core::record::RunRecord;
 use hotfrac_scenario::{Conductivity, HeatSettings, LabTest, Scenario, Treatment};
@@ -87,10 +91,10 @@ fn uniaxial_compression_is_unchanged() {
     check(
         quick_ucs(1500),
         (
-            0x970c45c3a4355792,
-            0x71e1b2523cb76e28,
+            0xb0b568be7b76a3ae,
+            0xe1631f432071c9a3,
             0xcbf29ce484222325,
-            37,
+            51,
         ),
     );
 }
@@ -102,10 +106,10 @@ fn biaxial_compression_is_unchanged() {
     check(
         s,
         (
-            0x42496e83033744ce,
-            0xe5fcbe0bf8683b50,
+            0x64698eae0710aca9,
+            0x8331815469ad700d,
             0xcbf29ce484222325,
-            21,
+            114,
         ),
     );
 }
@@ -128,10 +132,10 @@ fn a_furnace_treatment_then_ucs_is_unchanged() {
     check(
         treated(),
         (
-            0x529ccfc636aae0a0,
-            0x10da9a9a829255f8,
-            0x7f88adb66bd39b00,
-            16,
+            0x287d093c589f568a,
+            0x691457e15030c684,
+            0x239f0cad75a20848,
+            36,
         ),
     );
 }

@@ -560,7 +560,7 @@ mod tests {
             dn_m: dn,
             ds_m: ds,
             width_m: (dn * dn + ds * ds).sqrt(),
-            thermal: false,
+            cause: hotfrac_core::record::CrackCause::Mechanical,
         }
     }
 

@@ -164,7 +164,7 @@ impl Suite {
             self.all_ok = false;
         }
         // Every furnace run: its heat balance, and every relaxation increment converged.
-        if let Some(th) = &rec.thermal {
+        if let Some(th) = rec.thermal() {
             let hb = m.heat_balance_error.unwrap_or(f64::NAN);
             let unconverged: u64 = th.stages.iter().map(|s| s.unconverged_increments).sum();
             let increments: u64 = th.stages.iter().map(|s| s.increments).sum();

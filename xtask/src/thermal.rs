@@ -302,7 +302,7 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
     let bonds800 = r800.summary.bonds as f64;
     let th_share = thermal[last] / bonds800;
     let th_cells = grid_cells_hit(
-        r800.cracks.iter().filter(|c| c.thermal),
+        r800.cracks.iter().filter(|c| c.is_thermal()),
         r800.specimen_box,
         4,
         8,
