@@ -284,6 +284,37 @@ impl RecordClock {
     }
 }
 
+/// Polygonal cells at one instant (the fluid's domains): polygon `k` has the vertices
+/// `x[offsets[k]..offsets[k + 1]]`, `y[..]` (m), and one value per polygon in each field
+/// (e.g. `pressure_mpa`).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct CellFrame {
+    /// Time on the record's clock, s.
+    pub time_s: f64,
+    /// Mechanical step number.
+    pub step: u64,
+    /// Start of each polygon in `x`/`y`, with a last entry = `x.len()`.
+    pub offsets: Vec<u32>,
+    /// Vertex x, m.
+    pub x: Vec<f64>,
+    /// Vertex y, m.
+    pub y: Vec<f64>,
+    /// Per-polygon fields `(name, values)`.
+    pub fields: Vec<(String, Vec<f64>)>,
+}
+
+impl CellFrame {
+    /// Number of polygons.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// Whether there is no polygon.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 /// What one physics besides the mechanics recorded, under its name (`thermal`, `fluid`):
 /// a series, particle frames and per-phase reports. Every output writes each physics record
 /// the same way, under names made from its `name` (MCAP topics `/<name>` and
@@ -300,6 +331,9 @@ pub struct PhysicsRecord {
     pub frames: Vec<ParticleFrame>,
     /// Per-phase reports (the stages of a treatment).
     pub stages: Vec<TreatmentStageReport>,
+    /// Polygonal cell snapshots (the fluid's domains coloured by pressure).
+    #[serde(default)]
+    pub cells: Vec<CellFrame>,
 }
 
 impl PhysicsRecord {

@@ -9,10 +9,13 @@
 
 use crate::fluid::FluidRun;
 use crate::progress::{Observer, Progress};
-use hotfrac_core::record::{CrackCause, ParticleFrame, ScalarSeries};
+use hotfrac_core::record::{CellFrame, CrackCause, ParticleFrame, ScalarSeries};
 use hotfrac_core::Real;
 use hotfrac_hydraulics::hydraulic_conductivity;
 use hotfrac_mechanics::{MechanicsWorld, Side};
+
+/// Name of the fluid's physics record (its domain snapshots; its series is the run's).
+pub const FLUID: &str = "fluid";
 
 /// Fraction below the peak the borehole pressure must fall for the peak to count as the
 /// breakdown pressure.
@@ -68,6 +71,8 @@ pub struct FluidMeasure {
     pub t0: Real,
     /// Particle snapshots of the fluid phase.
     pub frames: Vec<ParticleFrame>,
+    /// Domain snapshots (polygons with pressure and saturation), at the same instants.
+    pub cells: Vec<CellFrame>,
 }
 
 impl Default for FluidMeasure {
@@ -78,8 +83,43 @@ impl Default for FluidMeasure {
             broke_down: false,
             t0: 0.0,
             frames: Vec::new(),
+            cells: Vec::new(),
         }
     }
+}
+
+/// The domains of `fluid` now as polygons (centre-line cycles) with `pressure_mpa` and
+/// `saturation` (V_f / V_cap, ≥ 1 when saturated); the borehole included.
+pub fn domain_cells(fluid: &FluidRun, w: &MechanicsWorld) -> CellFrame {
+    let h = &fluid.hyd;
+    let d = h.domains();
+    let mut c = CellFrame {
+        time_s: h.time(),
+        step: w.step,
+        offsets: vec![0],
+        ..Default::default()
+    };
+    let (mut p, mut sat) = (Vec::new(), Vec::new());
+    for f in 0..d.slots() as u32 {
+        if !d.is_domain(f) {
+            continue;
+        }
+        for &v in d.cycle(f) {
+            let q = w.particles.pos[v as usize];
+            c.x.push(q.x);
+            c.y.push(q.y);
+        }
+        c.offsets.push(c.x.len() as u32);
+        p.push(h.pressure(f) * 1e-6);
+        let cap = h.capacity(f);
+        sat.push(if cap > 0.0 {
+            h.fluid_volume(f) / cap
+        } else {
+            0.0
+        });
+    }
+    c.fields = vec![("pressure_mpa".into(), p), ("saturation".into(), sat)];
+    c
 }
 
 impl FluidMeasure {

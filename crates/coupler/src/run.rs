@@ -4,6 +4,7 @@
 use crate::conduction::CondState;
 use crate::error::CouplerError;
 use crate::executor::{run_schedule, Outcome};
+use crate::injection::FLUID;
 use crate::lab::LabState;
 use crate::progress::Observer;
 use crate::scene::Scene;
@@ -12,7 +13,7 @@ use crate::specimen::world_from_packing;
 use crate::stage::all_stages;
 use crate::thermal::ThermalRun;
 use crate::treatment::TreatState;
-use hotfrac_core::record::{CrackCause, RunRecord, Summary};
+use hotfrac_core::record::{CrackCause, PhysicsRecord, RecordClock, RunRecord, Summary};
 use hotfrac_core::{Real, Vec2, ROOM_TEMPERATURE_C};
 use hotfrac_hydraulics::Borehole;
 use hotfrac_mechanics::{MechanicsPipeline, WallControl};
@@ -239,15 +240,31 @@ fn assemble(
             }
             _ => {}
         }
+        // The last state as a frame and its domains (the maps of the end state).
+        let temps = scene
+            .heat
+            .as_ref()
+            .map(|th| th.state.temperature.as_slice());
+        let (mut frames, mut cells) = (m.frames, m.cells);
+        if frames.last().is_none_or(|f| f.step != w.step) {
+            frames.push(crate::measure::frame_of(w, temps));
+            cells.push(crate::injection::domain_cells(&fluid, w));
+        }
+        let fluid_record = PhysicsRecord {
+            cells,
+            ..PhysicsRecord::new(FLUID, RecordClock::Mechanical)
+        };
+        let mut physics: Vec<PhysicsRecord> = thermal.into_iter().collect();
+        physics.push(fluid_record);
         return RunRecord {
             scenario: s.name.clone(),
             schedule: schedule.lines(),
             series: m.series,
-            frames: m.frames,
+            frames,
             cracks: crate::lab::crack_rows(w),
             specimen_box: bounds,
             summary,
-            physics: thermal.into_iter().collect(),
+            physics,
         };
     }
     let mut lab = scene.lab.take().expect("a lab scene has a lab state");

@@ -89,12 +89,14 @@ impl CouplingStage for SnapshotStage {
     fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
         if let Some(lab) = scene.lab.as_mut() {
             lab.snapshot(&scene.world);
-        } else if let Some(m) = scene.fluid_measure.as_mut() {
+        } else if let (Some(m), Some(f)) = (scene.fluid_measure.as_mut(), scene.fluid.as_ref()) {
             let temps = scene
                 .heat
                 .as_ref()
                 .map(|th| th.state.temperature.as_slice());
             m.frames.push(crate::measure::frame_of(&scene.world, temps));
+            m.cells
+                .push(crate::injection::domain_cells(f, &scene.world));
         } else {
             return Err(missing("a lab test or a fluid", phase));
         }

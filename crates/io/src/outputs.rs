@@ -180,7 +180,7 @@ pub fn write_run_dir_with(
         )?;
     }
     // Every physics record's series as `<name>.csv`.
-    for p in &run.physics {
+    for p in run.physics.iter().filter(|p| !p.series.columns.is_empty()) {
         write_series_csv(&dir.join(format!("{}.csv", p.name)), &p.series)?;
     }
     if let Some(thermal) = run.thermal() {

@@ -243,6 +243,7 @@ pub(crate) fn sample_thermal_record() -> PhysicsRecord {
         name: THERMAL.into(),
         clock: RecordClock::Thermal,
         stages: vec![stage("heat", 5), stage("cool", 0)],
+        cells: Vec::new(),
         frames: vec![
             frame(0.0, 0, 0.0),
             frame(heat_s, 40_000, 575.0),
