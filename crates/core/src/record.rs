@@ -206,6 +206,9 @@ pub struct Summary {
     /// Highest borehole pressure of an injection, MPa.
     #[serde(default)]
     pub peak_borehole_pressure_mpa: Option<f64>,
+    /// Apparent volume V_b of the borehole domain when injection started, m³ per metre.
+    #[serde(default)]
+    pub borehole_volume_m3: Option<f64>,
     /// Fluid injected into the borehole, m³ per metre of thickness.
     #[serde(default)]
     pub injected_volume_m3: Option<f64>,

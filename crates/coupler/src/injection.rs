@@ -73,6 +73,8 @@ pub struct FluidMeasure {
     pub frames: Vec<ParticleFrame>,
     /// Domain snapshots (polygons with pressure and saturation), at the same instants.
     pub cells: Vec<CellFrame>,
+    /// Apparent volume of the borehole domain when the fluid started, m³ per metre.
+    pub borehole_volume0: Option<Real>,
 }
 
 impl Default for FluidMeasure {
@@ -84,6 +86,7 @@ impl Default for FluidMeasure {
             t0: 0.0,
             frames: Vec::new(),
             cells: Vec::new(),
+            borehole_volume0: None,
         }
     }
 }

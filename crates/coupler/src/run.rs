@@ -224,6 +224,7 @@ fn assemble(
                 summary.peak_borehole_pressure_mpa = Some(m.peak.0 * 1e-6);
                 summary.breakdown_pressure_mpa = m.broke_down.then_some(m.peak.0 * 1e-6);
                 summary.injected_volume_m3 = Some(a.injected);
+                summary.borehole_volume_m3 = m.borehole_volume0;
             }
             LabTest::Permeability(k) => {
                 let b = bounds;

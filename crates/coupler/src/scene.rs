@@ -262,6 +262,7 @@ impl<'a> Scene<'a> {
         self.world.crack_cause = CrackCause::Mechanical;
         let measure = FluidMeasure {
             t0: fluid.hyd.time(),
+            borehole_volume0: fluid.hyd.borehole().map(|b| fluid.hyd.apparent_volume(b)),
             ..Default::default()
         };
         self.fluid = Some(fluid);
