@@ -3,6 +3,7 @@
 //! `shared/TARGETS.md` with the measured and the target values.
 
 mod checks;
+mod fluid;
 mod suite;
 mod thermal;
 
@@ -55,7 +56,7 @@ fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
     std::fs::create_dir_all(out)?;
     let mut suite = Suite::new(quick, root, out.to_path_buf());
     type Check = fn(&mut Suite) -> Result<()>;
-    let checks: [(&str, Check); 11] = [
+    let checks: [(&str, Check); 14] = [
         ("table2", checks::table2),
         ("fig2", checks::fig2),
         ("fig3", thermal::fig3),
@@ -66,6 +67,9 @@ fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
         ("fig5", thermal::fig5),
         ("fig19", thermal::fig19),
         ("speed-error-ucs", checks::speed_error),
+        ("perm", fluid::perm),
+        ("pressurise", fluid::pressurise),
+        ("bd", fluid::bd),
         ("resolution", checks::resolution),
     ];
     let t = Instant::now();

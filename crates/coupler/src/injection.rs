@@ -5,7 +5,8 @@
 //! fluid enters the cracks it opened. The breakdown pressure is the peak borehole pressure once
 //! the pressure has fallen [`BREAKDOWN_DROP`] below it; a run whose pressure never fell has no
 //! breakdown. **Stabilised** (the stop rule): after breakdown, the borehole pressure changed
-//! by less than `stable_tolerance` × the peak over the last `stable_window_s`.
+//! by less than `stable_tolerance` × the peak over the last `stable_window_s`, a window that
+//! starts after the peak.
 
 use crate::fluid::FluidRun;
 use crate::progress::{Observer, Progress};
@@ -198,7 +199,12 @@ impl FluidMeasure {
         let k = self.series.column_index("borehole_pressure_mpa")?;
         let rows = &self.series.rows;
         let now = rows.last()?;
+        // The window lies wholly after the peak: a pressure still rising towards it, or
+        // falling from it, is not stabilised.
         let then = rows.iter().rev().find(|r| now[0] - r[0] >= window_s)?;
+        if then[0] < self.peak.1 {
+            return None;
+        }
         let change = (now[k] - then[k]).abs();
         (change <= tolerance * self.peak.0 * 1e-6).then(|| {
             format!(
