@@ -216,7 +216,10 @@ pub(crate) fn bd(suite: &mut Suite) -> Result<()> {
         suite,
         "bd",
         rises,
-        &format!("{}; T = {t_mpa:.2} MPa (suite's direct tension)", lines.join("; ")),
+        &format!(
+            "{}; T = {t_mpa:.2} MPa (suite's direct tension)",
+            lines.join("; ")
+        ),
         "breakdown pressure rises with σ (printed beside 3σh − σH + T)",
     );
     Ok(())

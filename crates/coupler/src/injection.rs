@@ -68,8 +68,6 @@ pub struct FluidMeasure {
     pub peak: (Real, Real),
     /// Whether the pressure fell [`BREAKDOWN_DROP`] below the peak.
     pub broke_down: bool,
-    /// Time the measuring started (the fluid clock at the start of the phase), s.
-    pub t0: Real,
     /// Particle snapshots of the fluid phase.
     pub frames: Vec<ParticleFrame>,
     /// Domain snapshots (polygons with pressure and saturation), at the same instants.
@@ -84,7 +82,6 @@ impl Default for FluidMeasure {
             series: ScalarSeries::new(FLUID_COLUMNS),
             peak: (0.0, 0.0),
             broke_down: false,
-            t0: 0.0,
             frames: Vec::new(),
             cells: Vec::new(),
             borehole_volume0: None,
@@ -182,15 +179,16 @@ impl FluidMeasure {
         });
     }
 
-    /// The injection stop rule: the time limit, or a stabilised pressure after breakdown.
+    /// The injection stop rule: the time limit (`elapsed_s` of the phase), or a stabilised
+    /// pressure after breakdown.
     pub fn injection_done(
         &self,
-        time_s: Real,
+        elapsed_s: Real,
         max_time_s: Real,
         window_s: Real,
         tolerance: Real,
     ) -> Option<String> {
-        if time_s - self.t0 >= max_time_s {
+        if elapsed_s >= max_time_s {
             return Some(format!("{max_time_s} s of injection"));
         }
         if !self.broke_down {
@@ -216,9 +214,9 @@ impl FluidMeasure {
     }
 
     /// The permeability stop rule: flow in and flow out within `tolerance` of each other
-    /// (with flow), or the time limit.
-    pub fn steady(&self, time_s: Real, max_time_s: Real, tolerance: Real) -> Option<String> {
-        if time_s - self.t0 >= max_time_s {
+    /// (with flow), or the time limit (`elapsed_s` of the phase).
+    pub fn steady(&self, elapsed_s: Real, max_time_s: Real, tolerance: Real) -> Option<String> {
+        if elapsed_s >= max_time_s {
             return Some(format!("{max_time_s} s of flow"));
         }
         let r = self.series.rows.last()?;

@@ -261,7 +261,6 @@ impl<'a> Scene<'a> {
         )?;
         self.world.crack_cause = CrackCause::Mechanical;
         let measure = FluidMeasure {
-            t0: fluid.hyd.time(),
             borehole_volume0: fluid.hyd.borehole().map(|b| fluid.hyd.apparent_volume(b)),
             ..Default::default()
         };
@@ -303,15 +302,21 @@ impl<'a> Scene<'a> {
                 window_s,
                 max_time_s,
             } => {
-                let (f, m) = self.fluid_parts(phase)?;
-                m.injection_done(f.hyd.time(), *max_time_s, *window_s, *tolerance)
+                // The phase's own clock: a tick is one mechanical step of dt, whether or not
+                // the mechanics or the fluid stage runs in it, so the time limit always ends it.
+                let (_, m) = self.fluid_parts(phase)?;
+                let elapsed = tick as Real * self.world.dt;
+                m.injection_done(elapsed, *max_time_s, *window_s, *tolerance)
             }
             Until::SteadyFlow {
                 tolerance,
                 max_time_s,
             } => {
-                let (f, m) = self.fluid_parts(phase)?;
-                m.steady(f.hyd.time(), *max_time_s, *tolerance)
+                let (_, m) = self.fluid_parts(phase)?;
+                let Boundary::HeldPressures { step_s, .. } = phase.boundary else {
+                    return Err(missing("held pressures", phase));
+                };
+                m.steady(tick as Real * step_s, *max_time_s, *tolerance)
             }
             Until::LabStop {
                 post_peak_fraction,

@@ -85,8 +85,10 @@ pub struct HydraulicParameters {
     /// Fluid viscosity μ of Eq. 16, Pa·s. Default 1.0e-4 (0.1 mPa·s, the paper's low-viscosity
     /// fluid; its other fluid is 100 mPa·s = 0.1 Pa·s).
     pub viscosity_pa_s: Real,
-    /// Initial aperture w0 of Eq. 17, m. Default 8.0e-7 (Table 1). To be calibrated so that the
-    /// constant-head permeability test (Eq. 29) gives the paper's 1.9e-12 m/s.
+    /// Initial aperture w0 of Eq. 17, m. Default 1.5e-7, *calibrated*: with it the
+    /// constant-head permeability test (Eq. 29, `cargo xtask reproduce-figures --only perm`) of
+    /// the calibrated rock gives 1.91e-12 m/s against the paper's 1.9e-12 (Table 1's 8e-7 gave
+    /// 2.9e-10 m/s; docs/calibration.md).
     pub initial_aperture_m: Real,
     /// Assumed porosity φ0 of Eq. 21–22, fraction. Default 0.005 (0.5 %, Table 1).
     pub porosity: Real,
@@ -116,7 +118,7 @@ impl Default for HydraulicParameters {
         Self {
             bulk_modulus_pa: 2.0e9,
             viscosity_pa_s: 1.0e-4,
-            initial_aperture_m: 8.0e-7,
+            initial_aperture_m: 1.5e-7,
             porosity: 0.005,
             porosity_temperature_coefficient: 0.00075,
             cutoff_gap_m: 1.0e-5,
