@@ -224,3 +224,93 @@ pub(crate) fn bd(suite: &mut Suite) -> Result<()> {
     );
     Ok(())
 }
+
+/// `speed-error-hf`: one injection scene (isotropic 5 MPa, 25 °C) with the choices that trade
+/// accuracy for time: the fluid integrator and the fluid cadence. Error of the breakdown
+/// pressure and of the injected volume at the end against the most accurate setting (implicit,
+/// fluid every step); the scenes' setting must be within 2 % of it.
+pub(crate) fn speed_error_hf(suite: &mut Suite) -> Result<()> {
+    let mut base = scene(suite, "injection.ron")?;
+    if suite.quick {
+        // 25 × 25 mm in quick mode: five runs of a few hundred discs.
+        base.specimen.width_m = 0.025;
+        base.specimen.height_m = 0.025;
+    }
+    let default_every = match &base.test {
+        LabTest::Injection(i) => i.fluid_every_steps,
+        _ => anyhow::bail!("injection.ron is not an injection scene"),
+    };
+    let variant = |every: u64, explicit: bool| -> Scenario {
+        let mut s = base.clone();
+        if let LabTest::Injection(i) = &mut s.test {
+            i.fluid_every_steps = every;
+        }
+        if let Some(f) = s.fluid.as_mut() {
+            f.integrator = if explicit {
+                hotfrac_hydraulics::Integrator::Explicit
+            } else {
+                hotfrac_hydraulics::Integrator::Implicit
+            };
+        }
+        s.name = format!(
+            "hf_{}_every_{every}",
+            if explicit { "explicit" } else { "implicit" }
+        );
+        s
+    };
+    let mut names = vec![(1, false), (5, false), (20, false), (1, true)];
+    if !names.contains(&(default_every, false)) {
+        names.insert(1, (default_every, false));
+    }
+    let mut lines = Vec::new();
+    let mut reference: Option<(f64, f64)> = None;
+    let mut default_err = f64::NAN;
+    for (every, explicit) in names {
+        let s = variant(every, explicit);
+        let label = s.name.clone();
+        let packing = hotfrac_cli::packing_for(&s, &suite.root.join("scenarios"))?;
+        let t0 = std::time::Instant::now();
+        let r = hotfrac_coupler::run_lab(&s, &packing, &mut hotfrac_coupler::Silent);
+        let secs = t0.elapsed().as_secs_f64();
+        match r {
+            Ok(r) => {
+                let bd = r.summary.peak_borehole_pressure_mpa.unwrap_or(f64::NAN);
+                // The time of the peak (the breakdown time when the rock broke down).
+                let (t, p) = (column(&r, "time_s"), column(&r, "borehole_pressure_mpa"));
+                let vol = p
+                    .iter()
+                    .zip(&t)
+                    .max_by(|a, b| a.0.total_cmp(b.0))
+                    .map_or(f64::NAN, |(_, &ti)| ti);
+                let bal = r.summary.fluid_balance_error.unwrap_or(f64::NAN);
+                let (rb, rv) = *reference.get_or_insert((bd, vol));
+                let err = ((bd - rb) / rb).abs().max(((vol - rv) / rv).abs());
+                if every == default_every && !explicit {
+                    default_err = err;
+                }
+                lines.push(format!(
+                    "{label}: {secs:.1} s, peak borehole pressure {bd:.3} MPa at {:.4} ms, error {:.2} %, fluid balance {bal:.1e}",
+                    vol * 1e3,
+                    100.0 * err
+                ));
+            }
+            Err(e) => lines.push(format!("{label}: {secs:.1} s, refused: {e}")),
+        }
+    }
+    for l in &lines {
+        println!("  speed-error-hf {l}");
+    }
+    let ok = within(default_err, 0.02);
+    report(
+        suite,
+        "speed-error-hf",
+        ok,
+        &format!(
+            "the scenes' setting (implicit, fluid every {default_every} steps) within {:.2} % of implicit every step; {} settings measured",
+            100.0 * default_err,
+            lines.len()
+        ),
+        "the scenes' fluid setting within 2 % of the most accurate one (peak borehole pressure and its time)",
+    );
+    Ok(())
+}

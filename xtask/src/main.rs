@@ -56,7 +56,7 @@ fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
     std::fs::create_dir_all(out)?;
     let mut suite = Suite::new(quick, root, out.to_path_buf());
     type Check = fn(&mut Suite) -> Result<()>;
-    let checks: [(&str, Check); 14] = [
+    let checks: [(&str, Check); 15] = [
         ("table2", checks::table2),
         ("fig2", checks::fig2),
         ("fig3", thermal::fig3),
@@ -70,6 +70,7 @@ fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
         ("perm", fluid::perm),
         ("pressurise", fluid::pressurise),
         ("bd", fluid::bd),
+        ("speed-error-hf", fluid::speed_error_hf),
         ("resolution", checks::resolution),
     ];
     let t = Instant::now();
