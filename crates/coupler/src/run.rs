@@ -8,7 +8,7 @@ use crate::injection::FLUID;
 use crate::lab::LabState;
 use crate::progress::Observer;
 use crate::scene::Scene;
-use crate::schedule::Schedule;
+use crate::schedule::{initial_walls, Schedule};
 use crate::specimen::world_from_packing;
 use crate::stage::all_stages;
 use crate::thermal::ThermalRun;
@@ -16,7 +16,7 @@ use crate::treatment::TreatState;
 use hotfrac_core::record::{CrackCause, PhysicsRecord, RecordClock, RunRecord, Summary};
 use hotfrac_core::{Real, Vec2, ROOM_TEMPERATURE_C};
 use hotfrac_hydraulics::Borehole;
-use hotfrac_mechanics::{MechanicsPipeline, WallControl};
+use hotfrac_mechanics::MechanicsPipeline;
 use hotfrac_packing::Packing;
 use hotfrac_scenario::{LabTest, Scenario};
 use std::time::Instant;
@@ -78,27 +78,7 @@ fn run_here(
         }
         _ => (packing, None),
     };
-    let initial = match &s.test {
-        LabTest::UniaxialCompression(_) => [
-            WallControl::Fixed,
-            WallControl::Fixed,
-            WallControl::Absent,
-            WallControl::Absent,
-        ],
-        LabTest::BiaxialCompression(bx) => [WallControl::Servo(bx.confining_mpa * 1e6); 4],
-        LabTest::Injection(inj) => {
-            let (x, y) = (inj.sigma_x_mpa * 1e6, inj.sigma_y_mpa * 1e6);
-            [
-                WallControl::Servo(y),
-                WallControl::Servo(y),
-                WallControl::Servo(x),
-                WallControl::Servo(x),
-            ]
-        }
-        // The permeability test: the rock frozen in a rigid box.
-        LabTest::Permeability(_) => [WallControl::Fixed; 4],
-        LabTest::DirectTension(_) | LabTest::Conductivity(_) => [WallControl::Absent; 4],
-    };
+    let initial = initial_walls(s);
     let world = world_from_packing(packing, &s.material, &s.integration, initial)?;
     let pipe = MechanicsPipeline::new(&world);
     let mut scene = Scene::new(s, b, world, pipe, obs);

@@ -336,6 +336,33 @@ fn entries(clock: Clock, list: &[(Stage, u64)]) -> Vec<StageEntry> {
         .collect()
 }
 
+/// The walls a scene's world is built with (bottom, top, left, right): the lab test's, the
+/// injection's servo walls at σ_y (bottom, top) and σ_x (left, right), a rigid box for the
+/// permeability test, none for tension and conductivity. The first mechanical phase sets them
+/// again (on the treated specimen after a furnace treatment).
+pub fn initial_walls(s: &Scenario) -> [WallControl; 4] {
+    match &s.test {
+        LabTest::UniaxialCompression(_) => [
+            WallControl::Fixed,
+            WallControl::Fixed,
+            WallControl::Absent,
+            WallControl::Absent,
+        ],
+        LabTest::BiaxialCompression(bx) => [WallControl::Servo(bx.confining_mpa * 1e6); 4],
+        LabTest::Injection(inj) => {
+            let (x, y) = (inj.sigma_x_mpa * 1e6, inj.sigma_y_mpa * 1e6);
+            [
+                WallControl::Servo(y),
+                WallControl::Servo(y),
+                WallControl::Servo(x),
+                WallControl::Servo(x),
+            ]
+        }
+        LabTest::Permeability(_) => [WallControl::Fixed; 4],
+        LabTest::DirectTension(_) | LabTest::Conductivity(_) => [WallControl::Absent; 4],
+    }
+}
+
 /// The furnace phases of a scene with heat and a treatment (MODEL §6): heat, soak and, when
 /// the treatment cools, cool and cool_soak, all on the thermal clock with the heat,
 /// temperature, relax and measure stages. None without heat or treatment.
@@ -433,16 +460,7 @@ impl Schedule {
             _ => {}
         }
         let mut phases = Vec::new();
-        let lab_test = match &s.test {
-            LabTest::UniaxialCompression(_) => [
-                WallControl::Fixed,
-                WallControl::Fixed,
-                WallControl::Absent,
-                WallControl::Absent,
-            ],
-            LabTest::BiaxialCompression(bx) => [WallControl::Servo(bx.confining_mpa * 1e6); 4],
-            _ => [WallControl::Absent; 4],
-        };
+        let lab_test = initial_walls(s);
         phases.extend(furnace_phases(s));
         let heated = s.heat.is_some() && s.treatment.is_some();
         let lab = entries(
