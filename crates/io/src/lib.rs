@@ -7,8 +7,9 @@
 //! * [`csv`]: the scalar time series as CSV ([`write_series_csv`], [`read_series_csv`]);
 //! * [`mod@mcap`]: the whole run as one MCAP file that opens in Foxglove Studio
 //!   ([`write_run_mcap`], [`read_run_mcap`], [`describe_mcap`]);
-//! * [`plot`]: PNG figures ([`line_plot_png`], [`crack_pattern_png`], [`particle_field_png`],
-//!   [`particle_field_scaled_png`], [`temperature_map_png`]);
+//! * [`plot`]: PNG figures ([`line_plot_png`], [`line_plot_marked_png`], [`crack_pattern_png`],
+//!   [`particle_field_png`], [`particle_field_scaled_png`], [`temperature_map_png`],
+//!   [`fluid_map_png`]);
 //! * [`outputs`]: the output directory of a run ([`write_run_dir`]), including the thermal
 //!   treatment's files ([`temperature_snapshots`], [`temperature_range`]);
 //! * [`vtk`]: ParaView files (VTK XML with `vtkio`, a `.pvd` time series) of particles, cracks,
@@ -59,7 +60,8 @@ pub use crate::outputs::{
     temperature_range, temperature_snapshots, write_run_dir, write_run_dir_with, OutputOptions,
 };
 pub use crate::plot::{
-    crack_pattern_png, line_plot_png, particle_field_png, particle_field_scaled_png,
-    temperature_map_png, ColourMap, Curve, LinePlot,
+    crack_pattern_png, fluid_map_png, line_plot_marked_png, line_plot_png, particle_field_png,
+    particle_field_scaled_png, pressure_range, temperature_map_png, ColourMap, Curve, LinePlot,
+    Marker,
 };
 pub use crate::vtk::{read_polydata, read_pvd, write_domains_vtk, write_run_vtk};

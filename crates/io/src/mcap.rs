@@ -7,11 +7,15 @@
 //! | `/cracks` | `hotfrac.Cracks` (jsonschema) | one `{"cracks": [CrackRow, ..]}` at the end of the run |
 //! | `/cracks_scene` | `foxglove.SceneUpdate` (jsonschema) | one at the end: a line per crack, perpendicular to its bond, coloured by normalised width (viridis; thermal cracks yellow–red); only when the run has a frame |
 //! | `/<name>` | `hotfrac.Physics` (jsonschema) | for each [`PhysicsRecord`] of the run (`thermal`, `fluid`): one JSON object per row of its series, like `/scalars` |
-//! | `/<name>_particles` | `foxglove.PointCloud` (jsonschema) | for each [`PhysicsRecord`]: one per frame, laid out like `/particles` (with its fields, e.g. `temperature_c`) |
+//! | `/<name>_particles` | `foxglove.PointCloud` (jsonschema) | for each [`PhysicsRecord`] with frames: one per frame, laid out like `/particles` (with its fields, e.g. `temperature_c`) |
+//! | `/<name>_cells` | `foxglove.SceneUpdate` (jsonschema) | for each [`PhysicsRecord`] with cells (the `fluid` domains): one per [`CellFrame`], one entity whose lines are the polygons, each a `LINE_LOOP` through its vertices (z = 0) coloured by `pressure_mpa` (ColorBrewer Blues on the record's range over all its frames; dry domains, saturation 0, light grey); logged at the time of the `/particles` snapshot of the same step on the mechanical clock (else at its own time); extra keys `time_s`, `step` and `fields` (`[{"name", "data"}]`, each field's values as base64 little-endian FLOAT64) keep the frame exact |
 //!
-//! Every physics record takes the same path: its topics are named after it, its channel
-//! metadata holds its `clock`, and the metadata record lists the names under `physics` (a
-//! JSON array) with the stages of each under `<name>_stages`. Every message uses the `json`
+//! Every physics record takes the same path: its topics are named after it (the series topic
+//! only when its series has columns, the particles and cells topics only when it has frames
+//! and cells), its clock is
+//! stored under `<name>_clock` in the metadata record (and in its series channel's metadata),
+//! and the metadata record lists the names under `physics` (a JSON array) with the stages of
+//! each under `<name>_stages`. Every message uses the `json`
 //! encoding; log times are `round(time_s · 1e9)` ns. Topics of a record on the thermal clock
 //! (real treatment time, hours) and those on the mechanical clock (simulated time of the
 //! loading, milliseconds) are two separate time bases that share the file's timeline. The
@@ -27,8 +31,8 @@ use crate::atomic::write_atomic;
 use crate::{base64, style, IoError};
 use ::mcap::records::{MessageHeader, Metadata};
 use hotfrac_core::record::{
-    CrackMode, CrackRow, ParticleFrame, PhysicsRecord, RecordClock, RunRecord, ScalarSeries,
-    Summary, TreatmentStageReport, THERMAL,
+    CellFrame, CrackMode, CrackRow, ParticleFrame, PhysicsRecord, RecordClock, RunRecord,
+    ScalarSeries, Summary, TreatmentStageReport, THERMAL,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
@@ -57,6 +61,17 @@ pub fn physics_topic(name: &str) -> String {
 /// Topic of the particle frames of the physics record `name`.
 pub fn physics_particles_topic(name: &str) -> String {
     format!("/{name}_particles")
+}
+
+/// Topic of the cell frames (domain polygons) of the physics record `name`.
+pub fn physics_cells_topic(name: &str) -> String {
+    format!("/{name}_cells")
+}
+
+/// Key of the clock (`"thermal"` or `"mechanical"`) of the physics record `name` in the
+/// [`METADATA_NAME`] record.
+pub fn physics_clock_key(name: &str) -> String {
+    format!("{name}_clock")
 }
 
 /// Key of the stages (JSON array) of the physics record `name` in the [`METADATA_NAME`]
@@ -191,12 +206,16 @@ fn describe_physics(out: &mut String, t: &PhysicsRecord) {
         }
         _ => String::new(),
     };
-    let _ = writeln!(
-        out,
-        "{name}: {} rows{span}; columns: {}",
-        t.series.rows.len(),
-        t.series.columns.join(", ")
-    );
+    let _ = if t.series.columns.is_empty() {
+        writeln!(out, "{name}: no series ({} clock)", t.clock.name())
+    } else {
+        writeln!(
+            out,
+            "{name}: {} rows{span}; columns: {}",
+            t.series.rows.len(),
+            t.series.columns.join(", ")
+        )
+    };
     let frame_times: Vec<String> = t.frames.iter().map(|f| fmt_duration(f.time_s)).collect();
     let _ = match t.frames.last() {
         Some(f) => writeln!(
@@ -212,6 +231,39 @@ fn describe_physics(out: &mut String, t: &PhysicsRecord) {
                 .join(", ")
         ),
         None => writeln!(out, "{name} frames: none"),
+    };
+    let _ = match (t.cells.first(), t.cells.last()) {
+        (Some(a), Some(b)) => {
+            let fields: Vec<String> = b
+                .fields
+                .iter()
+                .map(|(n, v)| {
+                    let (lo, hi) = v
+                        .iter()
+                        .filter(|v| v.is_finite())
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                            (l.min(v), h.max(v))
+                        });
+                    if lo <= hi {
+                        format!("{n} {} .. {}", fmt_num(lo), fmt_num(hi))
+                    } else {
+                        format!("{n} (no finite value)")
+                    }
+                })
+                .collect();
+            writeln!(
+                out,
+                "{name} cells ({}): {} frames, t = {} .. {}; last: {} polygons at step {}, {}",
+                physics_cells_topic(name),
+                t.cells.len(),
+                fmt_duration(a.time_s),
+                fmt_duration(b.time_s),
+                b.len(),
+                b.step,
+                fields.join(", ")
+            )
+        }
+        _ => Ok(()),
     };
     let _ = writeln!(out, "{name} stages:");
     if t.stages.is_empty() {
@@ -317,6 +369,27 @@ fn summary_lines(s: &Summary) -> Vec<(&'static str, String)> {
         ("heat_balance_error", opt(s.heat_balance_error)),
         ("treatment_temperature_c", opt(s.treatment_temperature_c)),
         ("treatment_rate_c_per_min", opt(s.treatment_rate_c_per_min)),
+        ("breakdown_pressure_mpa", opt(s.breakdown_pressure_mpa)),
+        (
+            "peak_borehole_pressure_mpa",
+            opt(s.peak_borehole_pressure_mpa),
+        ),
+        ("injected_volume_m3", opt(s.injected_volume_m3)),
+        ("fluid_balance_error", opt(s.fluid_balance_error)),
+        (
+            "hydraulic_conductivity_m_s",
+            opt(s.hydraulic_conductivity_m_s),
+        ),
+        (
+            "steady_flow_in_out_m3_s",
+            s.steady_flow_in_out_m3_s
+                .map(|[a, b]| format!("{} in, {} out", fmt_num(a), fmt_num(b))),
+        ),
+        (
+            "hydraulic_cracks",
+            (s.hydraulic_cracks > 0 || s.fluid_balance_error.is_some())
+                .then(|| s.hydraulic_cracks.to_string()),
+        ),
     ];
     lines
         .into_iter()
@@ -496,26 +569,44 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
         .map(|f| point_cloud(path, f, "frame"))
         .collect::<Result<Vec<_>, _>>()?;
     let mut physics = Vec::new();
+    let topics_of = |name: &str| {
+        [
+            physics_topic(name),
+            physics_particles_topic(name),
+            physics_cells_topic(name),
+        ]
+    };
     for p in &run.physics {
-        if p.name.is_empty()
-            || !p
-                .name
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
-            || [
+        let mine = topics_of(&p.name);
+        let clash = mine.iter().any(|t| {
+            [
                 SCALARS_TOPIC,
                 PARTICLES_TOPIC,
                 CRACKS_TOPIC,
                 CRACKS_SCENE_TOPIC,
             ]
-            .contains(&physics_topic(&p.name).as_str())
+            .contains(&t.as_str())
+                || run
+                    .physics
+                    .iter()
+                    .filter(|q| q.name != p.name)
+                    .any(|q| topics_of(&q.name).contains(t))
+        });
+        if p.name.is_empty()
+            || !p
+                .name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+            || clash
             || run.physics.iter().filter(|q| q.name == p.name).count() > 1
         {
             return Err(IoError::format(
                 path,
                 format!(
                     "physics record name {:?}: a unique lower-case identifier (a-z, 0-9, _) \
-                     other than scalars, particles, cracks, cracks_scene is needed",
+                     other than scalars, particles, cracks, cracks_scene is needed, whose \
+                     topics (/<name>, /<name>_particles, /<name>_cells) are no other \
+                     record's",
                     p.name
                 ),
             ));
@@ -528,7 +619,13 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
             .iter()
             .map(|f| point_cloud(path, f, &what))
             .collect::<Result<Vec<_>, _>>()?;
-        physics.push((p, clouds));
+        let range = crate::plot::pressure_range(&p.cells);
+        let scenes = p
+            .cells
+            .iter()
+            .map(|c| cell_scene(path, &p.name, c, range))
+            .collect::<Result<Vec<_>, _>>()?;
+        physics.push((p, clouds, scenes));
     }
 
     let mcap_err = |e| IoError::mcap(path, e);
@@ -573,35 +670,71 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
 
     // The physics records first (a treatment comes before loading), each table interleaved
     // with its frames in time order.
-    for (p, clouds) in &physics {
-        let mut meta = series_metadata(path, &p.series)?;
-        meta.insert("clock".to_string(), p.clock.name().to_string());
-        let rows = ch
-            .add(
-                &physics_topic(&p.name),
+    for (p, clouds, scenes) in &physics {
+        // A record without columns (the fluid's: its series is the run's) has no series topic.
+        let rows = if p.series.columns.is_empty() {
+            None
+        } else {
+            let mut meta = series_metadata(path, &p.series)?;
+            meta.insert("clock".to_string(), p.clock.name().to_string());
+            let schema = scalars_schema(
+                &p.series,
                 "hotfrac.Physics",
-                &scalars_schema(
-                    &p.series,
-                    "hotfrac.Physics",
-                    &format!(
-                        "One row of the {} record, on the {} clock (null where a value is not \
-                         finite)",
-                        p.name,
-                        p.clock.name()
-                    ),
+                &format!(
+                    "One row of the {} record, on the {} clock (null where a value is not \
+                     finite)",
+                    p.name,
+                    p.clock.name()
                 ),
-                meta,
-            )
-            .map_err(mcap_err)?;
-        let frames = ch
-            .add(
-                &physics_particles_topic(&p.name),
-                "foxglove.PointCloud",
-                &point_cloud_schema(),
-                BTreeMap::new(),
-            )
-            .map_err(mcap_err)?;
-        write_interleaved(path, &mut ch, (rows, &p.series), (frames, clouds))?;
+            );
+            let id = ch
+                .add(&physics_topic(&p.name), "hotfrac.Physics", &schema, meta)
+                .map_err(mcap_err)?;
+            Some(id)
+        };
+        // Nor one without frames a particles topic.
+        let frames = if clouds.is_empty() {
+            None
+        } else {
+            let id = ch
+                .add(
+                    &physics_particles_topic(&p.name),
+                    "foxglove.PointCloud",
+                    &point_cloud_schema(),
+                    BTreeMap::new(),
+                )
+                .map_err(mcap_err)?;
+            Some(id)
+        };
+        match (rows, frames) {
+            (Some(rows), Some(frames)) => {
+                write_interleaved(path, &mut ch, (rows, &p.series), (frames, clouds))?
+            }
+            (Some(rows), None) => write_interleaved(path, &mut ch, (rows, &p.series), (0, &[]))?,
+            (None, Some(frames)) => {
+                for c in clouds {
+                    let data = serde_json::to_vec(c).map_err(json_err)?;
+                    ch.write(frames, c.timestamp.ns(), &data)
+                        .map_err(mcap_err)?;
+                }
+            }
+            (None, None) => {}
+        }
+        if !scenes.is_empty() {
+            let cells = ch
+                .add(
+                    &physics_cells_topic(&p.name),
+                    "foxglove.SceneUpdate",
+                    &scene_update_schema(),
+                    BTreeMap::new(),
+                )
+                .map_err(mcap_err)?;
+            for (c, scene) in p.cells.iter().zip(scenes) {
+                let data = serde_json::to_vec(scene).map_err(json_err)?;
+                ch.write(cells, cells_log_time(run, p, c), &data)
+                    .map_err(mcap_err)?;
+            }
+        }
     }
     write_interleaved(path, &mut ch, (scalars, series), (particles, &clouds))?;
 
@@ -649,6 +782,7 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
     for p in &run.physics {
         let stages = serde_json::to_string(&p.stages).map_err(json_err)?;
         entries.insert(physics_stages_key(&p.name), stages);
+        entries.insert(physics_clock_key(&p.name), p.clock.name().to_string());
     }
     let metadata = Metadata {
         name: METADATA_NAME.to_string(),
@@ -657,6 +791,17 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
     ch.writer.write_metadata(&metadata).map_err(mcap_err)?;
     ch.writer.finish().map_err(mcap_err)?;
     Ok(ch.writer.into_inner().into_inner())
+}
+
+/// Log time of a cell frame of `p`: on the mechanical clock, the time of the `/particles`
+/// snapshot of the same step (the fluid's clock starts at injection; this way the domains
+/// show with the particles they were taken from); else, or without such a snapshot, its own.
+fn cells_log_time(run: &RunRecord, p: &PhysicsRecord, c: &CellFrame) -> u64 {
+    let frame = run.frames.iter().find(|f| f.step == c.step);
+    match frame {
+        Some(f) if p.clock == RecordClock::Mechanical => time_ns(f.time_s),
+        _ => time_ns(c.time_s),
+    }
 }
 
 /// The channel metadata of a series topic: `columns` and `units` as JSON arrays.
@@ -851,6 +996,157 @@ fn crack_scene(frame: &ParticleFrame, cracks: &[CrackRow], end_ns: u64) -> Value
     })
 }
 
+/// One field of a cell frame in a `/<name>_cells` message: its values as base64
+/// little-endian FLOAT64 (exact, non-finite values included).
+#[derive(Serialize, Deserialize)]
+struct CellField {
+    name: String,
+    data: String,
+}
+
+/// A `/<name>_cells` message as read back: the polygons are the lines' points.
+#[derive(Deserialize)]
+struct CellScene {
+    entities: Vec<CellEntity>,
+    time_s: f64,
+    step: u64,
+    fields: Vec<CellField>,
+    #[serde(default)]
+    no_offsets: bool,
+}
+
+/// The entity of a [`CellScene`].
+#[derive(Deserialize)]
+struct CellEntity {
+    lines: Vec<CellLine>,
+}
+
+/// One polygon of a [`CellEntity`].
+#[derive(Deserialize)]
+struct CellLine {
+    points: Vec<Vector3>,
+}
+
+/// The Foxglove colour of an RGB triple.
+fn color(c: style::Rgb) -> Color {
+    Color {
+        r: f64::from(c.0) / 255.0,
+        g: f64::from(c.1) / 255.0,
+        b: f64::from(c.2) / 255.0,
+        a: 1.0,
+    }
+}
+
+/// The scene of one cell frame of the physics record `name`: one entity, a `LINE_LOOP` per
+/// polygon coloured by pressure on `range` (MPa), dry ones light grey. Refuses offsets that do
+/// not match the vertices, fields that do not match the polygons and non-finite vertices (JSON
+/// has no number for them).
+fn cell_scene(
+    path: &Path,
+    name: &str,
+    cells: &CellFrame,
+    range: Option<(f64, f64)>,
+) -> Result<Value, IoError> {
+    let what = |m: String| IoError::format(path, format!("{name} cells: {m}"));
+    let polygons = crate::plot::cell_polygons(cells).map_err(what)?;
+    for (field, values) in &cells.fields {
+        if values.len() != polygons.len() {
+            return Err(what(format!(
+                "at step {}: field {field:?} has {} values for {} polygons",
+                cells.step,
+                values.len(),
+                polygons.len()
+            )));
+        }
+    }
+    if let Some(k) =
+        (0..cells.x.len()).find(|&k| !(cells.x[k].is_finite() && cells.y[k].is_finite()))
+    {
+        return Err(what(format!(
+            "at step {}: vertex {k} is not finite",
+            cells.step
+        )));
+    }
+    let lines: Vec<LinePrimitive> = polygons
+        .iter()
+        .enumerate()
+        .map(|(k, poly)| LinePrimitive {
+            kind: 1, // LINE_LOOP: the polygon, closed
+            pose: IDENTITY,
+            thickness: 1.5,
+            scale_invariant: true,
+            points: poly
+                .iter()
+                .map(|&(x, y)| Vector3 { x, y, z: 0.0 })
+                .collect(),
+            color: color(crate::plot::cell_colour(cells, k, range)),
+            colors: Vec::new(),
+            indices: Vec::new(),
+        })
+        .collect();
+    let fields: Vec<CellField> = cells
+        .fields
+        .iter()
+        .map(|(n, values)| {
+            let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+            CellField {
+                name: n.clone(),
+                data: base64::encode(&bytes),
+            }
+        })
+        .collect();
+    let ns = time_ns(cells.time_s);
+    Ok(json!({
+        "deletions": [],
+        "entities": [{
+            "timestamp": Time::from_ns(ns),
+            "frame_id": FRAME_ID,
+            "id": format!("{name}_cells"),
+            "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": false,
+            "metadata": [],
+            "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
+            "lines": lines,
+            "triangles": [], "texts": [], "models": []
+        }],
+        "time_s": cells.time_s,
+        "step": cells.step,
+        "fields": fields,
+        // A frame of no polygon may have no offsets at all, or the single 0.
+        "no_offsets": cells.offsets.is_empty(),
+    }))
+}
+
+/// A `/<name>_cells` message back to its cell frame.
+fn parse_cell_scene(data: &[u8]) -> Result<CellFrame, String> {
+    let scene: CellScene = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+    let mut c = CellFrame {
+        time_s: scene.time_s,
+        step: scene.step,
+        offsets: if scene.no_offsets { vec![] } else { vec![0] },
+        ..CellFrame::default()
+    };
+    for line in scene.entities.iter().flat_map(|e| &e.lines) {
+        for p in &line.points {
+            c.x.push(p.x);
+            c.y.push(p.y);
+        }
+        c.offsets.push(c.x.len() as u32);
+    }
+    for f in scene.fields {
+        let bytes = base64::decode(&f.data).ok_or("field data is not valid base64")?;
+        if bytes.len() % 8 != 0 {
+            return Err(format!("field {:?} is not FLOAT64 data", f.name));
+        }
+        let values = bytes
+            .chunks_exact(8)
+            .map(|b| f64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
+            .collect();
+        c.fields.push((f.name, values));
+    }
+    Ok(c)
+}
+
 // ---------------------------------------------------------------------------------------------
 // JSON schemas
 
@@ -1032,6 +1328,17 @@ struct Decoded {
     span_ns: Option<(u64, u64)>,
 }
 
+/// What a physics record's topic holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Part {
+    /// `/<name>`: its series.
+    Series,
+    /// `/<name>_particles`: its particle frames.
+    Frames,
+    /// `/<name>_cells`: its cell frames.
+    Cells,
+}
+
 /// Parse a run file's bytes.
 fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
     let mcap_err = |e| IoError::mcap(path, e);
@@ -1085,8 +1392,8 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
             }
         }
     };
-    // (series topic, particles topic) → index in run.physics.
-    let mut physics_topics: BTreeMap<String, (usize, bool)> = BTreeMap::new();
+    // Topic → (index in run.physics, what the topic holds).
+    let mut physics_topics: BTreeMap<String, (usize, Part)> = BTreeMap::new();
     for (k, name) in names.iter().enumerate() {
         let channel = find_channel(&physics_topic(name));
         let legacy_clock = if name == THERMAL {
@@ -1094,13 +1401,16 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
         } else {
             RecordClock::Mechanical
         };
-        let clock = match channel.and_then(|c| c.metadata.get("clock")) {
+        let stored = meta
+            .get(&physics_clock_key(name))
+            .or_else(|| channel.and_then(|c| c.metadata.get("clock")));
+        let clock = match stored {
             Some(c) if c == "thermal" => RecordClock::Thermal,
             Some(c) if c == "mechanical" => RecordClock::Mechanical,
             Some(c) => {
                 return Err(bad(format!(
-                    "channel {} has clock {c:?}: expected \"thermal\" or \"mechanical\"",
-                    physics_topic(name)
+                    "physics record {name:?} has clock {c:?}: expected \"thermal\" or \
+                     \"mechanical\""
                 )))
             }
             None => legacy_clock,
@@ -1114,8 +1424,9 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
             p.stages = parse_metadata_json(path, &key, text)?;
         }
         run.physics.push(p);
-        physics_topics.insert(physics_topic(name), (k, false));
-        physics_topics.insert(physics_particles_topic(name), (k, true));
+        physics_topics.insert(physics_topic(name), (k, Part::Series));
+        physics_topics.insert(physics_particles_topic(name), (k, Part::Frames));
+        physics_topics.insert(physics_cells_topic(name), (k, Part::Cells));
     }
 
     let stream = ::mcap::MessageStream::new(bytes).map_err(mcap_err)?;
@@ -1140,14 +1451,18 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
                 run.cracks = cracks.cracks;
             }
             _ => match physics_topics.get(topic) {
-                Some(&(k, false)) => {
+                Some(&(k, Part::Series)) => {
                     let series = &mut run.physics[k].series;
                     let row = parse_scalar_row(&series.columns, &message.data).map_err(at)?;
                     series.rows.push(row);
                 }
-                Some(&(k, true)) => {
+                Some(&(k, Part::Frames)) => {
                     let frame = cloud()?;
                     run.physics[k].frames.push(frame);
+                }
+                Some(&(k, Part::Cells)) => {
+                    let cells = parse_cell_scene(&message.data).map_err(at)?;
+                    run.physics[k].cells.push(cells);
                 }
                 None => {}
             },
@@ -1279,8 +1594,150 @@ fn parse_point_cloud(cloud: &PointCloud) -> Result<ParticleFrame, String> {
 mod tests {
     use super::*;
     use crate::test_support::{
-        sample_heated_record, sample_record, sample_thermal_record, test_dir,
+        sample_heated_record, sample_injection_record, sample_record, sample_thermal_record,
+        test_dir,
     };
+
+    #[test]
+    fn cells_round_trip_exactly_and_follow_the_scene_layout() {
+        let dir = test_dir("mcap_cells");
+        let p = dir.join("run.mcap");
+        let mut run = sample_injection_record();
+        // Awkward values: NaN and infinite fields, an empty frame with and without offsets.
+        let fluid = run.physics_mut("fluid").unwrap();
+        fluid.cells[1].fields[0].1[4] = f64::NAN;
+        fluid.cells[1].fields[1].1[7] = f64::INFINITY;
+        fluid.cells[1].x[0] = 0.1 + 0.2;
+        fluid.cells.push(CellFrame {
+            time_s: 1.0,
+            step: 999,
+            offsets: vec![0],
+            ..CellFrame::default()
+        });
+        fluid.cells.push(CellFrame::default());
+        write_run_mcap(&p, &run).unwrap();
+        let back = read_run_mcap(&p).unwrap();
+        let (a, b) = (
+            run.physics("fluid").unwrap(),
+            back.physics("fluid").unwrap(),
+        );
+        assert_eq!(a.cells.len(), b.cells.len());
+        for (x, y) in a.cells.iter().zip(&b.cells) {
+            assert_eq!(
+                (x.time_s, x.step, &x.offsets),
+                (y.time_s, y.step, &y.offsets)
+            );
+            assert_eq!((&x.x, &x.y), (&y.x, &y.y));
+            for ((n, u), (m, v)) in x.fields.iter().zip(&y.fields) {
+                assert_eq!(n, m);
+                let bits = |w: &[f64]| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(u), bits(v), "{n} at step {}", x.step);
+            }
+        }
+        assert_eq!(b.clock, RecordClock::Mechanical);
+        assert!(b.series.columns.is_empty());
+
+        let bytes = std::fs::read(&p).unwrap();
+        let summary = ::mcap::Summary::read(&bytes).unwrap().unwrap();
+        let topics: Vec<&str> = summary
+            .channels
+            .values()
+            .map(|c| c.topic.as_str())
+            .collect();
+        // No series channel for a record without columns.
+        assert!(!topics.contains(&"/fluid"), "{topics:?}");
+        assert!(topics.contains(&"/fluid_cells"), "{topics:?}");
+        let mut n = 0;
+        for m in ::mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            if m.channel.topic != "/fluid_cells" {
+                continue;
+            }
+            let schema = m.channel.schema.as_ref().unwrap();
+            assert_eq!(schema.name, "foxglove.SceneUpdate");
+            assert_eq!(schema.encoding, "jsonschema");
+            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            let cells = &a.cells[n];
+            assert_eq!(m.log_time, time_ns(cells.time_s));
+            let e = &v["entities"][0];
+            assert_eq!(e["frame_id"], FRAME_ID);
+            assert_eq!(e["id"], "fluid_cells");
+            let lines = e["lines"].as_array().unwrap();
+            assert_eq!(lines.len(), cells.len());
+            if n == 1 {
+                // A closed loop per domain with its three vertices, coloured by pressure on
+                // the record's range: the peak domain darkest blue, a dry one light grey.
+                assert_eq!(lines[0]["type"], 1);
+                assert_eq!(lines[0]["points"].as_array().unwrap().len(), 3);
+                let p = &cells.fields[0].1;
+                let k = (0..p.len())
+                    .filter(|&k| p[k].is_finite())
+                    .max_by(|&i, &j| p[i].total_cmp(&p[j]))
+                    .unwrap();
+                let c = &lines[k]["color"];
+                assert_eq!(c["r"].as_f64().unwrap() * 255.0, 8.0);
+                assert!((c["b"].as_f64().unwrap() * 255.0 - 107.0).abs() < 1e-9);
+                let dry = &lines[34]["color"];
+                assert_eq!(dry["g"].as_f64().unwrap(), 222.0 / 255.0);
+            }
+            n += 1;
+        }
+        assert_eq!(n, a.cells.len());
+        // The clock is kept without a series channel, also for a record on the thermal clock.
+        run.physics_mut("fluid").unwrap().clock = RecordClock::Thermal;
+        write_run_mcap(&p, &run).unwrap();
+        let back = read_run_mcap(&p).unwrap();
+        assert_eq!(back.physics("fluid").unwrap().clock, RecordClock::Thermal);
+        // Bad cells are refused on write.
+        let mut bad = run.clone();
+        bad.physics[0].cells[0].offsets[1] = 10_000;
+        let err = write_run_mcap(&p, &bad).unwrap_err().to_string();
+        assert!(
+            err.contains("fluid cells: cells at step 0: offsets"),
+            "{err}"
+        );
+        let mut bad = run.clone();
+        bad.physics[0].cells[0].fields[1].1.pop();
+        let err = write_run_mcap(&p, &bad).unwrap_err().to_string();
+        assert!(err.contains("\"saturation\" has 34 values for 35"), "{err}");
+        let mut bad = run.clone();
+        bad.physics[0].cells[0].y[2] = f64::NAN;
+        let err = write_run_mcap(&p, &bad).unwrap_err().to_string();
+        assert!(err.contains("vertex 2 is not finite"), "{err}");
+        // A name whose topics are another record's is refused.
+        let mut bad = run.clone();
+        bad.physics
+            .push(PhysicsRecord::new("fluid_cells", RecordClock::Mechanical));
+        assert!(write_run_mcap(&p, &bad).is_err());
+    }
+
+    #[test]
+    fn describe_lists_the_fluid_numbers_and_cells() {
+        let dir = test_dir("mcap_describe_fluid");
+        let p = dir.join("run.mcap");
+        write_run_mcap(&p, &sample_injection_record()).unwrap();
+        let text = describe_mcap(&p).unwrap();
+        for needle in [
+            "/fluid_cells       foxglove.SceneUpdate         3 messages",
+            "fluid: no series (mechanical clock)",
+            "fluid cells (/fluid_cells): 3 frames, t = 0 s .. 0.0013000000000000002 s; last: 35 \
+             polygons at step 390, pressure_mpa 0 .. 5.88928",
+            "breakdown_pressure_mpa       12.5",
+            "peak_borehole_pressure_mpa   12.5",
+            "injected_volume_m3           1.3e-6",
+            "fluid_balance_error          2.5e-13",
+            "hydraulic_cracks             3",
+        ] {
+            assert!(text.contains(needle), "missing {needle:?} in\n{text}");
+        }
+        assert!(!text.contains("hydraulic_conductivity_m_s"), "{text}");
+        // A mechanical run lists none of them.
+        write_run_mcap(&p, &sample_record()).unwrap();
+        let text = describe_mcap(&p).unwrap();
+        for absent in ["breakdown", "hydraulic_cracks", "fluid_balance", "cells"] {
+            assert!(!text.contains(absent), "{absent} in\n{text}");
+        }
+    }
 
     #[test]
     fn round_trip_reads_back_everything() {

@@ -2,8 +2,16 @@
 //!
 //! Writes, each atomically:
 //!
-//! * `series.csv`, `stress_strain.png`, `cracks.png` (every crack on the last frame, thermal ones
-//!   yellow–red; only when the run has a frame);
+//! * `series.csv`, `stress_strain.png` (not for a fluid run), `cracks.png` (every crack on the
+//!   last frame, thermal ones yellow–red; only when the run has a frame);
+//! * for a fluid run (its series has a `borehole_pressure_mpa` column: injection and
+//!   permeability scenes): `borehole_pressure.png`, the borehole pressure against time (ms)
+//!   with the breakdown marked when [`Summary::breakdown_pressure_mpa`] is set (the series
+//!   itself is `series.csv`);
+//! * for every physics record with cells (the `fluid` record's domains): `<name>_map.png`
+//!   ([`crate::plot::fluid_map_png`]) of its last cell frame, on the particle frame of the
+//!   same step (else the last frame), with every crack of the run, its colour bar spanning the
+//!   pressures of that frame;
 //! * with a thermal record ([`RunRecord::thermal`]): `thermal.csv` (its series, one row per
 //!   temperature increment) and temperature maps of its frames on one shared colour scale:
 //!   `temperature_start.png` (first frame), `temperature_end.png` (last frame; the same snapshot
@@ -16,11 +24,79 @@
 //! * `run.mcap`, then `summary.json` last, so its presence marks a complete run.
 
 use crate::error::IoError;
-use crate::plot::{temperature_map_png, TEMPERATURE_FIELD, TEMPERATURE_LABEL};
+use crate::plot::{
+    fluid_map_png, line_plot_marked_png, pressure_range, temperature_map_png, Marker,
+    TEMPERATURE_FIELD, TEMPERATURE_LABEL,
+};
 use crate::{crack_pattern_png, line_plot_png, particle_field_png};
 use crate::{write_run_mcap, write_series_csv, write_summary};
 use crate::{Curve, LinePlot};
+#[cfg(doc)]
+use hotfrac_core::record::Summary;
 use hotfrac_core::record::{CrackRow, ParticleFrame, PhysicsRecord, RunRecord};
+
+/// Column of the borehole pressure in a fluid run's series, MPa.
+pub const BOREHOLE_PRESSURE_COLUMN: &str = "borehole_pressure_mpa";
+
+/// The borehole pressure plot of a fluid run (its series has a [`BOREHOLE_PRESSURE_COLUMN`]):
+/// pressure (MPa) against time (ms), and a marker at the peak labelled with the breakdown
+/// pressure when the summary has one. `None` for any other run.
+pub fn borehole_pressure_plot(run: &RunRecord) -> Option<(LinePlot, Vec<Marker>)> {
+    let p = run.series.column(BOREHOLE_PRESSURE_COLUMN)?;
+    let t_ms: Vec<f64> = run
+        .series
+        .column("time_s")
+        .unwrap_or_default()
+        .iter()
+        .map(|t| t * 1e3)
+        .collect();
+    let mut markers = Vec::new();
+    if let Some(pb) = run.summary.breakdown_pressure_mpa {
+        // The breakdown is the peak of the curve: mark the (first) highest sample, at pb.
+        let peak = p.iter().enumerate().filter(|(_, v)| v.is_finite()).fold(
+            None,
+            |best: Option<(usize, f64)>, (k, &v)| match best {
+                Some((_, b)) if b >= v => best,
+                _ => Some((k, v)),
+            },
+        );
+        if let Some(&t) = peak.and_then(|(k, _)| t_ms.get(k)) {
+            markers.push(Marker {
+                x: t,
+                y: pb,
+                label: format!("breakdown {} MPa at {} ms", fmt_3(pb), fmt_3(t)),
+            });
+        }
+    }
+    let plot = LinePlot {
+        title: format!("{}: borehole pressure", run.scenario),
+        x_label: "time (ms)".into(),
+        y_label: "borehole pressure (MPa)".into(),
+        curves: vec![Curve {
+            label: String::new(),
+            x: t_ms,
+            y: p,
+        }],
+        log_x: false,
+        log_y: false,
+        points: false,
+    };
+    Some((plot, markers))
+}
+
+/// Three significant digits, without trailing zeros.
+fn fmt_3(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
 use std::path::Path;
 
 /// The stress–strain curve of a run's loading phase (axial strain in %, axial stress in MPa)
@@ -149,6 +225,65 @@ pub fn write_run_dir_with(
 ) -> Result<(), IoError> {
     std::fs::create_dir_all(dir).map_err(|e| IoError::os(dir, "create directory", e))?;
     write_series_csv(&dir.join("series.csv"), &run.series)?;
+    match borehole_pressure_plot(run) {
+        Some((plot, markers)) => {
+            line_plot_marked_png(&dir.join("borehole_pressure.png"), &plot, &markers)?
+        }
+        None => stress_strain_png(dir, run)?,
+    }
+    if let Some(frame) = run.frames.last() {
+        crack_pattern_png(
+            &dir.join("cracks.png"),
+            frame,
+            &run.cracks,
+            run.specimen_box,
+            &cracks_title(&run.scenario, &run.cracks),
+        )?;
+    }
+    for p in &run.physics {
+        let (Some(cells), Some(last)) = (p.cells.last(), run.frames.last()) else {
+            continue;
+        };
+        let frame = run
+            .frames
+            .iter()
+            .rev()
+            .find(|f| f.step == cells.step)
+            .unwrap_or(last);
+        // The shown frame's own range: the end state often holds a small fraction of the
+        // run's peak pressure, which the run's range would wash out (the bar gives the scale).
+        let range = pressure_range(std::iter::once(cells)).unwrap_or((0.0, 0.0));
+        let title = format!(
+            "{}: {} pressure and cracks, t = {} ms",
+            run.scenario,
+            p.name,
+            fmt_3(cells.time_s * 1e3)
+        );
+        fluid_map_png(
+            &dir.join(format!("{}_map.png", p.name)),
+            frame,
+            cells,
+            &run.cracks,
+            run.specimen_box,
+            range,
+            &title,
+        )?;
+    }
+    // Every physics record's series as `<name>.csv`.
+    for p in run.physics.iter().filter(|p| !p.series.columns.is_empty()) {
+        write_series_csv(&dir.join(format!("{}.csv", p.name)), &p.series)?;
+    }
+    write_thermal_files(dir, run)?;
+    if options.vtk {
+        crate::vtk::write_run_vtk(dir, run)?;
+    }
+    write_run_mcap(&dir.join("run.mcap"), run)?;
+    write_summary(&dir.join("summary.json"), &run.summary)?;
+    Ok(())
+}
+
+/// `stress_strain.png`: the loading curve of the series.
+fn stress_strain_png(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
     let tension = run.summary.test == "direct_tension";
     line_plot_png(
         &dir.join("stress_strain.png"),
@@ -169,20 +304,11 @@ pub fn write_run_dir_with(
             log_y: false,
             points: false,
         },
-    )?;
-    if let Some(frame) = run.frames.last() {
-        crack_pattern_png(
-            &dir.join("cracks.png"),
-            frame,
-            &run.cracks,
-            run.specimen_box,
-            &cracks_title(&run.scenario, &run.cracks),
-        )?;
-    }
-    // Every physics record's series as `<name>.csv`.
-    for p in run.physics.iter().filter(|p| !p.series.columns.is_empty()) {
-        write_series_csv(&dir.join(format!("{}.csv", p.name)), &p.series)?;
-    }
+    )
+}
+
+/// The temperature maps and `cracks_thermal.png` (see the module documentation).
+fn write_thermal_files(dir: &Path, run: &RunRecord) -> Result<(), IoError> {
     if let Some(thermal) = run.thermal() {
         let snapshots = temperature_snapshots(thermal);
         let range = temperature_range(&thermal.frames);
@@ -221,11 +347,6 @@ pub fn write_run_dir_with(
             &format!("{}: thermal cracks (before loading)", run.scenario),
         )?;
     }
-    if options.vtk {
-        crate::vtk::write_run_vtk(dir, run)?;
-    }
-    write_run_mcap(&dir.join("run.mcap"), run)?;
-    write_summary(&dir.join("summary.json"), &run.summary)?;
     Ok(())
 }
 
@@ -233,7 +354,9 @@ pub fn write_run_dir_with(
 mod tests {
     use super::*;
     use crate::read_series_csv;
-    use crate::test_support::{sample_heated_record, sample_record, test_dir};
+    use crate::test_support::{
+        sample_heated_record, sample_injection_record, sample_record, test_dir,
+    };
     use std::collections::BTreeSet;
 
     /// The file names in `dir`.
@@ -283,6 +406,67 @@ mod tests {
         assert_eq!(text.lines().count(), 1 + 9);
         assert!(text.starts_with("time_s,furnace_c,mean_c,"), "{text}");
         assert_eq!(crate::read_run_mcap(&dir.join("run.mcap")).unwrap(), run);
+    }
+
+    #[test]
+    fn injection_run_dir_has_the_pressure_curve_and_the_fluid_map() {
+        let dir = test_dir("out_injection");
+        let run = sample_injection_record();
+        write_run_dir_with(&dir, &run, &OutputOptions { vtk: true }).unwrap();
+        let got = names(&dir);
+        for name in [
+            "series.csv",
+            "borehole_pressure.png",
+            "cracks.png",
+            "fluid_map.png",
+            "cracks_thermal.png",
+            "run.mcap",
+            "run.pvd",
+            "summary.json",
+            "vtk",
+        ] {
+            assert!(got.contains(name), "no {name} in {got:?}");
+        }
+        // No stress–strain curve (a fluid run has none), no fluid.csv (no columns of its own).
+        assert!(!got.contains("stress_strain.png"), "{got:?}");
+        assert!(!got.contains("fluid.csv"), "{got:?}");
+        assert_eq!(got.len(), 9, "{got:?}");
+        assert_png(&dir.join("borehole_pressure.png"));
+        assert_png(&dir.join("fluid_map.png"));
+        let csv = read_series_csv(&dir.join("series.csv")).unwrap();
+        assert_eq!(csv.rows, run.series.rows);
+        assert_eq!(crate::read_run_mcap(&dir.join("run.mcap")).unwrap(), run);
+        // The cells are parts of run.pvd, one per cell frame, after the particles, cracks, walls.
+        let pvd = crate::read_pvd(&dir.join("run.pvd")).unwrap();
+        let cells: Vec<_> = pvd.iter().filter(|e| e.part == 3).collect();
+        assert_eq!(cells.len(), 3);
+        assert_eq!(cells[2].file, "vtk/fluid_cells_0002.vtp");
+        assert_eq!(cells[2].time_s, run.frames[2].time_s);
+    }
+
+    #[test]
+    fn borehole_plot_marks_the_breakdown_at_the_peak() {
+        let mut run = sample_injection_record();
+        let (plot, markers) = borehole_pressure_plot(&run).unwrap();
+        assert_eq!(plot.curves.len(), 1);
+        let c = &plot.curves[0];
+        assert_eq!(c.y, run.series.column("borehole_pressure_mpa").unwrap());
+        // Time in ms.
+        assert_eq!(c.x[3], run.series.rows[3][0] * 1e3);
+        assert_eq!(markers.len(), 1);
+        let m = &markers[0];
+        assert_eq!((m.x, m.y), (c.x[25], 12.5));
+        assert_eq!(m.label, "breakdown 12.5 MPa at 0.833 ms");
+        // No breakdown: the curve without a marker; no pressure column: no plot.
+        run.summary.breakdown_pressure_mpa = None;
+        assert!(borehole_pressure_plot(&run).unwrap().1.is_empty());
+        assert!(borehole_pressure_plot(&sample_record()).is_none());
+        let dir = test_dir("out_no_breakdown");
+        write_run_dir(&dir, &run).unwrap();
+        assert_png(&dir.join("borehole_pressure.png"));
+        assert_eq!(fmt_3(0.000_123_4), "0.000123");
+        assert_eq!(fmt_3(1234.0), "1234");
+        assert_eq!(fmt_3(2.0), "2");
     }
 
     #[test]

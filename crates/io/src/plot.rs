@@ -8,7 +8,7 @@
 use crate::atomic::with_temp_path;
 use crate::style::{self, Rgb};
 use crate::IoError;
-use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame};
+use hotfrac_core::record::{CellFrame, CrackCause, CrackMode, CrackRow, ParticleFrame};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -48,6 +48,18 @@ pub struct LinePlot {
     pub points: bool,
 }
 
+/// A labelled point drawn over a [`LinePlot`] (e.g. the breakdown pressure on the borehole
+/// pressure curve): a dark red dot with its label beside it, on the side with more room.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Marker {
+    /// Abscissa, in the plot's x unit.
+    pub x: f64,
+    /// Ordinate, in the plot's y unit.
+    pub y: f64,
+    /// Text beside the dot.
+    pub label: String,
+}
+
 /// Width × height of a line plot, px.
 const LINE_PLOT_SIZE: (u32, u32) = (1000, 700);
 /// Longer side of the specimen drawing area, px.
@@ -80,7 +92,19 @@ type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
 /// Draw `plot` to the PNG `path`.
 pub fn line_plot_png(path: &Path, plot: &LinePlot) -> Result<(), IoError> {
-    render(path, LINE_PLOT_SIZE, |root| draw_line_plot(root, plot))
+    line_plot_marked_png(path, plot, &[])
+}
+
+/// Draw `plot` to the PNG `path` with `markers` on top (markers with a non-finite coordinate,
+/// or a non-positive one on a logarithmic axis, are skipped).
+pub fn line_plot_marked_png(
+    path: &Path,
+    plot: &LinePlot,
+    markers: &[Marker],
+) -> Result<(), IoError> {
+    render(path, LINE_PLOT_SIZE, |root| {
+        draw_line_plot(root, plot, markers)
+    })
 }
 
 /// Draw a crack pattern: the particles of `frame` as light-grey discs to scale (equal aspect,
@@ -98,42 +122,283 @@ pub fn crack_pattern_png(
     title: &str,
 ) -> Result<(), IoError> {
     let view = SpecimenView::new(frame, specimen_box);
-    let max_width = style::max_width(cracks);
-    let mut order: Vec<&CrackRow> = cracks.iter().collect();
-    order.sort_by(|a, b| a.width_m.total_cmp(&b.width_m));
-    let stroke = (view.px_per_mm * 1e3 * min_radius(frame) * 0.35).clamp(2.0, 5.0) as u32;
     render(path, view.image_size(), |root| {
         let (chart_area, panel) = view.layout(root, title)?;
         let mut chart = view.chart(&chart_area)?;
         view.draw_discs(&mut chart, |_| ((205, 205, 205), Some((150, 150, 150))))?;
-        let segments = order.iter().filter_map(|c| {
-            let [a, b] = style::crack_segment(frame, c)?;
-            let colour = rgb(style::crack_colour(c, max_width));
-            let pts = vec![(a.0 * 1e3, a.1 * 1e3), (b.0 * 1e3, b.1 * 1e3)];
-            Some(PathElement::new(pts, colour.stroke_width(stroke)))
-        });
-        chart.draw_series(segments)?;
-
-        let thermal = cracks.iter().filter(|c| c.is_thermal()).count();
-        let mechanical = cracks.len() - thermal;
-        let mut y = 20;
-        y = text_lines(&panel, y, &["normalised crack width", "ω / ω_max"], 18)?;
-        // A bar per kind of crack present (the mechanical one also when there are none at all).
-        let mut gap = 8;
-        if mechanical > 0 || thermal == 0 {
-            y = colour_bar(&panel, y + gap, "mechanical", style::viridis, &unit_ticks())?;
-            gap = 12;
-        }
-        if thermal > 0 {
-            y = colour_bar(&panel, y + gap, "thermal", style::thermal, &unit_ticks())?;
-        }
-        let mut lines = crack_count_lines(cracks);
-        lines.push("ω_max (95th percentile)".into());
-        lines.push(format!("  = {} µm", fmt_tick(max_width * 1e6)));
-        let lines: Vec<&str> = lines.iter().map(String::as_str).collect();
-        text_lines(&panel, y + 16, &lines, 18)?;
+        draw_cracks(&mut chart, &view, cracks, false)?;
+        crack_panel(&panel, 20, cracks, BAR_H)?;
         Ok(())
     })
+}
+
+/// The chart of a to-scale specimen drawing (mm on both axes).
+type SpecimenChart<'a> =
+    ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Each crack of `cracks` with a geometry in the view's frame as a segment (see
+/// [`crack_pattern_png`]) coloured by normalised width, the widest last; with `halo`, each on a
+/// white segment two pixels wider so that it stands out on a coloured background.
+fn draw_cracks(
+    chart: &mut SpecimenChart<'_>,
+    view: &SpecimenView<'_>,
+    cracks: &[CrackRow],
+    halo: bool,
+) -> DrawResult {
+    let frame = view.frame;
+    let max_width = style::max_width(cracks);
+    let mut order: Vec<&CrackRow> = cracks.iter().collect();
+    order.sort_by(|a, b| a.width_m.total_cmp(&b.width_m));
+    let stroke = (view.px_per_mm * 1e3 * min_radius(frame) * 0.35).clamp(2.0, 5.0) as u32;
+    let segments = order.iter().filter_map(|c| {
+        let [a, b] = style::crack_segment(frame, c)?;
+        let pts = vec![(a.0 * 1e3, a.1 * 1e3), (b.0 * 1e3, b.1 * 1e3)];
+        Some((pts, rgb(style::crack_colour(c, max_width))))
+    });
+    let segments: Vec<(Vec<(f64, f64)>, RGBColor)> = segments.collect();
+    if halo {
+        chart.draw_series(
+            segments
+                .iter()
+                .map(|(pts, _)| PathElement::new(pts.clone(), WHITE.stroke_width(stroke + 2))),
+        )?;
+    }
+    chart.draw_series(
+        segments
+            .into_iter()
+            .map(|(pts, colour)| PathElement::new(pts, colour.stroke_width(stroke))),
+    )?;
+    Ok(())
+}
+
+/// The crack part of a side panel from pixel row `y`: a width colour bar (of height `bar_h`)
+/// per kind of crack present, the counts and ω_max; returns the row below it.
+fn crack_panel(panel: &Area<'_>, y: i32, cracks: &[CrackRow], bar_h: i32) -> DrawResult<i32> {
+    let thermal = cracks.iter().filter(|c| c.is_thermal()).count();
+    let mechanical = cracks.len() - thermal;
+    let mut y = text_lines(panel, y, &["normalised crack width", "ω / ω_max"], 18)?;
+    // A bar per kind of crack present (the mechanical one also when there are none at all).
+    let mut gap = 8;
+    if mechanical > 0 || thermal == 0 {
+        let title = if cracks.iter().any(|c| c.cause == CrackCause::Hydraulic) {
+            "mechanical, hydraulic"
+        } else {
+            "mechanical"
+        };
+        y = colour_bar(panel, y + gap, title, style::viridis, &unit_ticks(), bar_h)?;
+        gap = 12;
+    }
+    if thermal > 0 {
+        y = colour_bar(
+            panel,
+            y + gap,
+            "thermal",
+            style::thermal,
+            &unit_ticks(),
+            bar_h,
+        )?;
+    }
+    let mut lines = crack_count_lines(cracks);
+    let hydraulic = cracks
+        .iter()
+        .filter(|c| c.cause == CrackCause::Hydraulic)
+        .count();
+    if hydraulic > 0 {
+        lines.push(format!("hydraulic {hydraulic}"));
+    }
+    lines.push("ω_max (95th percentile)".into());
+    lines.push(format!(
+        "  = {} µm",
+        fmt_tick(style::max_width(cracks) * 1e6)
+    ));
+    let lines: Vec<&str> = lines.iter().map(String::as_str).collect();
+    text_lines(panel, y + 16, &lines, 18)
+}
+
+/// Name of the per-domain pressure field of a [`CellFrame`], MPa.
+pub const PRESSURE_MPA_FIELD: &str = "pressure_mpa";
+/// Name of the per-domain saturation field of a [`CellFrame`] (V_f / V_cap).
+pub const SATURATION_FIELD: &str = "saturation";
+/// Fill of a dry domain (saturation 0) in [`fluid_map_png`].
+const DRY: Rgb = (222, 222, 222);
+
+/// The pressure colour range of fluid maps: 0 (or the lowest finite `pressure_mpa` of a wet
+/// domain, if negative) to the highest, MPa, over every frame of `cells`; `None` when no wet
+/// domain has a finite pressure.
+pub fn pressure_range<'c>(cells: impl IntoIterator<Item = &'c CellFrame>) -> Option<(f64, f64)> {
+    let (lo, hi) = cells
+        .into_iter()
+        .flat_map(|c| {
+            let (p, s) = (
+                cell_field(c, PRESSURE_MPA_FIELD),
+                cell_field(c, SATURATION_FIELD),
+            );
+            let p = p.unwrap_or(&[]);
+            (0..p.len())
+                .filter(move |&k| is_wet(s, k))
+                .map(move |k| p[k])
+        })
+        .filter(|v| v.is_finite())
+        .fold((0.0f64, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// The field `name` of a cell frame.
+fn cell_field<'c>(cells: &'c CellFrame, name: &str) -> Option<&'c [f64]> {
+    cells
+        .fields
+        .iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, v)| v.as_slice())
+}
+
+/// Whether domain `k` holds fluid: saturation above 0 (every domain without a saturation
+/// field).
+fn is_wet(saturation: Option<&[f64]>, k: usize) -> bool {
+    saturation.is_none_or(|s| s.get(k).is_some_and(|&v| v > 0.0))
+}
+
+/// A fluid map: the domains of `cells` (polygons, m) filled by their `pressure_mpa` (ColorBrewer
+/// Blues on `range`, MPa; see [`pressure_range`]; dry domains, saturation 0, light grey), the
+/// particles of `frame` outlined thinly on top, then the cracks as in [`crack_pattern_png`]
+/// (coloured by normalised width, each on a thin white halo), with the initial `specimen_box`
+/// outlined. The side panel holds the pressure bar (with the number of wet and dry domains)
+/// and the crack bars and counts. Fails without writing when `cells` has no `pressure_mpa`
+/// field, a field or the offsets do not match its polygons, or `range` is not a finite
+/// interval.
+pub fn fluid_map_png(
+    path: &Path,
+    frame: &ParticleFrame,
+    cells: &CellFrame,
+    cracks: &[CrackRow],
+    specimen_box: [f64; 4],
+    range: (f64, f64),
+    title: &str,
+) -> Result<(), IoError> {
+    let (lo, hi) = range;
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        return Err(IoError::format(
+            path,
+            format!("colour range [{lo}, {hi}] is not a finite interval"),
+        ));
+    }
+    let polygons = cell_polygons(cells).map_err(|m| IoError::format(path, m))?;
+    cell_field(cells, PRESSURE_MPA_FIELD).ok_or_else(|| {
+        let known: Vec<&str> = cells.fields.iter().map(|(n, _)| n.as_str()).collect();
+        IoError::format(
+            path,
+            format!(
+                "cells have no field {PRESSURE_MPA_FIELD:?} (they have: {})",
+                known.join(", ")
+            ),
+        )
+    })?;
+    let saturation = cell_field(cells, SATURATION_FIELD);
+    for (name, values) in &cells.fields {
+        if values.len() != polygons.len() {
+            return Err(IoError::format(
+                path,
+                format!(
+                    "cell field {name:?} has {} values for {} domains",
+                    values.len(),
+                    polygons.len()
+                ),
+            ));
+        }
+    }
+    let fill = |k: usize| cell_colour(cells, k, Some(range));
+    let wet = (0..polygons.len())
+        .filter(|&k| is_wet(saturation, k))
+        .count();
+    let view = SpecimenView::new(frame, specimen_box);
+    render(path, view.image_size(), |root| {
+        let (chart_area, panel) = view.layout(root, title)?;
+        let mut chart = view.chart(&chart_area)?;
+        chart.draw_series(polygons.iter().enumerate().map(|(k, poly)| {
+            let pts: Vec<(f64, f64)> = poly.iter().map(|&(x, y)| (x * 1e3, y * 1e3)).collect();
+            Polygon::new(pts, rgb(fill(k)).filled())
+        }))?;
+        let f = view.frame;
+        let n = f.x.len().min(f.y.len()).min(f.radius.len());
+        let outline = RGBColor(95, 95, 95).stroke_width(1);
+        chart.draw_series((0..n).map(|p| {
+            let px = (f.radius[p] * 1e3 * view.px_per_mm).round().max(1.0) as i32;
+            Circle::new((f.x[p] * 1e3, f.y[p] * 1e3), px, outline)
+        }))?;
+        draw_cracks(&mut chart, &view, cracks, true)?;
+
+        let ticks = if hi > lo {
+            field_ticks(lo, hi)
+        } else {
+            vec![(0.5, fmt_tick(lo))]
+        };
+        let y = text_lines(&panel, 20, &["fluid pressure (MPa)"], 18)?;
+        let y = colour_bar(&panel, y + 8, "", style::blues, &ticks, SHORT_BAR_H)?;
+        panel.draw(&Rectangle::new([(16, y), (44, y + 18)], rgb(DRY).filled()))?;
+        panel.draw(&Rectangle::new(
+            [(16, y), (44, y + 18)],
+            BLACK.stroke_width(1),
+        ))?;
+        panel.draw(&Text::new(
+            "dry",
+            (53, y + 9),
+            font(14).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))?;
+        let domains = format!("domains: {wet} wet, {} dry", polygons.len() - wet);
+        let y = text_lines(&panel, y + 28, &[&domains], 14)?;
+        crack_panel(&panel, y + 14, cracks, SHORT_BAR_H)?;
+        Ok(())
+    })
+}
+
+/// The colour of domain `k` of `cells`: light grey when dry (saturation 0), else its
+/// `pressure_mpa` on ColorBrewer Blues over `range` (MPa; the middle of the map when the range
+/// is a single value); mid grey without a finite pressure or a range.
+pub(crate) fn cell_colour(cells: &CellFrame, k: usize, range: Option<(f64, f64)>) -> Rgb {
+    let p = cell_field(cells, PRESSURE_MPA_FIELD).and_then(|p| p.get(k).copied());
+    if !is_wet(cell_field(cells, SATURATION_FIELD), k) {
+        return DRY;
+    }
+    match (p, range) {
+        (Some(p), Some((lo, hi))) if p.is_finite() => {
+            style::blues(if hi > lo { (p - lo) / (hi - lo) } else { 0.5 })
+        }
+        _ => (160, 160, 160),
+    }
+}
+
+/// The polygons of a cell frame as vertex lists (m), or what is wrong with its offsets.
+pub(crate) fn cell_polygons(cells: &CellFrame) -> Result<Vec<Vec<(f64, f64)>>, String> {
+    let o = &cells.offsets;
+    let n = cells.x.len();
+    if cells.y.len() != n {
+        return Err(format!(
+            "cells at step {}: {n} x but {} y",
+            cells.step,
+            cells.y.len()
+        ));
+    }
+    if o.is_empty() && n == 0 {
+        return Ok(Vec::new());
+    }
+    if o.first() != Some(&0)
+        || o.last().map(|&v| v as usize) != Some(n)
+        || o.windows(2).any(|w| w[0] > w[1])
+    {
+        return Err(format!(
+            "cells at step {}: offsets must rise from 0 to the {n} vertices",
+            cells.step
+        ));
+    }
+    Ok(o.windows(2)
+        .map(|w| {
+            (w[0] as usize..w[1] as usize)
+                .map(|k| (cells.x[k], cells.y[k]))
+                .collect()
+        })
+        .collect())
 }
 
 /// The crack counts of the crack-pattern panel: the total, then tensile/shear counts, split into
@@ -320,7 +585,7 @@ fn draw_field(
             None => vec![(0.5, "no finite values".to_string())],
         };
         let y = text_lines(&panel, 20, &[colorbar_label], 18)?;
-        colour_bar(&panel, y + 8, "", colour, &ticks)?;
+        colour_bar(&panel, y + 8, "", colour, &ticks, BAR_H)?;
         Ok(())
     })
 }
@@ -443,7 +708,12 @@ fn text_lines(panel: &Area<'_>, mut y: i32, lines: &[&str], size: u32) -> DrawRe
     Ok(y)
 }
 
-/// A vertical colour bar (value 1 at the top) with tick labels at normalised positions and an
+/// Height of a colour bar, px.
+const BAR_H: i32 = 220;
+/// Height of a colour bar in a panel holding several, px.
+const SHORT_BAR_H: i32 = 160;
+
+/// A vertical colour bar (value 1 at the top, `bar_h` px high) with tick labels at normalised positions and an
 /// optional title above; returns the pixel row below it.
 fn colour_bar(
     panel: &Area<'_>,
@@ -451,35 +721,35 @@ fn colour_bar(
     title: &str,
     map: fn(f64) -> Rgb,
     ticks: &[(f64, String)],
+    bar_h: i32,
 ) -> DrawResult<i32> {
-    const BAR_H: i32 = 220;
     const BAR_W: i32 = 28;
     const X0: i32 = 16;
     let mut y0 = top;
     if !title.is_empty() {
         y0 = text_lines(panel, top, &[title], 18)?;
     }
-    for k in 0..BAR_H {
-        let t = 1.0 - f64::from(k) / f64::from(BAR_H - 1);
+    for k in 0..bar_h {
+        let t = 1.0 - f64::from(k) / f64::from(bar_h - 1);
         panel.draw(&Rectangle::new(
             [(X0, y0 + k), (X0 + BAR_W, y0 + k + 1)],
             rgb(map(t)).filled(),
         ))?;
     }
     panel.draw(&Rectangle::new(
-        [(X0, y0), (X0 + BAR_W, y0 + BAR_H)],
+        [(X0, y0), (X0 + BAR_W, y0 + bar_h)],
         BLACK.stroke_width(1),
     ))?;
     let label = font(14).pos(Pos::new(HPos::Left, VPos::Center));
     for (t, text) in ticks {
-        let y = y0 + ((1.0 - t) * f64::from(BAR_H - 1)).round() as i32;
+        let y = y0 + ((1.0 - t) * f64::from(bar_h - 1)).round() as i32;
         panel.draw(&PathElement::new(
             vec![(X0 + BAR_W, y), (X0 + BAR_W + 5, y)],
             BLACK,
         ))?;
         panel.draw(&Text::new(text.clone(), (X0 + BAR_W + 9, y), label.clone()))?;
     }
-    Ok(y0 + BAR_H + 8)
+    Ok(y0 + bar_h + 8)
 }
 
 /// The smallest positive radius of a frame (0 for an empty frame).
@@ -710,13 +980,7 @@ fn legend_corner(
     log_x: bool,
     log_y: bool,
 ) -> SeriesLabelPosition {
-    let norm = |v: f64, r: &std::ops::Range<f64>, log: bool| {
-        if log {
-            (v.ln() - r.start.ln()) / (r.end.ln() - r.start.ln())
-        } else {
-            (v - r.start) / (r.end - r.start)
-        }
-    };
+    let norm = normalised;
     let corners = [
         (SeriesLabelPosition::UpperLeft, false, true),
         (SeriesLabelPosition::UpperRight, true, true),
@@ -774,33 +1038,70 @@ fn tick_formatter(log: bool, range: &std::ops::Range<f64>) -> TickFormatter {
 }
 
 /// Dispatch on the four linear/log axis combinations.
-fn draw_line_plot(root: &Area<'_>, plot: &LinePlot) -> DrawResult {
+fn draw_line_plot(root: &Area<'_>, plot: &LinePlot, markers: &[Marker]) -> DrawResult {
     let curves: Vec<Vec<(f64, f64)>> = plot
         .curves
         .iter()
         .map(|c| visible_points(plot, c))
         .collect();
-    let all: Vec<(f64, f64)> = curves.iter().flatten().copied().collect();
+    let markers: Vec<&Marker> = markers
+        .iter()
+        .filter(|m| {
+            let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+            ok(m.x, plot.log_x) && ok(m.y, plot.log_y)
+        })
+        .collect();
+    let all: Vec<(f64, f64)> = curves
+        .iter()
+        .flatten()
+        .copied()
+        .chain(markers.iter().map(|m| (m.x, m.y)))
+        .collect();
     let xr = axis_range(all.iter().map(|p| p.0), plot.log_x);
     let yr = axis_range(all.iter().map(|p| p.1), plot.log_y);
+    // A marker's label goes left of its dot in the right 40 % of the plot.
+    let markers: Vec<(&Marker, bool)> = markers
+        .into_iter()
+        .map(|m| (m, normalised(m.x, &xr, plot.log_x) > 0.6))
+        .collect();
     let layout = Layout {
         corner: legend_corner(&all, &xr, &yr, plot.log_x, plot.log_y),
         x_ticks: tick_formatter(plot.log_x, &xr),
         y_ticks: tick_formatter(plot.log_y, &yr),
     };
+    let m = &markers;
     match (plot.log_x, plot.log_y) {
-        (false, false) => draw_curves(root, plot, &curves, xr, yr, layout),
-        (true, false) => draw_curves(root, plot, &curves, xr.log_scale(), yr, layout),
-        (false, true) => draw_curves(root, plot, &curves, xr, yr.log_scale(), layout),
-        (true, true) => draw_curves(root, plot, &curves, xr.log_scale(), yr.log_scale(), layout),
+        (false, false) => draw_curves(root, plot, &curves, m, xr, yr, layout),
+        (true, false) => draw_curves(root, plot, &curves, m, xr.log_scale(), yr, layout),
+        (false, true) => draw_curves(root, plot, &curves, m, xr, yr.log_scale(), layout),
+        (true, true) => draw_curves(
+            root,
+            plot,
+            &curves,
+            m,
+            xr.log_scale(),
+            yr.log_scale(),
+            layout,
+        ),
     }
 }
 
-/// Draw the axes, curves and legend on coordinates `x` × `y`.
+/// Position of `v` in the axis range `r`, 0 at the start and 1 at the end.
+fn normalised(v: f64, r: &std::ops::Range<f64>, log: bool) -> f64 {
+    if log {
+        (v.ln() - r.start.ln()) / (r.end.ln() - r.start.ln())
+    } else {
+        (v - r.start) / (r.end - r.start)
+    }
+}
+
+/// Draw the axes, curves, markers (each with whether its label goes left of the dot) and
+/// legend on coordinates `x` × `y`.
 fn draw_curves<X, Y>(
     root: &Area<'_>,
     plot: &LinePlot,
     curves: &[Vec<(f64, f64)>],
+    markers: &[(&Marker, bool)],
     x: X,
     y: Y,
     layout: Layout,
@@ -845,6 +1146,21 @@ where
         if plot.points {
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
         }
+    }
+    let mark = RGBColor(150, 0, 20);
+    for &(m, left) in markers {
+        let (offset, anchor) = if left {
+            (-12, HPos::Right)
+        } else {
+            (12, HPos::Left)
+        };
+        let label = font(18).color(&mark).pos(Pos::new(anchor, VPos::Center));
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((m.x, m.y))
+                + Circle::new((0, 0), 7, WHITE.filled())
+                + Circle::new((0, 0), 5, mark.filled())
+                + Text::new(m.label.clone(), (offset, 0), label),
+        ))?;
     }
     if any_label {
         chart
@@ -957,6 +1273,89 @@ mod tests {
         let p = dir.join("empty.png");
         crack_pattern_png(&p, &ParticleFrame::default(), &[], [f64::NAN; 4], "empty").unwrap();
         check_png(&p, 2_000);
+    }
+
+    #[test]
+    fn fluid_map_renders_and_refuses_bad_cells() {
+        let dir = test_dir("plot_fluid_map");
+        let run = crate::test_support::sample_injection_record();
+        let fluid = run.physics("fluid").unwrap();
+        let range = pressure_range(&fluid.cells).unwrap();
+        assert_eq!(range.0, 0.0);
+        assert!(range.1 > 10.0 && range.1 < 12.5, "{range:?}");
+        let p = dir.join("fluid_map.png");
+        let (frame, cells) = (&run.frames[1], &fluid.cells[1]);
+        let b = run.specimen_box;
+        fluid_map_png(&p, frame, cells, &run.cracks, b, range, "Fluid").unwrap();
+        let (w, h) = check_png(&p, 20_000);
+        assert_eq!((w, h), SpecimenView::new(frame, b).image_size());
+        // Colours: dry light grey, the highest pressure darkest blue, 0 MPa the palest.
+        assert_eq!(cell_colour(cells, 34, Some(range)), DRY);
+        assert_eq!(cell_colour(cells, 0, Some((0.0, 0.0))), style::blues(0.5));
+        let top = (0..cells.len())
+            .max_by(|&i, &j| cells.fields[0].1[i].total_cmp(&cells.fields[0].1[j]))
+            .unwrap();
+        assert_eq!(cell_colour(cells, top, Some(range)), style::blues(1.0));
+        assert_eq!(cell_colour(cells, 29, Some(range)), style::blues(0.0));
+        // No pressure anywhere wet: no range; an empty frame still draws.
+        assert_eq!(pressure_range(&[CellFrame::default()]), None);
+        let empty = dir.join("empty.png");
+        let e = CellFrame {
+            fields: vec![("pressure_mpa".into(), vec![])],
+            ..CellFrame::default()
+        };
+        fluid_map_png(&empty, frame, &e, &[], b, (0.0, 0.0), "").unwrap();
+        // Bad input: an error naming the file, nothing written.
+        let bad = dir.join("bad.png");
+        let mut c = cells.clone();
+        c.fields.remove(0);
+        let err = fluid_map_png(&bad, frame, &c, &[], b, range, "").unwrap_err();
+        assert!(
+            err.to_string().contains("no field \"pressure_mpa\""),
+            "{err}"
+        );
+        let mut c = cells.clone();
+        c.fields[1].1.pop();
+        let err = fluid_map_png(&bad, frame, &c, &[], b, range, "").unwrap_err();
+        assert!(err.to_string().contains("34 values for 35"), "{err}");
+        let mut c = cells.clone();
+        c.offsets.pop();
+        let err = fluid_map_png(&bad, frame, &c, &[], b, range, "").unwrap_err();
+        assert!(err.to_string().contains("offsets must rise"), "{err}");
+        let err = fluid_map_png(&bad, frame, cells, &[], b, (1.0, 0.0), "").unwrap_err();
+        assert!(err.to_string().contains("not a finite interval"), "{err}");
+        assert!(!bad.exists());
+    }
+
+    #[test]
+    fn markers_draw_and_bad_ones_are_skipped() {
+        let dir = test_dir("plot_markers");
+        let plot = stress_strain_family();
+        let p = dir.join("marked.png");
+        let markers = [
+            Marker {
+                x: 0.2,
+                y: 150.0,
+                label: "peak".into(),
+            },
+            Marker {
+                x: f64::NAN,
+                y: 1.0,
+                label: "skipped".into(),
+            },
+        ];
+        line_plot_marked_png(&p, &plot, &markers).unwrap();
+        let marked = std::fs::read(&p).unwrap();
+        let q = dir.join("plain.png");
+        line_plot_png(&q, &plot).unwrap();
+        assert_ne!(
+            marked,
+            std::fs::read(&q).unwrap(),
+            "the marker drew nothing"
+        );
+        // Only the non-finite marker: the same picture as none.
+        line_plot_marked_png(&p, &plot, &markers[1..]).unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), std::fs::read(&q).unwrap());
     }
 
     #[test]

@@ -41,6 +41,19 @@ const INFERNO: [Rgb; 9] = [
     (252, 255, 164),
 ];
 
+/// Anchor colours of ColorBrewer's Blues from its third class on (pale to dark blue), for fluid
+/// pressure: its pale end stays distinct from the light grey of dry domains, and it shares no
+/// hue with the viridis and yellow–red cracks drawn over it.
+const BLUES: [Rgb; 7] = [
+    (198, 219, 239),
+    (158, 202, 225),
+    (107, 174, 214),
+    (66, 146, 198),
+    (33, 113, 181),
+    (8, 81, 156),
+    (8, 48, 107),
+];
+
 /// Piecewise-linear interpolation through equally spaced anchors; `t` is clamped to [0, 1]
 /// (NaN maps to 0).
 fn ramp(anchors: &[Rgb], t: f64) -> Rgb {
@@ -61,6 +74,11 @@ pub(crate) fn viridis(t: f64) -> Rgb {
 /// The inferno colour of `t` ∈ [0, 1] (cold black–purple to hot yellow).
 pub(crate) fn inferno(t: f64) -> Rgb {
     ramp(&INFERNO, t)
+}
+
+/// The pressure colour of `t` ∈ [0, 1] (pale blue, low, to dark blue, high).
+pub(crate) fn blues(t: f64) -> Rgb {
+    ramp(&BLUES, t)
 }
 
 /// The thermal-crack colour of `t` ∈ [0, 1] (light orange to dark red).
@@ -135,6 +153,9 @@ mod tests {
         assert_eq!(inferno(0.0), INFERNO[0]);
         assert_eq!(inferno(1.0), INFERNO[8]);
         assert_eq!(inferno(0.5), INFERNO[4]);
+        assert_eq!(blues(0.0), BLUES[0]);
+        assert_eq!(blues(1.0), BLUES[6]);
+        assert_eq!(blues(0.5), BLUES[3]);
     }
 
     /// Relative luminance (Rec. 709 weights on the sRGB values; enough to compare colours).

@@ -1,8 +1,8 @@
 //! Fixtures shared by the unit tests.
 
 use hotfrac_core::record::{
-    CrackCause, CrackMode, CrackRow, ParticleFrame, PhysicsRecord, RecordClock, RunRecord,
-    ScalarSeries, Summary, TreatmentStageReport, THERMAL,
+    CellFrame, CrackCause, CrackMode, CrackRow, ParticleFrame, PhysicsRecord, RecordClock,
+    RunRecord, ScalarSeries, Summary, TreatmentStageReport, THERMAL,
 };
 use std::path::{Path, PathBuf};
 
@@ -281,4 +281,104 @@ pub(crate) fn check_png(path: &Path, min_bytes: usize) -> (u32, u32) {
     let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
     let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
     (w, h)
+}
+
+/// Domains of [`sample_frame`]'s lattice at one instant: a triangle between each disc, its
+/// right neighbour and the disc above them, with `pressure_mpa` highest near the centre,
+/// `saturation` 0 (dry) in the top rows, partial in the next row, above 1 elsewhere.
+pub(crate) fn sample_cells(time_s: f64, step: u64, peak_mpa: f64) -> CellFrame {
+    let frame = sample_frame(time_s, step);
+    let mut c = CellFrame {
+        time_s,
+        step,
+        offsets: vec![0],
+        ..CellFrame::default()
+    };
+    let (mut p, mut sat) = (Vec::new(), Vec::new());
+    let at = |row: usize, col: usize| row * 6 + col;
+    for row in 0..7 {
+        for col in 0..5 {
+            let above = at(row + 1, col + row % 2);
+            let tri = [at(row, col), at(row, col + 1), above];
+            for &v in &tri {
+                c.x.push(frame.x[v]);
+                c.y.push(frame.y[v]);
+            }
+            c.offsets.push(c.x.len() as u32);
+            let (cx, cy) = (
+                tri.iter().map(|&v| frame.x[v]).sum::<f64>() / 3.0,
+                tri.iter().map(|&v| frame.y[v]).sum::<f64>() / 3.0,
+            );
+            let d = ((cx - 6.0e-3).hypot(cy - 7.0e-3) / 7.0e-3).min(1.0);
+            let s = match row {
+                6 => 0.0,
+                5 => 0.5,
+                _ => 1.0 + 1.0e-3 * (1.0 - d),
+            };
+            p.push(if s > 1.0 { peak_mpa * (1.0 - d) } else { 0.0 });
+            sat.push(s);
+        }
+    }
+    c.fields = vec![("pressure_mpa".into(), p), ("saturation".into(), sat)];
+    c
+}
+
+/// An injection run on [`sample_frame`]'s geometry: the fluid series (borehole pressure rising
+/// to 12.5 MPa, then falling), the summary's fluid numbers with a breakdown, hydraulic cracks,
+/// and a `fluid` record of no series whose cells match the three frames.
+pub(crate) fn sample_injection_record() -> RunRecord {
+    let mut series = ScalarSeries::new(&[
+        ("time_s", "s (fluid clock)"),
+        ("step", "1 (mechanical steps)"),
+        ("borehole_pressure_mpa", "MPa"),
+        ("injected_m3", "m³ per metre of thickness"),
+        ("cracks", "1 (all causes)"),
+        ("hydraulic_cracks", "1"),
+    ]);
+    for k in 0..40 {
+        let t = k as f64 * 1.0e-4 / 3.0;
+        let p = if k <= 25 {
+            12.5 * k as f64 / 25.0
+        } else {
+            12.5 - 0.6 * (k - 25) as f64
+        };
+        series.push(vec![t, (k * 10) as f64, p, 1.0e-3 * t, 0.0, 0.0]);
+    }
+    let t_end = series.rows.last().unwrap()[0];
+    let mut cracks = sample_cracks();
+    for c in &mut cracks[..3] {
+        c.cause = CrackCause::Hydraulic;
+    }
+    let frames = vec![
+        sample_frame(0.0, 0),
+        sample_frame(t_end / 2.0, 200),
+        sample_frame(t_end, 390),
+    ];
+    let cells = frames
+        .iter()
+        .enumerate()
+        .map(|(k, f)| sample_cells(f.time_s, f.step, [0.0, 12.5, 6.9][k]))
+        .collect();
+    RunRecord {
+        scenario: "hf_small".into(),
+        schedule: vec!["phase inject: mechanics, fluid, measure".into()],
+        series,
+        frames,
+        cracks,
+        specimen_box: [0.0, 0.0, 12.0e-3, 14.0e-3],
+        summary: Summary {
+            scenario: "hf_small".into(),
+            test: "injection".into(),
+            breakdown_pressure_mpa: Some(12.5),
+            peak_borehole_pressure_mpa: Some(12.5),
+            injected_volume_m3: Some(1.3e-6),
+            fluid_balance_error: Some(2.5e-13),
+            hydraulic_cracks: 3,
+            ..sample_summary()
+        },
+        physics: vec![PhysicsRecord {
+            cells,
+            ..PhysicsRecord::new("fluid", RecordClock::Mechanical)
+        }],
+    }
 }

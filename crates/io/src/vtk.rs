@@ -18,10 +18,13 @@
 //!   cracks (part 1) and walls (part 2), so `paraview DIR/run.pvd` opens the whole run as one
 //!   multiblock time series;
 //! * for every physics record with frames (e.g. `thermal`): `vtk/<name>_NNNN.vtp` for its
-//!   snapshots and `<name>.pvd` (on that record's clock: real time for the thermal one).
-//!
-//! Fluid domains can be added with [`domains_polydata`] (closed polygons with a pressure per
-//! domain) once the run record carries them.
+//!   snapshots and `<name>.pvd` (on that record's clock: real time for the thermal one);
+//! * for every physics record with cells (the `fluid` domains): `vtk/<name>_cells_NNNN.vtp`,
+//!   one per cell frame, each domain a polygon cell with the frame's fields as cell data
+//!   (`pressure_mpa`, `saturation`; [`cells_polydata`]). A record on the mechanical clock adds
+//!   them to `run.pvd` as part 3 (the next record with cells part 4, …) at the time of the
+//!   particle snapshot of the same step (else the cell frame's own time); a record on the
+//!   thermal clock gets its own `<name>_cells.pvd`.
 //!
 //! `vtkio` is used rather than hand-written XML: it writes and reads the VTK XML formats
 //! (base64 binary data arrays with their size headers, the layout ParaView expects), so the
@@ -30,7 +33,9 @@
 
 use crate::atomic::write_atomic;
 use crate::error::IoError;
-use hotfrac_core::record::{CrackCause, CrackMode, CrackRow, ParticleFrame, RunRecord};
+use hotfrac_core::record::{
+    CellFrame, CrackCause, CrackMode, CrackRow, ParticleFrame, RecordClock, RunRecord,
+};
 use std::path::{Path, PathBuf};
 use vtkio::model::{
     Attribute, Attributes, ByteOrder, DataSet, PolyDataPiece, Version, VertexNumbers, Vtk,
@@ -216,12 +221,52 @@ pub fn walls_polydata(b: [f64; 4]) -> Vtk {
 /// order) with cell data `pressure_pa`. Every domain needs at least three vertices, finite
 /// coordinates and one pressure.
 pub fn domains_polydata(polygons: &[Vec<[f64; 2]>], pressure_pa: &[f64]) -> Result<Vtk, String> {
-    if polygons.len() != pressure_pa.len() {
-        return Err(format!(
-            "{} domains but {} pressures",
-            polygons.len(),
-            pressure_pa.len()
-        ));
+    polygons_polydata("fluid domains", polygons, &[(PRESSURE_FIELD, pressure_pa)])
+}
+
+/// The polygons of a cell frame (a physics record's domains) as polygon cells with every field
+/// of the frame as cell data under its own name (`pressure_mpa`, `saturation`); see
+/// [`domains_polydata`] for what a polygon needs.
+pub fn cells_polydata(name: &str, cells: &CellFrame) -> Result<Vtk, String> {
+    let polygons: Vec<Vec<[f64; 2]>> = crate::plot::cell_polygons(cells)?
+        .into_iter()
+        .map(|p| p.into_iter().map(|(x, y)| [x, y]).collect())
+        .collect();
+    let fields: Vec<(&str, &[f64])> = cells
+        .fields
+        .iter()
+        .map(|(n, v)| (n.as_str(), v.as_slice()))
+        .collect();
+    polygons_polydata(
+        &format!(
+            "{name} cells at t = {:e} s, step {}",
+            cells.time_s, cells.step
+        ),
+        &polygons,
+        &fields,
+    )
+    .map_err(|m| format!("{name} cells at step {}: {m}", cells.step))
+}
+
+/// Closed polygons as polygon cells with one value per polygon in each of `fields`.
+fn polygons_polydata(
+    title: &str,
+    polygons: &[Vec<[f64; 2]>],
+    fields: &[(&str, &[f64])],
+) -> Result<Vtk, String> {
+    for (name, values) in fields {
+        if polygons.len() != values.len() {
+            let what = if *name == PRESSURE_FIELD {
+                "pressures".to_string()
+            } else {
+                format!("values of `{name}`")
+            };
+            return Err(format!(
+                "{} domains but {} {what}",
+                polygons.len(),
+                values.len()
+            ));
+        }
     }
     let mut points = Vec::new();
     for (k, poly) in polygons.iter().enumerate() {
@@ -239,13 +284,13 @@ pub fn domains_polydata(polygons: &[Vec<[f64; 2]>], pressure_pa: &[f64]) -> Resu
         }
     }
     Ok(polydata(
-        "fluid domains",
+        title,
         PolyDataPiece {
             points: points.into(),
             polys: Some(cells(polygons.iter().map(Vec::len))),
             data: Attributes {
                 point: Vec::new(),
-                cell: vec![scalars(PRESSURE_FIELD, pressure_pa.to_vec())],
+                cell: fields.iter().map(|(n, v)| scalars(n, v.to_vec())).collect(),
             },
             ..Default::default()
         },
@@ -344,7 +389,8 @@ pub fn read_pvd(path: &Path) -> Result<Vec<PvdEntry>, IoError> {
 }
 
 /// Write the ParaView files of a run into `dir` (see the module documentation) and return the
-/// collections written (`run.pvd`, and `<name>.pvd` for each physics record with frames). A run without
+/// collections written (`run.pvd`, `<name>.pvd` for each physics record with frames and
+/// `<name>_cells.pvd` for each one with cells on the thermal clock). A run without
 /// particle snapshots writes only `vtk/walls.vtp` and an empty `run.pvd`.
 pub fn write_run_vtk(dir: &Path, run: &RunRecord) -> Result<Vec<PathBuf>, IoError> {
     let sub = dir.join("vtk");
@@ -390,6 +436,35 @@ pub fn write_run_vtk(dir: &Path, run: &RunRecord) -> Result<Vec<PathBuf>, IoErro
         let p = dir.join(format!("{}.pvd", rec.name));
         write_pvd(&p, &t_entries)?;
         written.push(p);
+    }
+    // Every physics record's cells: on the mechanical clock, parts of `run.pvd` (at the time of
+    // the particle snapshot of the same step, so they open with it); else `<name>_cells.pvd`.
+    let with_cells = run.physics.iter().filter(|p| !p.cells.is_empty());
+    for (r, rec) in with_cells.enumerate() {
+        let mut c_entries = Vec::new();
+        for (k, c) in rec.cells.iter().enumerate() {
+            let name = format!("{}_cells_{k:04}.vtp", rec.name);
+            let path = sub.join(&name);
+            let vtk = cells_polydata(&rec.name, c).map_err(|m| IoError::format(&path, m))?;
+            write_vtk(&path, vtk)?;
+            let mechanical = rec.clock == RecordClock::Mechanical;
+            let time_s = match run.frames.iter().find(|f| f.step == c.step) {
+                Some(f) if mechanical => f.time_s,
+                _ => c.time_s,
+            };
+            c_entries.push(PvdEntry {
+                time_s,
+                part: if mechanical { 3 + r } else { 0 },
+                file: format!("vtk/{name}"),
+            });
+        }
+        if rec.clock == RecordClock::Mechanical {
+            entries.extend(c_entries);
+        } else {
+            let p = dir.join(format!("{}_cells.pvd", rec.name));
+            write_pvd(&p, &c_entries)?;
+            written.push(p);
+        }
     }
     let p = dir.join("run.pvd");
     write_pvd(&p, &entries)?;
@@ -582,6 +657,62 @@ mod tests {
         assert!(e.to_string().contains("needs 3"), "{e}");
         // The earlier file is untouched by the failed writes.
         assert_eq!(read_polydata(&path).unwrap().num_points(), 7);
+    }
+
+    #[test]
+    fn cells_of_a_physics_record_read_back_as_parts_of_the_run() {
+        let dir = test_dir("vtk_cells");
+        let mut run = record();
+        let cells = |time_s: f64, step: u64, p: f64| CellFrame {
+            time_s,
+            step,
+            offsets: vec![0, 3, 7],
+            x: vec![0.0, 1.0e-3, 0.5e-3, 2.0e-3, 3.0e-3, 3.0e-3, 2.0e-3],
+            y: vec![0.0, 0.0, 0.9e-3, 0.0, 0.0, 1.0e-3, 1.0e-3],
+            fields: vec![
+                ("pressure_mpa".into(), vec![p, 0.0]),
+                ("saturation".into(), vec![1.0 + 1e-4, 0.25]),
+            ],
+        };
+        // Fluid cells at the two particle snapshots' steps (on their own clock's times).
+        run.physics.push(PhysicsRecord {
+            cells: vec![cells(5.0, 0, 0.0), cells(7.0, 400, 12.5)],
+            ..PhysicsRecord::new("fluid", RecordClock::Mechanical)
+        });
+        let written = write_run_vtk(&dir, &run).unwrap();
+        assert_eq!(written, [dir.join("run.pvd"), dir.join("thermal.pvd")]);
+        let entries = read_pvd(&dir.join("run.pvd")).unwrap();
+        assert_eq!(entries.len(), 8);
+        let parts: Vec<&PvdEntry> = entries.iter().filter(|e| e.part == 3).collect();
+        assert_eq!(parts.len(), 2);
+        // At the time of the particle snapshot of the same step, so it opens with it.
+        assert_eq!(parts[1].time_s, 2.0e-3);
+        assert_eq!(parts[1].file, "vtk/fluid_cells_0001.vtp");
+        let c = read_polydata(&dir.join(&parts[1].file)).unwrap();
+        let (n, conn, off) = counts(&c.polys);
+        assert_eq!((n, off), (2, vec![3, 7]));
+        assert_eq!(conn, (0..7).collect::<Vec<u64>>());
+        assert_eq!(f64s(&c.points)[15..18], [3.0e-3, 1.0e-3, 0.0]);
+        assert_eq!(array(&c.data.cell, "pressure_mpa"), [12.5, 0.0]);
+        assert_eq!(array(&c.data.cell, "saturation"), [1.0 + 1e-4, 0.25]);
+        // On the thermal clock: its own collection at its own times.
+        run.physics[1].clock = RecordClock::Thermal;
+        let dir = test_dir("vtk_cells_thermal");
+        let written = write_run_vtk(&dir, &run).unwrap();
+        assert_eq!(written[2], dir.join("fluid_cells.pvd"));
+        let own = read_pvd(&written[2]).unwrap();
+        assert_eq!(
+            own.iter().map(|e| (e.time_s, e.part)).collect::<Vec<_>>(),
+            [(5.0, 0), (7.0, 0)]
+        );
+        assert_eq!(read_pvd(&written[0]).unwrap().len(), 6);
+        // A bad cell frame is an error naming the file.
+        run.physics[1].cells[0].fields[1].1.pop();
+        let e = write_run_vtk(&dir, &run).unwrap_err().to_string();
+        assert!(
+            e.contains("fluid_cells_0000.vtp") && e.contains("2 domains but 1 values"),
+            "{e}"
+        );
     }
 
     #[test]
