@@ -334,8 +334,9 @@ pub fn fluid_map_png(
         } else {
             vec![(0.5, fmt_tick(lo))]
         };
+        let bar_h = fluid_panel_bar_height(panel.dim_in_pixel().1, cracks);
         let y = text_lines(&panel, 20, &["fluid pressure (MPa)"], 18)?;
-        let y = colour_bar(&panel, y + 8, "", style::blues, &ticks, SHORT_BAR_H)?;
+        let y = colour_bar(&panel, y + 8, "", style::blues, &ticks, bar_h)?;
         panel.draw(&Rectangle::new([(16, y), (44, y + 18)], rgb(DRY).filled()))?;
         panel.draw(&Rectangle::new(
             [(16, y), (44, y + 18)],
@@ -348,9 +349,23 @@ pub fn fluid_map_png(
         ))?;
         let domains = format!("domains: {wet} wet, {} dry", polygons.len() - wet);
         let y = text_lines(&panel, y + 28, &[&domains], 14)?;
-        crack_panel(&panel, y + 14, cracks, SHORT_BAR_H)?;
+        crack_panel(&panel, y + 14, cracks, bar_h)?;
         Ok(())
     })
+}
+
+/// Height of each colour bar of the fluid map's panel of `panel_h` px: [`SHORT_BAR_H`], or less
+/// (down to 60 px) so that the pressure bar, the crack bars and every text line fit.
+fn fluid_panel_bar_height(panel_h: u32, cracks: &[CrackRow]) -> i32 {
+    let thermal = cracks.iter().any(|c| c.is_thermal());
+    let other = cracks.iter().any(|c| !c.is_thermal());
+    let crack_bars = 1 + i32::from(thermal && other);
+    let hydraulic = cracks.iter().any(|c| c.cause == CrackCause::Hydraulic);
+    let lines = crack_count_lines(cracks).len() as i32 + i32::from(hydraulic) + 2;
+    // Pressure title, swatch and domain count; crack titles; per crack bar its title and gaps;
+    // the text lines (24 px each) and a bottom margin.
+    let fixed = 200 + 56 + 44 * crack_bars + 16 + 24 * lines + 10;
+    ((panel_h as i32 - fixed) / (1 + crack_bars)).clamp(60, SHORT_BAR_H)
 }
 
 /// The colour of domain `k` of `cells`: light grey when dry (saturation 0), else its
@@ -1325,6 +1340,13 @@ mod tests {
         let err = fluid_map_png(&bad, frame, cells, &[], b, (1.0, 0.0), "").unwrap_err();
         assert!(err.to_string().contains("not a finite interval"), "{err}");
         assert!(!bad.exists());
+        // The panel fits: shorter bars with mechanical and thermal cracks in a short image.
+        let (_, h) = SpecimenView::new(frame, b).image_size();
+        let panel_h = h - CAPTION_PX;
+        let tall = fluid_panel_bar_height(panel_h, &[]);
+        let mixed = fluid_panel_bar_height(panel_h, &run.cracks);
+        assert_eq!(tall, SHORT_BAR_H);
+        assert!(mixed < tall && mixed >= 60, "{mixed}");
     }
 
     #[test]
