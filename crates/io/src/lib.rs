@@ -12,7 +12,8 @@
 //! * [`outputs`]: the output directory of a run ([`write_run_dir`]), including the thermal
 //!   treatment's files ([`temperature_snapshots`], [`temperature_range`]);
 //! * [`vtk`]: ParaView files (VTK XML with `vtkio`, a `.pvd` time series) of particles, cracks,
-//!   walls and, later, fluid domains ([`write_run_vtk`], [`write_domains_vtk`]).
+//!   walls and, later, fluid domains ([`write_run_vtk`], [`write_domains_vtk`]);
+//! * [`sweep`]: sweep files (a base scenario and the fields to vary) and the sweep table.
 //!
 //! Every write is atomic ([`atomic`]): an interrupted run never leaves a truncated file. Every
 //! failure is an [`IoError`] naming the file and what was wrong; bad files never panic.
@@ -46,6 +47,7 @@ pub mod packing_file;
 pub mod plot;
 pub mod scenario;
 mod style;
+pub mod sweep;
 #[cfg(test)]
 mod test_support;
 pub mod vtk;
