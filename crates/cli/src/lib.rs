@@ -14,6 +14,7 @@
 //! ```
 
 pub mod check;
+pub mod sweep;
 
 use anyhow::{Context, Result};
 use hotfrac_core::record::RunRecord;

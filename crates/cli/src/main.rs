@@ -1,4 +1,4 @@
-//! `hotfrac`: run, check and inspect scenes.
+//! `hotfrac`: run, check, sweep and inspect scenes.
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -36,6 +36,25 @@ enum Cmd {
         /// The scenario file(s) (RON).
         #[arg(required = true)]
         scenario: Vec<PathBuf>,
+    },
+    /// Run a sweep file (a base scenario and the fields to vary): one run directory per point
+    /// under --out, each with its `scenario.ron`; points already complete are skipped. With
+    /// --collect, gather every point's summary.json into `<out>/sweep.csv` instead.
+    Sweep {
+        /// The sweep file (RON).
+        file: PathBuf,
+        /// Output directory (one sub-directory per point).
+        #[arg(long)]
+        out: PathBuf,
+        /// Points run at a time (in one pool of this many threads; results do not depend on it).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Run only every N-th point starting at K (1-based), e.g. `--shard 2/8`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<hotfrac_cli::sweep::Shard>,
+        /// Gather the summaries of every point into <out>/sweep.csv (runs nothing).
+        #[arg(long, conflicts_with_all = ["shard", "jobs"])]
+        collect: bool,
     },
     /// Describe a recording written by `run`.
     Inspect {
@@ -117,6 +136,20 @@ fn real_main() -> Result<()> {
             }
             if bad > 0 {
                 anyhow::bail!("{bad} of {} scenario file(s) are not valid", scenario.len());
+            }
+        }
+        Cmd::Sweep {
+            file,
+            out,
+            jobs,
+            shard,
+            collect,
+        } => {
+            if collect {
+                hotfrac_cli::sweep::collect_file(&file, &out)?;
+            } else {
+                let shard = shard.unwrap_or(hotfrac_cli::sweep::Shard::ALL);
+                hotfrac_cli::sweep::sweep_file(&file, &out, jobs, shard)?;
             }
         }
         Cmd::Inspect { recording } => {
