@@ -591,6 +591,7 @@ pub fn collect_sweep(sweep: &Sweep, out: &Path) -> Result<Collected, IoError> {
         found.push((p, name, value));
     }
     let table = sweep_table(&sweep.fields, &found);
+    std::fs::create_dir_all(out).map_err(|e| IoError::os(out, "create directory", e))?;
     write_atomic(&out.join("sweep.csv"), table.to_csv().as_bytes())?;
     Ok(Collected { table, missing })
 }
