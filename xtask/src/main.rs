@@ -1,8 +1,13 @@
 //! `cargo xtask reproduce-figures [--quick] [--only ID]`: runs the scenes of `scenarios/`,
 //! writes figures under `results/` and prints one `PASS ID` / `FAIL ID` line per check of
 //! `shared/TARGETS.md` with the measured and the target values.
+//!
+//! `--shard K/N` runs only every N-th check of the plan starting at K and writes its lines to
+//! `OUT/shard-K-of-N.json`; `--report` merges the shard files of `OUT` into the PASS/FAIL
+//! lines (see `shard.rs` and docs/cluster.md).
 
 mod checks;
+mod shard;
 mod suite;
 mod thermal;
 
@@ -33,14 +38,40 @@ enum Cmd {
         /// Output directory of figures and runs.
         #[arg(long, default_value = "results")]
         out: std::path::PathBuf,
+        /// Run only shard K of N (the checks at plan index i with i % N == K − 1, K 1-based) and
+        /// write their lines to <out>/shard-K-of-N.json.
+        #[arg(long, value_name = "K/N", conflicts_with = "report")]
+        shard: Option<hotfrac_cli::sweep::Shard>,
+        /// Merge every <out>/shard-K-of-N.json into the PASS/FAIL lines (runs nothing).
+        #[arg(long)]
+        report: bool,
+        /// Print a `::check ID` line before each check and `::end` after the last (used by
+        /// --shard to split a child's output).
+        #[arg(long, hide = true)]
+        mark_checks: bool,
     },
 }
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
-        Cmd::ReproduceFigures { quick, only, out } => {
-            let ok = run_suite(quick, &only, &out)?;
+        Cmd::ReproduceFigures {
+            quick,
+            only,
+            out,
+            shard,
+            report,
+            mark_checks,
+        } => {
+            let ok = if report {
+                report_shards(&out)?
+            } else if let Some(sh) = shard {
+                std::fs::create_dir_all(&out)?;
+                let plan: Vec<String> = plan(quick, &only).iter().map(|s| s.to_string()).collect();
+                shard::run_shard(&plan, sh.index, sh.count, quick, &out)?
+            } else {
+                run_suite(quick, &only, &out, mark_checks)?
+            };
             if !ok {
                 std::process::exit(1);
             }
@@ -49,13 +80,11 @@ fn main() -> Result<()> {
     Ok(())
 }
 
-/// Run the suite; returns whether every check passed.
-fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    std::fs::create_dir_all(out)?;
-    let mut suite = Suite::new(quick, root, out.to_path_buf());
-    type Check = fn(&mut Suite) -> Result<()>;
-    let checks: [(&str, Check); 11] = [
+type Check = fn(&mut Suite) -> Result<()>;
+
+/// Every check of the suite, in suite order.
+fn all_checks() -> [(&'static str, Check); 11] {
+    [
         ("table2", checks::table2),
         ("fig2", checks::fig2),
         ("fig3", thermal::fig3),
@@ -67,20 +96,63 @@ fn run_suite(quick: bool, only: &[String], out: &Path) -> Result<bool> {
         ("fig19", thermal::fig19),
         ("speed-error-ucs", checks::speed_error),
         ("resolution", checks::resolution),
-    ];
+    ]
+}
+
+/// Whether check `id` runs with these flags.
+fn selected(id: &str, quick: bool, only: &[String]) -> bool {
+    if !only.is_empty() && !only.iter().any(|o| o == id) {
+        return false;
+    }
+    // The resolution study is long: it runs in the full suite or when asked for.
+    !(id == "resolution" && quick && only.is_empty())
+}
+
+/// The ids the suite runs with these flags, in suite order (what `--shard` splits).
+fn plan(quick: bool, only: &[String]) -> Vec<&'static str> {
+    all_checks()
+        .iter()
+        .map(|c| c.0)
+        .filter(|id| selected(id, quick, only))
+        .collect()
+}
+
+/// Merge the shard files of `out` and print their lines; returns whether the suite passed.
+fn report_shards(out: &Path) -> Result<bool> {
+    let (lines, ok, count, quick) = shard::report(out)?;
+    for l in &lines {
+        println!("{l}");
+    }
+    println!(
+        "suite {} (merged from {count} shards, {} mode); figures in {}",
+        if ok { "passed" } else { "had failures" },
+        if quick { "quick" } else { "full" },
+        out.display()
+    );
+    Ok(ok)
+}
+
+/// Run the suite; returns whether every check passed. With `mark`, each check's output is
+/// preceded by a `::check ID` line and the last one followed by `::end`.
+fn run_suite(quick: bool, only: &[String], out: &Path, mark: bool) -> Result<bool> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    std::fs::create_dir_all(out)?;
+    let mut suite = Suite::new(quick, root, out.to_path_buf());
     let t = Instant::now();
-    for (id, f) in checks {
-        if !only.is_empty() && !only.iter().any(|o| o == id) {
+    for (id, f) in all_checks() {
+        if !selected(id, quick, only) {
             continue;
         }
-        // The resolution study is long: it runs in the full suite or when asked for.
-        if id == "resolution" && quick && only.is_empty() {
-            continue;
+        if mark {
+            println!("{}{id}", shard::CHECK_MARKER);
         }
         if let Err(e) = f(&mut suite) {
             println!("FAIL {id}: error {e:#}");
             suite.all_ok = false;
         }
+    }
+    if mark {
+        println!("{}", shard::END_MARKER);
     }
     println!(
         "suite {} in {:.1} s ({} mode); figures in {}",
