@@ -198,7 +198,9 @@ pub fn run_shard(
         let stdout = child.stdout.take().context("the child's output")?;
         for l in std::io::BufReader::new(stdout).lines() {
             let l = l?;
-            println!("{l}");
+            if !l.starts_with(CHECK_MARKER) && l.trim() != END_MARKER {
+                println!("{l}");
+            }
             lines.push(l);
         }
         let status = child.wait()?;
