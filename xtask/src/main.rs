@@ -7,6 +7,7 @@
 //! lines (see `shard.rs` and docs/cluster.md).
 
 mod checks;
+mod fluid;
 mod shard;
 mod suite;
 mod thermal;
@@ -32,7 +33,7 @@ enum Cmd {
         /// CI: under 5 minutes on 2 cores.
         #[arg(long)]
         quick: bool,
-        /// Run only these checks (table2, fig2, fig3, fig6, table3, fig7, fig4, fig5, fig19, speed-error-ucs, resolution).
+        /// Run only these checks (table2, fig2, fig3, fig6, table3, fig7, fig4, fig5, fig19, speed-error-ucs, perm, pressurise, bd, speed-error-hf, resolution).
         #[arg(long)]
         only: Vec<String>,
         /// Output directory of figures and runs.
@@ -83,7 +84,7 @@ fn main() -> Result<()> {
 type Check = fn(&mut Suite) -> Result<()>;
 
 /// Every check of the suite, in suite order.
-fn all_checks() -> [(&'static str, Check); 11] {
+fn all_checks() -> [(&'static str, Check); 15] {
     [
         ("table2", checks::table2),
         ("fig2", checks::fig2),
@@ -95,6 +96,10 @@ fn all_checks() -> [(&'static str, Check); 11] {
         ("fig5", thermal::fig5),
         ("fig19", thermal::fig19),
         ("speed-error-ucs", checks::speed_error),
+        ("perm", fluid::perm),
+        ("pressurise", fluid::pressurise),
+        ("bd", fluid::bd),
+        ("speed-error-hf", fluid::speed_error_hf),
         ("resolution", checks::resolution),
     ]
 }

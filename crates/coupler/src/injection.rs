@@ -5,7 +5,8 @@
 //! fluid enters the cracks it opened. The breakdown pressure is the peak borehole pressure once
 //! the pressure has fallen [`BREAKDOWN_DROP`] below it; a run whose pressure never fell has no
 //! breakdown. **Stabilised** (the stop rule): after breakdown, the borehole pressure changed
-//! by less than `stable_tolerance` × the peak over the last `stable_window_s`.
+//! by less than `stable_tolerance` × the peak over the last `stable_window_s`, a window that
+//! starts after the peak.
 
 use crate::fluid::FluidRun;
 use crate::progress::{Observer, Progress};
@@ -67,12 +68,12 @@ pub struct FluidMeasure {
     pub peak: (Real, Real),
     /// Whether the pressure fell [`BREAKDOWN_DROP`] below the peak.
     pub broke_down: bool,
-    /// Time the measuring started (the fluid clock at the start of the phase), s.
-    pub t0: Real,
     /// Particle snapshots of the fluid phase.
     pub frames: Vec<ParticleFrame>,
     /// Domain snapshots (polygons with pressure and saturation), at the same instants.
     pub cells: Vec<CellFrame>,
+    /// Apparent volume of the borehole domain when the fluid started, m³ per metre.
+    pub borehole_volume0: Option<Real>,
 }
 
 impl Default for FluidMeasure {
@@ -81,9 +82,9 @@ impl Default for FluidMeasure {
             series: ScalarSeries::new(FLUID_COLUMNS),
             peak: (0.0, 0.0),
             broke_down: false,
-            t0: 0.0,
             frames: Vec::new(),
             cells: Vec::new(),
+            borehole_volume0: None,
         }
     }
 }
@@ -178,15 +179,16 @@ impl FluidMeasure {
         });
     }
 
-    /// The injection stop rule: the time limit, or a stabilised pressure after breakdown.
+    /// The injection stop rule: the time limit (`elapsed_s` of the phase), or a stabilised
+    /// pressure after breakdown.
     pub fn injection_done(
         &self,
-        time_s: Real,
+        elapsed_s: Real,
         max_time_s: Real,
         window_s: Real,
         tolerance: Real,
     ) -> Option<String> {
-        if time_s - self.t0 >= max_time_s {
+        if elapsed_s >= max_time_s {
             return Some(format!("{max_time_s} s of injection"));
         }
         if !self.broke_down {
@@ -195,7 +197,12 @@ impl FluidMeasure {
         let k = self.series.column_index("borehole_pressure_mpa")?;
         let rows = &self.series.rows;
         let now = rows.last()?;
+        // The window lies wholly after the peak: a pressure still rising towards it, or
+        // falling from it, is not stabilised.
         let then = rows.iter().rev().find(|r| now[0] - r[0] >= window_s)?;
+        if then[0] < self.peak.1 {
+            return None;
+        }
         let change = (now[k] - then[k]).abs();
         (change <= tolerance * self.peak.0 * 1e-6).then(|| {
             format!(
@@ -207,9 +214,9 @@ impl FluidMeasure {
     }
 
     /// The permeability stop rule: flow in and flow out within `tolerance` of each other
-    /// (with flow), or the time limit.
-    pub fn steady(&self, time_s: Real, max_time_s: Real, tolerance: Real) -> Option<String> {
-        if time_s - self.t0 >= max_time_s {
+    /// (with flow), or the time limit (`elapsed_s` of the phase).
+    pub fn steady(&self, elapsed_s: Real, max_time_s: Real, tolerance: Real) -> Option<String> {
+        if elapsed_s >= max_time_s {
             return Some(format!("{max_time_s} s of flow"));
         }
         let r = self.series.rows.last()?;
