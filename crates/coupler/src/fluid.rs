@@ -26,6 +26,7 @@ use hotfrac_hydraulics::{
 };
 use hotfrac_mechanics::contacts::touching;
 use hotfrac_mechanics::{BreakCursor, MechanicsWorld, Side};
+use std::time::Instant;
 
 impl From<hotfrac_hydraulics::HydraulicError> for CouplerError {
     fn from(e: hotfrac_hydraulics::HydraulicError) -> Self {
@@ -44,6 +45,22 @@ struct Pairs {
     kn: Vec<Real>,
 }
 
+/// Wall-clock time spent in each part of [`FluidRun::step`] so far, s (for profiling; read by
+/// the `coupled` bench). Each part is timed with one `Instant` pair per step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidProfile {
+    /// Fluid steps timed.
+    pub steps: u64,
+    /// Draining the break events, tagging crack causes, merging bonds and contacts into pairs.
+    pub gather_s: f64,
+    /// Re-deriving the domains where the pairs changed.
+    pub topology_s: f64,
+    /// `Hydraulics::advance` (geometry, channels, the solve, the fluid update).
+    pub advance_s: f64,
+    /// Zeroing the external force and adding Eq. 19–20.
+    pub forces_s: f64,
+}
+
 /// The fluid of a scene and its view of the mechanics.
 pub struct FluidRun {
     /// The hydraulic state.
@@ -60,6 +77,8 @@ pub struct FluidRun {
     pub hydraulic_cracks: usize,
     /// The last step's report.
     pub last: FluidStepReport,
+    /// Time per part of the steps so far.
+    pub profile: FluidProfile,
 }
 
 fn wall_box(w: &MechanicsWorld) -> WallBox {
@@ -105,6 +124,7 @@ impl FluidRun {
             walls,
             hydraulic_cracks: 0,
             last: FluidStepReport::default(),
+            profile: FluidProfile::default(),
         })
     }
 
@@ -115,6 +135,7 @@ impl FluidRun {
         dt: Real,
         temperature: Option<&[Real]>,
     ) -> Result<(), CouplerError> {
+        let t0 = Instant::now();
         // The bonds broken since the last step become candidate open edges; the ones next to
         // a pressurised domain were broken by the fluid.
         let first_new = w.cracks.len() - self.breaks.drain(w).len();
@@ -137,17 +158,28 @@ impl FluidRun {
         gather(w, &self.broken, &mut self.pairs);
         // The external force is written while the input borrows the rest of the world.
         let mut ext = std::mem::take(&mut w.particles.external_force);
+        let t1 = Instant::now();
+        let mut t = [t1; 3];
         let result = (|| {
             let input = input_of(w, &self.pairs, self.borehole, self.walls, temperature);
             self.hyd.sync_topology(&input)?;
+            t[0] = Instant::now();
             self.last = self.hyd.advance(&input, dt)?;
+            t[1] = Instant::now();
             for f in ext.iter_mut() {
                 *f = Vec2::ZERO;
             }
             self.hyd.add_forces(&input, &mut ext);
+            t[2] = Instant::now();
             Ok(())
         })();
         w.particles.external_force = ext;
+        let pr = &mut self.profile;
+        pr.steps += 1;
+        pr.gather_s += (t1 - t0).as_secs_f64();
+        pr.topology_s += (t[0].max(t1) - t1).as_secs_f64();
+        pr.advance_s += (t[1].max(t[0]) - t[0]).as_secs_f64();
+        pr.forces_s += (t[2].max(t[1]) - t[1]).as_secs_f64();
         result
     }
 
