@@ -68,6 +68,18 @@ pub struct FluidRun {
     pairs: Pairs,
     /// Broken bonds `(i, j)`, sorted: the pairs that may be open edges.
     broken: Vec<(u32, u32)>,
+    /// Keys `i << 32 | j` of the pairs that were edges of the domain graph (closed, or open
+    /// below the cut-off gap) at the last gather, sorted; and the same for this gather.
+    edges: Vec<u64>,
+    edges_new: Vec<u64>,
+    /// Pairs whose edge status changed between the last two gathers (then the input to
+    /// `update_topology`), sorted.
+    changed: Vec<(u32, u32)>,
+    /// Pairs that are edges by their status but were left out of the graph by the crossing
+    /// rule (re-submitted at every step, as a full scan would find them), sorted.
+    pending: Vec<(u32, u32)>,
+    /// `DomainSet::crossing_events` after the last topology update.
+    crossings_seen: u64,
     breaks: BreakCursor,
     /// The borehole, if the scene has one.
     pub borehole: Option<Borehole>,
@@ -111,14 +123,24 @@ impl FluidRun {
             .collect();
         broken.sort_unstable();
         broken.dedup();
-        gather(w, &broken, &mut pairs);
+        let mut edges = Vec::new();
+        gather(w, &broken, params.cutoff_gap_m, &mut pairs, &mut edges);
         let input = input_of(w, &pairs, borehole, walls, temperature);
         input.validate()?;
         let hyd = Hydraulics::new(params, conditions, drive, &input)?;
+        let mut pending = Vec::new();
+        hyd.domains()
+            .changed_pairs(&input, &hyd.params, &mut pending);
+        let crossings_seen = hyd.domains().crossing_events();
         Ok(Self {
             hyd,
             pairs,
             broken,
+            edges,
+            edges_new: Vec::new(),
+            changed: Vec::new(),
+            pending,
+            crossings_seen,
             breaks: BreakCursor::at_end(w),
             borehole,
             walls,
@@ -155,14 +177,40 @@ impl FluidRun {
                 self.hydraulic_cracks += 1;
             }
         }
-        gather(w, &self.broken, &mut self.pairs);
+        gather(
+            w,
+            &self.broken,
+            self.hyd.params.cutoff_gap_m,
+            &mut self.pairs,
+            &mut self.edges_new,
+        );
+        // The pairs whose edge status changed: the symmetric difference of the two sorted
+        // edge-key lists, with the pairs the crossing rule keeps out (module docs, step 1).
+        changed_between(
+            &self.edges,
+            &self.edges_new,
+            &self.pending,
+            &mut self.changed,
+        );
+        std::mem::swap(&mut self.edges, &mut self.edges_new);
         // The external force is written while the input borrows the rest of the world.
         let mut ext = std::mem::take(&mut w.particles.external_force);
         let t1 = Instant::now();
         let mut t = [t1; 3];
         let result = (|| {
             let input = input_of(w, &self.pairs, self.borehole, self.walls, temperature);
-            self.hyd.sync_topology(&input)?;
+            if !self.changed.is_empty() {
+                self.hyd.update_topology(&input, &self.changed)?;
+            }
+            let crossings = self.hyd.domains().crossing_events();
+            if crossings != self.crossings_seen || !self.pending.is_empty() {
+                // The crossing rule acted (rare: open pairs within the cut-off crossing an
+                // edge): find the wanted pairs it keeps out by a full scan.
+                self.hyd
+                    .domains()
+                    .changed_pairs(&input, &self.hyd.params, &mut self.pending);
+                self.crossings_seen = crossings;
+            }
             t[0] = Instant::now();
             self.last = self.hyd.advance(&input, dt)?;
             t[1] = Instant::now();
@@ -238,10 +286,68 @@ fn input_of<'a>(
     }
 }
 
+/// Sorted union of the symmetric difference of the sorted key lists `old` and `new` and the
+/// sorted pairs `pending`, into `out` (pairs `(i, j)`, i < j, sorted, no duplicates).
+fn changed_between(old: &[u64], new: &[u64], pending: &[(u32, u32)], out: &mut Vec<(u32, u32)>) {
+    out.clear();
+    let (mut a, mut b, mut c) = (0usize, 0usize, 0usize);
+    let pair = |k: u64| ((k >> 32) as u32, k as u32);
+    let key = |p: (u32, u32)| ((p.0 as u64) << 32) | p.1 as u64;
+    loop {
+        // The smallest key of the difference still to come.
+        let next = loop {
+            match (old.get(a), new.get(b)) {
+                (Some(&x), Some(&y)) if x == y => {
+                    a += 1;
+                    b += 1;
+                }
+                (Some(&x), Some(&y)) => {
+                    let k = x.min(y);
+                    if x < y {
+                        a += 1;
+                    } else {
+                        b += 1;
+                    }
+                    break Some(k);
+                }
+                (Some(&x), None) => {
+                    a += 1;
+                    break Some(x);
+                }
+                (None, Some(&y)) => {
+                    b += 1;
+                    break Some(y);
+                }
+                (None, None) => break None,
+            }
+        };
+        // Pending pairs before (or equal to) it.
+        while c < pending.len() && next.is_none_or(|k| key(pending[c]) <= k) {
+            if next != Some(key(pending[c])) {
+                out.push(pending[c]);
+            }
+            c += 1;
+        }
+        match next {
+            Some(k) => out.push(pair(k)),
+            None => break,
+        }
+    }
+}
+
 /// Merge the alive bonds and the contact candidates (both sorted by `(i, j)`) into `out`:
 /// bonded pairs (with the contact's compressive force added when the pair also touches),
-/// touching contacts, and broken bonds not in touch as open pairs with their gap.
-fn gather(w: &MechanicsWorld, broken: &[(u32, u32)], out: &mut Pairs) {
+/// touching contacts, and broken bonds not in touch as open pairs with their gap. `edges`
+/// gets the keys `i << 32 | j` of the pairs that are edges of the domain graph (closed, or
+/// open by less than `cutoff`), sorted.
+fn gather(
+    w: &MechanicsWorld,
+    broken: &[(u32, u32)],
+    cutoff: Real,
+    out: &mut Pairs,
+    edges: &mut Vec<u64>,
+) {
+    edges.clear();
     let p = &w.particles;
     let e = w.material.youngs_modulus_pa;
     let kn = |i: usize, j: usize| {
@@ -315,6 +421,9 @@ fn gather(w: &MechanicsWorld, broken: &[(u32, u32)], out: &mut Pairs) {
             }
             (None, None) => unreachable!("a key comes from a bond or a contact"),
         };
+        if kind != PairKind::Open || gap < cutoff {
+            edges.push(((key.0 as u64) << 32) | key.1 as u64);
+        }
         oi.push(key.0);
         oj.push(key.1);
         ok.push(kind);

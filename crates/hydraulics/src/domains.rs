@@ -80,6 +80,7 @@ pub struct DomainSet {
     dropped: usize,
     revision: u64,
     full_builds: u64,
+    crossing_events: u64,
     scratch_cycle: Vec<u32>,
 }
 
@@ -178,6 +179,9 @@ impl DomainSet {
         }
         self.edges = cand.len();
         self.dropped = dropped;
+        if dropped > 0 {
+            self.crossing_events += 1;
+        }
         self.f_start.clear();
         self.f_len.clear();
         self.alive.clear();
@@ -330,9 +334,13 @@ impl DomainSet {
             }
             if !keep {
                 self.dropped += 1;
+                self.crossing_events += 1;
             }
             keep
         });
+        if !extra.is_empty() {
+            self.crossing_events += 1;
+        }
         ops.extend(extra);
         if ops.is_empty() {
             return Ok(TopologyChange::default());
@@ -645,6 +653,15 @@ impl DomainSet {
     /// Crossing edges left out so far (see the module docs).
     pub fn dropped_crossings(&self) -> usize {
         self.dropped
+    }
+
+    /// Changes whenever the crossing rule left a wanted edge out of the graph or removed a
+    /// present one (at a detection or an update). While it is unchanged and no edge was left
+    /// out before, the graph's edges are exactly the input's edge pairs, so a caller that tracks
+    /// which pairs changed their edge status can pass just those to [`update`](Self::update)
+    /// instead of scanning with [`changed_pairs`](Self::changed_pairs).
+    pub fn crossing_events(&self) -> u64 {
+        self.crossing_events
     }
 
     /// Changes with every detection or update that changed something.
