@@ -8,8 +8,13 @@
 //! of open ones and each pair's contact stiffness k_n = E D t / (r_i + r_j) × the Eq. 10
 //! factor (for F0 of Eq. 17). One fluid step ([`FluidRun::step`]):
 //!
-//! 1. the pairs are gathered and the domains re-derived where their edges changed
-//!    (`sync_topology`: broken bonds, contacts made or lost, gaps crossing the cut-off);
+//! 1. the pairs are gathered and the domains re-derived where their edges changed (broken
+//!    bonds, contacts made or lost, gaps crossing the cut-off): the gather writes the sorted
+//!    keys of the pairs that are edges, and `update_topology` gets their symmetric difference
+//!    with the last gather's, plus the wanted pairs the crossing rule keeps out of the graph
+//!    (found by a full scan only after that rule acted) — the same pairs `sync_topology`'s
+//!    scan of every pair would find (test `tracked_changes_match_a_full_scan`), in O(pairs)
+//!    sequential work without a search per pair;
 //! 2. the fluid advances by the step (explicit sub-steps under the computed bound, or backward
 //!    Euler);
 //! 3. the bonds broken since the last fluid step with a pressurised domain beside them are
@@ -430,5 +435,76 @@ fn gather(
         of.push(force);
         og.push(gap);
         okn.push(kn(i, j));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::specimen::world_from_packing;
+    use hotfrac_mechanics::{
+        IntegrationParameters, MaterialParameters, MechanicsPipeline, WallControl,
+    };
+
+    /// The pairs passed to `update_topology` (edge-status changes plus the pairs kept out by
+    /// the crossing rule) leave the graph exactly as the full scan of `sync_topology` would:
+    /// after every step, a scan finds no pair whose edge status differs from the graph's. The
+    /// borehole is fed fast into weak rock so that bonds break and contacts are made and lost.
+    #[test]
+    fn tracked_changes_match_a_full_scan() {
+        let mut p = hotfrac_packing::hex_lattice(0.02, 0.02, 5e-4, 1e-6);
+        let centre = Vec2::new(0.01, 0.01);
+        p.cut_disc(centre, 2e-3);
+        let material = MaterialParameters {
+            bond_tensile_strength_pa: 2e5,
+            bond_shear_strength_pa: 2e6,
+            ..MaterialParameters::default()
+        };
+        let mut w = world_from_packing(
+            &p,
+            &material,
+            &IntegrationParameters::default(),
+            [WallControl::Servo(1e5); 4],
+        )
+        .unwrap();
+        let mut pipe = MechanicsPipeline::new(&w);
+        pipe.update_time_step(&mut w);
+        let params = HydraulicParameters {
+            viscosity_pa_s: 1e-4,
+            ..HydraulicParameters::default()
+        };
+        let borehole = Borehole {
+            centre,
+            radius: 2e-3,
+        };
+        let mut f = FluidRun::new(
+            &w,
+            params,
+            WallConditions::default(),
+            BoreholeDrive::Rate(1e-2),
+            Some(borehole),
+            true,
+            None,
+        )
+        .unwrap();
+        let mut scan = Vec::new();
+        let mut updates = 0;
+        for _ in 0..600 {
+            pipe.step(&mut w).unwrap();
+            let dt = w.dt;
+            f.step(&mut w, dt, None).unwrap();
+            updates += usize::from(!f.changed.is_empty());
+            let input = input_of(&w, &f.pairs, f.borehole, f.walls, None);
+            f.hyd
+                .domains()
+                .changed_pairs(&input, &f.hyd.params, &mut scan);
+            assert!(
+                scan.is_empty(),
+                "step {}: untracked changes {scan:?}",
+                w.step
+            );
+        }
+        assert!(!w.cracks.is_empty(), "the test must break bonds");
+        assert!(updates > 0, "the test must change the topology");
     }
 }

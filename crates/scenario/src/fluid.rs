@@ -43,7 +43,11 @@ pub struct Injection {
     /// Window of the stabilisation rule, s. Default 5e-4.
     pub stable_window_s: f64,
     /// Mechanical steps between two fluid updates (the fluid clock follows the mechanical
-    /// one, MODEL §7). Default 1.
+    /// one, MODEL §7; each update advances the fluid over the steps since the last). Default 5:
+    /// on the first fluid-driven fracture scene (908 discs, 25 °C, 5 MPa) it moves the
+    /// breakdown pressure by 4e-6 relative and the borehole pressure before breakdown by at most
+    /// 1.6 kPa against 1 (10: 5e-4 and 11 kPa; 20: 1.5e-3 and 20 kPa; docs/performance.md,
+    /// "Coupled step").
     pub fluid_every_steps: u64,
 }
 
@@ -60,7 +64,7 @@ impl Default for Injection {
             max_time_s: 0.01,
             stable_tolerance: 0.01,
             stable_window_s: 5e-4,
-            fluid_every_steps: 1,
+            fluid_every_steps: 5,
         }
     }
 }
