@@ -84,6 +84,7 @@ fn bench_coupled(c: &mut Criterion) {
         fluid.last.saturated
     );
     let before = fluid.profile;
+    let revision = fluid.hyd.domains().revision();
     let mut group = c.benchmark_group("coupled");
     group.sample_size(20);
     group.bench_function("mechanics_only/10k", |b| {
@@ -121,6 +122,11 @@ fn bench_coupled(c: &mut Criterion) {
         (pr.topology_s - before.topology_s) / n,
         (pr.advance_s - before.advance_s) / n,
         (pr.forces_s - before.forces_s) / n,
+    );
+    eprintln!(
+        "topology updates that changed the graph: {} in {} fluid steps",
+        fluid.hyd.domains().revision() - revision,
+        pr.steps - before.steps
     );
     eprintln!(
         "after: borehole at {:.3} MPa, {} saturated, {} cracks",
