@@ -8,8 +8,13 @@
 //! of open ones and each pair's contact stiffness k_n = E D t / (r_i + r_j) × the Eq. 10
 //! factor (for F0 of Eq. 17). One fluid step ([`FluidRun::step`]):
 //!
-//! 1. the pairs are gathered and the domains re-derived where their edges changed
-//!    (`sync_topology`: broken bonds, contacts made or lost, gaps crossing the cut-off);
+//! 1. the pairs are gathered and the domains re-derived where their edges changed (broken
+//!    bonds, contacts made or lost, gaps crossing the cut-off): the gather writes the sorted
+//!    keys of the pairs that are edges, and `update_topology` gets their symmetric difference
+//!    with the last gather's, plus the wanted pairs the crossing rule keeps out of the graph
+//!    (found by a full scan only after that rule acted) — the same pairs `sync_topology`'s
+//!    scan of every pair would find (test `tracked_changes_match_a_full_scan`), in O(pairs)
+//!    sequential work without a search per pair;
 //! 2. the fluid advances by the step (explicit sub-steps under the computed bound, or backward
 //!    Euler);
 //! 3. the bonds broken since the last fluid step with a pressurised domain beside them are
@@ -26,6 +31,7 @@ use hotfrac_hydraulics::{
 };
 use hotfrac_mechanics::contacts::touching;
 use hotfrac_mechanics::{BreakCursor, MechanicsWorld, Side};
+use std::time::Instant;
 
 impl From<hotfrac_hydraulics::HydraulicError> for CouplerError {
     fn from(e: hotfrac_hydraulics::HydraulicError) -> Self {
@@ -44,6 +50,22 @@ struct Pairs {
     kn: Vec<Real>,
 }
 
+/// Wall-clock time spent in each part of [`FluidRun::step`] so far, s (for profiling; read by
+/// the `coupled` bench). Each part is timed with one `Instant` pair per step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidProfile {
+    /// Fluid steps timed.
+    pub steps: u64,
+    /// Draining the break events, tagging crack causes, merging bonds and contacts into pairs.
+    pub gather_s: f64,
+    /// Re-deriving the domains where the pairs changed.
+    pub topology_s: f64,
+    /// `Hydraulics::advance` (geometry, channels, the solve, the fluid update).
+    pub advance_s: f64,
+    /// Zeroing the external force and adding Eq. 19–20.
+    pub forces_s: f64,
+}
+
 /// The fluid of a scene and its view of the mechanics.
 pub struct FluidRun {
     /// The hydraulic state.
@@ -51,6 +73,18 @@ pub struct FluidRun {
     pairs: Pairs,
     /// Broken bonds `(i, j)`, sorted: the pairs that may be open edges.
     broken: Vec<(u32, u32)>,
+    /// Keys `i << 32 | j` of the pairs that were edges of the domain graph (closed, or open
+    /// below the cut-off gap) at the last gather, sorted; and the same for this gather.
+    edges: Vec<u64>,
+    edges_new: Vec<u64>,
+    /// Pairs whose edge status changed between the last two gathers (then the input to
+    /// `update_topology`), sorted.
+    changed: Vec<(u32, u32)>,
+    /// Pairs that are edges by their status but were left out of the graph by the crossing
+    /// rule (re-submitted at every step, as a full scan would find them), sorted.
+    pending: Vec<(u32, u32)>,
+    /// `DomainSet::crossing_events` after the last topology update.
+    crossings_seen: u64,
     breaks: BreakCursor,
     /// The borehole, if the scene has one.
     pub borehole: Option<Borehole>,
@@ -60,6 +94,8 @@ pub struct FluidRun {
     pub hydraulic_cracks: usize,
     /// The last step's report.
     pub last: FluidStepReport,
+    /// Time per part of the steps so far.
+    pub profile: FluidProfile,
 }
 
 fn wall_box(w: &MechanicsWorld) -> WallBox {
@@ -92,19 +128,30 @@ impl FluidRun {
             .collect();
         broken.sort_unstable();
         broken.dedup();
-        gather(w, &broken, &mut pairs);
+        let mut edges = Vec::new();
+        gather(w, &broken, params.cutoff_gap_m, &mut pairs, &mut edges);
         let input = input_of(w, &pairs, borehole, walls, temperature);
         input.validate()?;
         let hyd = Hydraulics::new(params, conditions, drive, &input)?;
+        let mut pending = Vec::new();
+        hyd.domains()
+            .changed_pairs(&input, &hyd.params, &mut pending);
+        let crossings_seen = hyd.domains().crossing_events();
         Ok(Self {
             hyd,
             pairs,
             broken,
+            edges,
+            edges_new: Vec::new(),
+            changed: Vec::new(),
+            pending,
+            crossings_seen,
             breaks: BreakCursor::at_end(w),
             borehole,
             walls,
             hydraulic_cracks: 0,
             last: FluidStepReport::default(),
+            profile: FluidProfile::default(),
         })
     }
 
@@ -115,6 +162,7 @@ impl FluidRun {
         dt: Real,
         temperature: Option<&[Real]>,
     ) -> Result<(), CouplerError> {
+        let t0 = Instant::now();
         // The bonds broken since the last step become candidate open edges; the ones next to
         // a pressurised domain were broken by the fluid.
         let first_new = w.cracks.len() - self.breaks.drain(w).len();
@@ -134,20 +182,57 @@ impl FluidRun {
                 self.hydraulic_cracks += 1;
             }
         }
-        gather(w, &self.broken, &mut self.pairs);
+        gather(
+            w,
+            &self.broken,
+            self.hyd.params.cutoff_gap_m,
+            &mut self.pairs,
+            &mut self.edges_new,
+        );
+        // The pairs whose edge status changed: the symmetric difference of the two sorted
+        // edge-key lists, with the pairs the crossing rule keeps out (module docs, step 1).
+        changed_between(
+            &self.edges,
+            &self.edges_new,
+            &self.pending,
+            &mut self.changed,
+        );
+        std::mem::swap(&mut self.edges, &mut self.edges_new);
         // The external force is written while the input borrows the rest of the world.
         let mut ext = std::mem::take(&mut w.particles.external_force);
+        let t1 = Instant::now();
+        let mut t = [t1; 3];
         let result = (|| {
             let input = input_of(w, &self.pairs, self.borehole, self.walls, temperature);
-            self.hyd.sync_topology(&input)?;
+            if !self.changed.is_empty() {
+                self.hyd.update_topology(&input, &self.changed)?;
+            }
+            let crossings = self.hyd.domains().crossing_events();
+            if crossings != self.crossings_seen || !self.pending.is_empty() {
+                // The crossing rule acted (rare: open pairs within the cut-off crossing an
+                // edge): find the wanted pairs it keeps out by a full scan.
+                self.hyd
+                    .domains()
+                    .changed_pairs(&input, &self.hyd.params, &mut self.pending);
+                self.crossings_seen = crossings;
+            }
+            t[0] = Instant::now();
             self.last = self.hyd.advance(&input, dt)?;
+            t[1] = Instant::now();
             for f in ext.iter_mut() {
                 *f = Vec2::ZERO;
             }
             self.hyd.add_forces(&input, &mut ext);
+            t[2] = Instant::now();
             Ok(())
         })();
         w.particles.external_force = ext;
+        let pr = &mut self.profile;
+        pr.steps += 1;
+        pr.gather_s += (t1 - t0).as_secs_f64();
+        pr.topology_s += (t[0].max(t1) - t1).as_secs_f64();
+        pr.advance_s += (t[1].max(t[0]) - t[0]).as_secs_f64();
+        pr.forces_s += (t[2].max(t[1]) - t[1]).as_secs_f64();
         result
     }
 
@@ -206,10 +291,68 @@ fn input_of<'a>(
     }
 }
 
+/// Sorted union of the symmetric difference of the sorted key lists `old` and `new` and the
+/// sorted pairs `pending`, into `out` (pairs `(i, j)`, i < j, sorted, no duplicates).
+fn changed_between(old: &[u64], new: &[u64], pending: &[(u32, u32)], out: &mut Vec<(u32, u32)>) {
+    out.clear();
+    let (mut a, mut b, mut c) = (0usize, 0usize, 0usize);
+    let pair = |k: u64| ((k >> 32) as u32, k as u32);
+    let key = |p: (u32, u32)| ((p.0 as u64) << 32) | p.1 as u64;
+    loop {
+        // The smallest key of the difference still to come.
+        let next = loop {
+            match (old.get(a), new.get(b)) {
+                (Some(&x), Some(&y)) if x == y => {
+                    a += 1;
+                    b += 1;
+                }
+                (Some(&x), Some(&y)) => {
+                    let k = x.min(y);
+                    if x < y {
+                        a += 1;
+                    } else {
+                        b += 1;
+                    }
+                    break Some(k);
+                }
+                (Some(&x), None) => {
+                    a += 1;
+                    break Some(x);
+                }
+                (None, Some(&y)) => {
+                    b += 1;
+                    break Some(y);
+                }
+                (None, None) => break None,
+            }
+        };
+        // Pending pairs before (or equal to) it.
+        while c < pending.len() && next.is_none_or(|k| key(pending[c]) <= k) {
+            if next != Some(key(pending[c])) {
+                out.push(pending[c]);
+            }
+            c += 1;
+        }
+        match next {
+            Some(k) => out.push(pair(k)),
+            None => break,
+        }
+    }
+}
+
 /// Merge the alive bonds and the contact candidates (both sorted by `(i, j)`) into `out`:
 /// bonded pairs (with the contact's compressive force added when the pair also touches),
-/// touching contacts, and broken bonds not in touch as open pairs with their gap.
-fn gather(w: &MechanicsWorld, broken: &[(u32, u32)], out: &mut Pairs) {
+/// touching contacts, and broken bonds not in touch as open pairs with their gap. `edges`
+/// gets the keys `i << 32 | j` of the pairs that are edges of the domain graph (closed, or
+/// open by less than `cutoff`), sorted.
+fn gather(
+    w: &MechanicsWorld,
+    broken: &[(u32, u32)],
+    cutoff: Real,
+    out: &mut Pairs,
+    edges: &mut Vec<u64>,
+) {
+    edges.clear();
     let p = &w.particles;
     let e = w.material.youngs_modulus_pa;
     let kn = |i: usize, j: usize| {
@@ -283,11 +426,85 @@ fn gather(w: &MechanicsWorld, broken: &[(u32, u32)], out: &mut Pairs) {
             }
             (None, None) => unreachable!("a key comes from a bond or a contact"),
         };
+        if kind != PairKind::Open || gap < cutoff {
+            edges.push(((key.0 as u64) << 32) | key.1 as u64);
+        }
         oi.push(key.0);
         oj.push(key.1);
         ok.push(kind);
         of.push(force);
         og.push(gap);
         okn.push(kn(i, j));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::specimen::world_from_packing;
+    use hotfrac_mechanics::{
+        IntegrationParameters, MaterialParameters, MechanicsPipeline, WallControl,
+    };
+
+    /// The pairs passed to `update_topology` (edge-status changes plus the pairs kept out by
+    /// the crossing rule) leave the graph exactly as the full scan of `sync_topology` would:
+    /// after every step, a scan finds no pair whose edge status differs from the graph's. The
+    /// borehole is fed fast into weak rock so that bonds break and contacts are made and lost.
+    #[test]
+    fn tracked_changes_match_a_full_scan() {
+        let mut p = hotfrac_packing::hex_lattice(0.02, 0.02, 5e-4, 1e-6);
+        let centre = Vec2::new(0.01, 0.01);
+        p.cut_disc(centre, 2e-3);
+        let material = MaterialParameters {
+            bond_tensile_strength_pa: 2e5,
+            bond_shear_strength_pa: 2e6,
+            ..MaterialParameters::default()
+        };
+        let mut w = world_from_packing(
+            &p,
+            &material,
+            &IntegrationParameters::default(),
+            [WallControl::Servo(1e5); 4],
+        )
+        .unwrap();
+        let mut pipe = MechanicsPipeline::new(&w);
+        pipe.update_time_step(&mut w);
+        let params = HydraulicParameters {
+            viscosity_pa_s: 1e-4,
+            ..HydraulicParameters::default()
+        };
+        let borehole = Borehole {
+            centre,
+            radius: 2e-3,
+        };
+        let mut f = FluidRun::new(
+            &w,
+            params,
+            WallConditions::default(),
+            BoreholeDrive::Rate(1e-2),
+            Some(borehole),
+            true,
+            None,
+        )
+        .unwrap();
+        let mut scan = Vec::new();
+        let mut updates = 0;
+        for _ in 0..600 {
+            pipe.step(&mut w).unwrap();
+            let dt = w.dt;
+            f.step(&mut w, dt, None).unwrap();
+            updates += usize::from(!f.changed.is_empty());
+            let input = input_of(&w, &f.pairs, f.borehole, f.walls, None);
+            f.hyd
+                .domains()
+                .changed_pairs(&input, &f.hyd.params, &mut scan);
+            assert!(
+                scan.is_empty(),
+                "step {}: untracked changes {scan:?}",
+                w.step
+            );
+        }
+        assert!(!w.cracks.is_empty(), "the test must break bonds");
+        assert!(updates > 0, "the test must change the topology");
     }
 }
