@@ -2,32 +2,10 @@
 //! equalising, conservation, the explicit bound, forces, splits, permeability (Eq. 29).
 
 mod common;
-use common::Scene;
+use common::{rhombus, Scene};
 use hotfrac_core::{Real, Vec2};
 use hotfrac_hydraulics::*;
 
-/// Four discs of radius r: a rhombus of two equilateral triangles sharing edge 1–2.
-fn rhombus(r: Real) -> Scene {
-    let h = 3f64.sqrt() * r;
-    let mut s = Scene {
-        pos: vec![
-            Vec2::new(0.0, 0.0),
-            Vec2::new(2.0 * r, 0.0),
-            Vec2::new(r, h),
-            Vec2::new(3.0 * r, h),
-        ],
-        radius: vec![r; 4],
-        ..Scene::default()
-    };
-    s.set_pairs(vec![
-        (0, 1, PairKind::Contact),
-        (0, 2, PairKind::Contact),
-        (1, 2, PairKind::Contact),
-        (1, 3, PairKind::Contact),
-        (2, 3, PairKind::Contact),
-    ]);
-    s
-}
 
 /// A ring of n touching discs of radius r around the origin (a borehole domain).
 fn ring(n: usize, r: Real) -> Scene {

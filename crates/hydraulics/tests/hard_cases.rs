@@ -213,23 +213,7 @@ fn domain_closing_to_zero_area() {
     let r = 1e-3;
     let h3 = 3f64.sqrt() * r;
     for integrator in [Integrator::Implicit, Integrator::Explicit] {
-        let mut s = Scene {
-            pos: vec![
-                Vec2::new(0.0, 0.0),
-                Vec2::new(2.0 * r, 0.0),
-                Vec2::new(r, h3),
-                Vec2::new(3.0 * r, h3),
-            ],
-            radius: vec![r; 4],
-            ..Scene::default()
-        };
-        s.set_pairs(vec![
-            (0, 1, PairKind::Contact),
-            (0, 2, PairKind::Contact),
-            (1, 2, PairKind::Contact),
-            (1, 3, PairKind::Contact),
-            (2, 3, PairKind::Contact),
-        ]);
+        let mut s = common::rhombus(r);
         let p = HydraulicParameters {
             initial_fill: 1.0,
             integrator,
