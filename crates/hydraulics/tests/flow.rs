@@ -6,7 +6,6 @@ use common::{rhombus, Scene};
 use hotfrac_core::{Real, Vec2};
 use hotfrac_hydraulics::*;
 
-
 /// A ring of n touching discs of radius r around the origin (a borehole domain).
 fn ring(n: usize, r: Real) -> Scene {
     let big = r / (std::f64::consts::PI / n as Real).sin();
