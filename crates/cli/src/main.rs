@@ -103,6 +103,32 @@ fn real_main() -> Result<()> {
                 "  cracks: {} tensile, {} shear; energy balance error {:.2e}",
                 s.cracks_tensile, s.cracks_shear, s.energy_balance_error
             );
+            if let Some(e) = s.heat_balance_error {
+                println!("  heat balance error {e:.2e}");
+            }
+            if let Some(e) = s.fluid_balance_error {
+                println!("  fluid balance error {e:.2e}");
+            }
+            if let Some(p) = s.breakdown_pressure_mpa {
+                println!("  breakdown pressure {p:.2} MPa");
+            } else if let Some(p) = s.peak_borehole_pressure_mpa {
+                println!("  no breakdown; peak borehole pressure {p:.2} MPa");
+            }
+            if let Some(v) = s.injected_volume_m3 {
+                println!("  injected {v:.4e} m³ per metre");
+            }
+            if let Some(k) = s.hydraulic_conductivity_m_s {
+                println!("  hydraulic conductivity {k:.3e} m/s (Eq. 29)");
+            }
+            // The time per stage (the schedule's counters, also in summary.json).
+            let stages: Vec<String> = s
+                .stages
+                .iter()
+                .map(|c| format!("{} {:.2} s", c.stage, c.seconds))
+                .collect();
+            if !stages.is_empty() {
+                println!("  time per stage: {}", stages.join(", "));
+            }
             println!("  stopped: {}", s.stop_reason);
             println!("  outputs in {}", out.display());
         }
