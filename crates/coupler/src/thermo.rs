@@ -26,7 +26,7 @@ use hotfrac_core::{Real, ROOM_TEMPERATURE_C, THICKNESS};
 use hotfrac_heat::{conductance, ConductionLinks};
 use hotfrac_mechanics::contacts::touching;
 use hotfrac_mechanics::MechanicsWorld;
-use hotfrac_scenario::{ExpansionDistribution, HeatSettings};
+use hotfrac_scenario::{ExpansionDistribution, ExpansionReading, HeatSettings};
 
 /// Smallest contact-stiffness factor of Eq. 10 (MODEL §4).
 pub const MIN_STIFFNESS_FACTOR: Real = 0.05;
@@ -64,6 +64,8 @@ pub struct ThermoLaws {
     pub peak_temperature: Vec<Real>,
     /// k_t of Eq. 11, 1/K².
     pub slope: Real,
+    /// The proportional reading of Eq. 11: k'_t = k_t / mean α_i, 1/K (`None`: additive).
+    pub proportional: Option<Real>,
     /// γ_T1 of Eq. 9, 1/K.
     pub gain: Real,
     /// γ_T2 of Eq. 10, 1/K.
@@ -78,10 +80,15 @@ pub struct ThermoLaws {
 impl ThermoLaws {
     /// Laws for `n` particles starting at `initial_c`, with α drawn from the settings.
     pub fn new(h: &HeatSettings, n: usize, seed: u64, initial_c: Real) -> Self {
+        let alpha = sample_expansion(&h.expansion, n, seed);
+        let mean = alpha.iter().sum::<Real>() / alpha.len().max(1) as Real;
+        let proportional = (h.expansion_reading == ExpansionReading::Proportional && mean > 0.0)
+            .then(|| h.expansion_slope_per_k2 / mean);
         Self {
-            alpha: sample_expansion(&h.expansion, n, seed),
+            alpha,
             peak_temperature: vec![initial_c; n],
             slope: h.expansion_slope_per_k2,
+            proportional,
             gain: h.strength_gain_per_k,
             loss: h.stiffness_loss_per_k,
             threshold: h.threshold_c,
@@ -89,13 +96,17 @@ impl ThermoLaws {
         }
     }
 
-    /// Eq. 11: the effective expansion coefficient of particle `i` at `t` °C, 1/K.
+    /// Eq. 11: the effective expansion coefficient of particle `i` at `t` °C, 1/K, in the
+    /// scenario's reading (additive: α_i + k_t (T − T_th); proportional: α_i (1 + k'_t (T −
+    /// T_th)), the same mean gain).
     #[inline]
     pub fn effective_alpha(&self, i: usize, t: Real) -> Real {
-        if t > self.threshold {
-            self.alpha[i] + self.slope * (t - self.threshold)
-        } else {
-            self.alpha[i]
+        if t <= self.threshold {
+            return self.alpha[i];
+        }
+        match self.proportional {
+            None => self.alpha[i] + self.slope * (t - self.threshold),
+            Some(k) => self.alpha[i] * (1.0 + k * (t - self.threshold)),
         }
     }
 
@@ -246,6 +257,37 @@ pub fn build_links(w: &MechanicsWorld, k_t: Real, links: &mut ConductionLinks) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_two_readings_of_eq_11_have_the_same_mean_gain_and_only_proportional_spreads_it() {
+        let mut h = HeatSettings::default();
+        let n = 2000;
+        let add = ThermoLaws::new(&h, n, 5, ROOM_TEMPERATURE_C);
+        h.expansion_reading = ExpansionReading::Proportional;
+        let pro = ThermoLaws::new(&h, n, 5, ROOM_TEMPERATURE_C);
+        assert_eq!(add.alpha, pro.alpha);
+        let mean = |l: &ThermoLaws, t: Real| {
+            (0..n).map(|i| l.effective_alpha(i, t)).sum::<Real>() / n as Real
+        };
+        let t = 800.0;
+        let gain = h.expansion_slope_per_k2 * (t - h.threshold_c);
+        for l in [&add, &pro] {
+            let rel = (mean(l, t) - (mean(l, 25.0) + gain)).abs() / (mean(l, 25.0) + gain);
+            assert!(rel < 1e-12, "mean gain off by {rel:e}");
+            // Below the threshold both readings are α_i itself.
+            assert_eq!(l.effective_alpha(7, 299.0), l.alpha[7]);
+        }
+        // Additive: every grain gains the same; proportional: each grain in proportion.
+        let spread = |l: &ThermoLaws, t: Real| {
+            let a: Vec<Real> = (0..n).map(|i| l.effective_alpha(i, t)).collect();
+            let m = a.iter().sum::<Real>() / n as Real;
+            (a.iter().map(|x| (x - m) * (x - m)).sum::<Real>() / n as Real).sqrt()
+        };
+        assert!((spread(&add, t) - spread(&add, 25.0)).abs() < 1e-18);
+        let ratio = spread(&pro, t) / spread(&pro, 25.0);
+        let expected = 1.0 + h.expansion_slope_per_k2 / mean(&pro, 25.0) * (t - h.threshold_c);
+        assert!((ratio - expected).abs() < 1e-9, "{ratio} vs {expected}");
+    }
 
     fn laws() -> ThermoLaws {
         let h = HeatSettings {

@@ -356,6 +356,12 @@ pub struct HeatSettings {
     pub expansion: ExpansionDistribution,
     /// k_t of Eq. 11: α̃ = α + k_t (T − T_th) above T_th, 1/K². Default 0.75e-8 (MODEL §4).
     pub expansion_slope_per_k2: f64,
+    /// Which reading of Eq. 11 (MODEL §4): `additive` (α̃_i = α_i + k_t (T − T_th): every grain
+    /// gains the same, no new mismatch) or `proportional` (α̃_i = α_i (1 + k'_t (T − T_th)) with
+    /// k'_t = k_t / mean α_i: the same mean gain, but the grain-to-grain mismatch grows above
+    /// T_th). Default `additive` (the calibrated set; the proportional reading is left to the
+    /// thermal calibration, docs/calibration.md).
+    pub expansion_reading: ExpansionReading,
     /// γ_T1 of Eq. 9 (bond strength gain per °C up to T_th), 1/K. Default 0.0005.
     pub strength_gain_per_k: f64,
     /// γ_T2 of Eq. 10 (contact stiffness loss per °C above T_th), 1/K. Default 0.003
@@ -377,12 +383,24 @@ impl Default for HeatSettings {
             safety_factor: 0.9,
             expansion: ExpansionDistribution::default(),
             expansion_slope_per_k2: 0.75e-8,
+            expansion_reading: ExpansionReading::Additive,
             strength_gain_per_k: 0.0005,
             stiffness_loss_per_k: 0.003,
             threshold_c: 300.0,
             scheme: hotfrac_heat::HeatScheme::Explicit,
         }
     }
+}
+
+/// The two readings of Eq. 11 that MODEL §4 allows.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpansionReading {
+    /// α̃_i = α_i + k_t (T − T_th) above T_th.
+    #[default]
+    Additive,
+    /// α̃_i = α_i (1 + k'_t (T − T_th)) above T_th, k'_t = k_t / mean α_i.
+    Proportional,
 }
 
 /// A furnace treatment: heat the specimen's outer particles from 25 °C to `target_c` at
