@@ -106,6 +106,25 @@ fn real_main() -> Result<()> {
             if let Some(e) = s.heat_balance_error {
                 println!("  heat balance error {e:.2e}");
             }
+            // The furnace stages (MODEL §6): Fourier number κ t / L² and the mechanical steps
+            // spent per minute of furnace time and per °C of furnace change at the rate.
+            if let (Some(th), Some(rate)) = (rec.thermal(), s.treatment_rate_c_per_min) {
+                for st in &th.stages {
+                    let minutes = st.duration_s / 60.0;
+                    let per_min = st.mechanical_steps as f64 / minutes.max(f64::MIN_POSITIVE);
+                    println!(
+                        "  furnace stage {}: {:.1} min, Fourier number {:.1}, {} increments, {} mechanical steps ({:.2} per minute, {:.2} per °C at {rate} °C/min), {} cracks",
+                        st.name,
+                        minutes,
+                        st.fourier_number,
+                        st.increments,
+                        st.mechanical_steps,
+                        per_min,
+                        per_min / rate,
+                        st.cracks
+                    );
+                }
+            }
             if let Some(e) = s.fluid_balance_error {
                 println!("  fluid balance error {e:.2e}");
             }

@@ -364,22 +364,40 @@ pub fn initial_walls(s: &Scenario) -> [WallControl; 4] {
 }
 
 /// The furnace phases of a scene with heat and a treatment (MODEL §6): heat, soak and, when
-/// the treatment cools, cool and cool_soak, all on the thermal clock with the heat,
-/// temperature, relax and measure stages. None without heat or treatment.
+/// the treatment cools, cool and cool_soak, all on the thermal clock. A `quasi_static`
+/// treatment runs the heat, temperature, relax and measure stages at every increment; a
+/// `cycled` one has no relax stage: its temperature stage spends the increment's share of the
+/// budget of mechanical steps per furnace minute while the temperatures rise. None without
+/// heat or treatment.
 fn furnace_phases(s: &Scenario) -> Vec<Phase> {
     let mut phases = Vec::new();
     let (Some(_), Some(t)) = (&s.heat, &s.treatment) else {
         return phases;
     };
-    let thermal = entries(
-        Clock::Thermal,
-        &[
-            (Stage::Heat, 1),
-            (Stage::Temperature, 1),
-            (Stage::Relax, 1),
-            (Stage::Measure, 1),
-        ],
-    );
+    let budget = t.mechanics.steps_per_minute();
+    let thermal = match budget {
+        None => entries(
+            Clock::Thermal,
+            &[
+                (Stage::Heat, 1),
+                (Stage::Temperature, 1),
+                (Stage::Relax, 1),
+                (Stage::Measure, 1),
+            ],
+        ),
+        Some(_) => entries(
+            Clock::Thermal,
+            &[(Stage::Heat, 1), (Stage::Temperature, 1), (Stage::Measure, 1)],
+        ),
+    };
+    let mechanics = match budget {
+        None => format!("mechanics relaxed after every {} °C", t.increment_c),
+        Some(n) => format!(
+            "mechanics cycled: {n} steps per furnace minute ({} steps per °C), spent over every {} °C, no relaxation",
+            hotfrac_scenario::short_number(n / t.rate_c_per_min),
+            t.increment_c
+        ),
+    };
     let furnace = |to_c, hold, report| Boundary::Furnace {
         to_c,
         rate_c_per_min: t.rate_c_per_min,
@@ -395,8 +413,8 @@ fn furnace_phases(s: &Scenario) -> Vec<Phase> {
             name: "heat",
             boundary: furnace(t.target_c, false, "heat"),
             description: format!(
-                "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min; mechanics relaxed after every {} °C",
-                t.target_c, t.rate_c_per_min, t.increment_c
+                "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min; {mechanics}",
+                t.target_c, t.rate_c_per_min
             ),
             until: Until::FurnaceReached,
             clock: Clock::Thermal,

@@ -14,6 +14,14 @@
 //! 4. **measure** ([`TreatState::measure`]): a row of the thermal series and the stage report
 //!    (Fourier number κ t / L², increments, mechanical steps).
 //!
+//! A `cycled` treatment (MODEL §6, PFC-style thermal cycling) has no relax stage: the
+//! temperature stage spends exactly the increment's share of a fixed budget of N mechanical
+//! steps per minute of furnace time (the budget is cumulative: after t minutes of furnace
+//! time ⌊N t⌋ steps have run) while the increment's temperatures reach the rock, and the
+//! next increment starts from whatever dynamic state that left. A faster rate gives fewer
+//! steps per °C (N / rate), so the thermal strains load the bonds dynamically: the rate effect
+//! of this mode is a time-scale effect of the model, not a gradient effect.
+//!
 //! Bonds that break during the treatment are thermal cracks (the coupler sets the crack cause;
 //! they get the extra gap of Eq. 12); they are counted before any loading starts.
 
@@ -29,7 +37,7 @@ use hotfrac_core::record::{
 use hotfrac_core::{Real, ROOM_TEMPERATURE_C};
 use hotfrac_heat::{Boundary, StepReport};
 use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Motion};
-use hotfrac_scenario::Treatment;
+use hotfrac_scenario::{Treatment, TreatmentMechanics};
 
 /// Columns of the thermal series.
 pub const THERMAL_COLUMNS: &[(&str, &str)] = &[
@@ -175,6 +183,10 @@ pub struct TreatState {
     frames: Vec<ParticleFrame>,
     cracks_at_phase_start: usize,
     current: Increment,
+    /// Furnace (thermal-clock) time of the increments run so far, min.
+    furnace_minutes: Real,
+    /// Mechanical steps a cycled treatment spent so far.
+    cycled_steps: u64,
 }
 
 impl TreatState {
@@ -204,7 +216,25 @@ impl TreatState {
             frames,
             cracks_at_phase_start: 0,
             current: Increment::default(),
+            furnace_minutes: 0.0,
+            cycled_steps: 0,
         }
+    }
+
+    /// Mechanical steps a cycled treatment spent so far (0 for a quasi-static one).
+    pub fn cycled_steps(&self) -> u64 {
+        self.cycled_steps
+    }
+
+    /// Furnace (thermal-clock) time of the increments measured so far, min.
+    pub fn furnace_minutes(&self) -> Real {
+        self.furnace_minutes
+    }
+
+    /// The budget of a cycled treatment after `minutes` of furnace time: ⌊N t⌋ steps (with a
+    /// relative allowance of 1e-12 for the round-off of summed increment durations).
+    fn cycled_budget(n: Real, minutes: Real) -> u64 {
+        (n * minutes * (1.0 + 1e-12)).floor() as u64
     }
 
     fn thermal_cracks(w: &MechanicsWorld) -> usize {
@@ -318,6 +348,12 @@ impl TreatState {
     /// `ramp_applications` applications, [`RAMP_EVERY`] mechanical steps apart. An instant
     /// jump of the radii would overshoot dynamically and damage bonds that a quasi-static path
     /// leaves intact, making the result depend on the increment size.
+    ///
+    /// Cycled (MODEL §6): the ramp spans the increment's share of the budget instead,
+    /// ⌊N (t + Δt)⌋ − ⌊N t⌋ steps for the furnace time t before it and its duration Δt
+    /// (minutes), applied every [`RAMP_EVERY`] steps (the last applications share the rest);
+    /// then the conduction network follows the bonds, as the relax stage does in the
+    /// quasi-static mode. Nothing waits for equilibrium.
     pub fn apply_temperatures(
         &mut self,
         th: &mut ThermalRun,
@@ -325,21 +361,58 @@ impl TreatState {
         pipe: &mut MechanicsPipeline,
     ) -> Result<(), CouplerError> {
         let t_new = th.state.temperature.clone();
-        let applications = self.ramp_applications;
         let mut t = vec![0.0; t_new.len()];
-        for a in 1..=applications {
-            let f = a as Real / applications as Real;
-            for ((v, o), n) in t.iter_mut().zip(&self.t_applied).zip(&t_new) {
-                *v = o + (n - o) * f;
+        match self.tr.mechanics {
+            TreatmentMechanics::QuasiStatic => {
+                let applications = self.ramp_applications;
+                for a in 1..=applications {
+                    let f = a as Real / applications as Real;
+                    for ((v, o), n) in t.iter_mut().zip(&self.t_applied).zip(&t_new) {
+                        *v = o + (n - o) * f;
+                    }
+                    th.laws.apply_affine(&t, w);
+                    for _ in 0..RAMP_EVERY {
+                        pipe.step(w)?;
+                    }
+                    self.current.steps += RAMP_EVERY;
+                }
             }
-            th.laws.apply_affine(&t, w);
-            for _ in 0..RAMP_EVERY {
-                pipe.step(w)?;
+            TreatmentMechanics::Cycled { steps_per_minute } => {
+                let end = self.furnace_minutes + self.current.duration / 60.0;
+                let total = Self::cycled_budget(steps_per_minute, end);
+                let steps = total.saturating_sub(self.cycled_steps);
+                let applications = steps.div_ceil(RAMP_EVERY).max(1);
+                let mut done = 0u64;
+                for a in 1..=applications {
+                    let f = a as Real / applications as Real;
+                    for ((v, o), n) in t.iter_mut().zip(&self.t_applied).zip(&t_new) {
+                        *v = o + (n - o) * f;
+                    }
+                    th.laws.apply_affine(&t, w);
+                    // Steps 0..steps shared out evenly over the applications.
+                    let upto = steps * a / applications;
+                    for _ in done..upto {
+                        pipe.step(w)?;
+                    }
+                    done = upto;
+                }
+                self.cycled_steps += steps;
+                self.current.steps += steps;
+                self.current.ratio = unbalanced_ratio(w);
+                // No relaxation to converge: every increment ran its budget.
+                self.current.converged = true;
+                self.follow_bonds(th, w);
             }
-            self.current.steps += RAMP_EVERY;
         }
         self.t_applied = t_new;
         Ok(())
+    }
+
+    /// The conduction network follows the bonds; particles that lost every link join the
+    /// furnace set.
+    fn follow_bonds(&mut self, th: &mut ThermalRun, w: &MechanicsWorld) {
+        build_links(w, th.params.conductivity_w_mk, &mut th.links);
+        self.expose_isolated(th, w.particles.len());
     }
 
     /// Relax stage: the mechanics relax to the tolerance; the conduction network follows the
@@ -354,8 +427,7 @@ impl TreatState {
         self.current.steps += steps;
         self.current.ratio = ratio;
         self.current.converged = ok;
-        build_links(w, th.params.conductivity_w_mk, &mut th.links);
-        self.expose_isolated(th, w.particles.len());
+        self.follow_bonds(th, w);
         Ok(())
     }
 
@@ -389,6 +461,7 @@ impl TreatState {
     ) {
         let inc = self.current;
         self.furnace_c = inc.to;
+        self.furnace_minutes += inc.duration / 60.0;
         let (kappa, length) = (self.kappa, self.length);
         let stage = self.report_mut(report);
         stage.duration_s += inc.duration;

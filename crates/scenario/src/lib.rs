@@ -426,6 +426,40 @@ pub struct Treatment {
     pub relax_tolerance: f64,
     /// Step limit of one relaxation (an increment that hits it is reported). Default 20000.
     pub relax_max_steps: u64,
+    /// How the mechanics follow the furnace (MODEL §6): `quasi_static` (after every increment
+    /// the mechanics relax to `relax_tolerance`) or `cycled(steps_per_minute: N)` (PFC-style
+    /// thermal cycling: a fixed budget of N mechanical steps per minute of furnace time, spent
+    /// while the temperatures rise, with no wait for equilibrium). Default `quasi_static`.
+    pub mechanics: TreatmentMechanics,
+}
+
+/// How the mechanics of a furnace treatment follow the temperatures (MODEL §6).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TreatmentMechanics {
+    /// After every furnace increment the temperatures reach the rock over a ramp of mechanical
+    /// steps, then the mechanics relax until the unbalanced-force ratio is below
+    /// `relax_tolerance`: the rock is in equilibrium at every increment, whatever the rate.
+    #[default]
+    QuasiStatic,
+    /// A fixed budget of mechanical steps per minute of furnace time, spent as the temperatures
+    /// rise, with no relaxation: a faster rate gives fewer steps per °C, and the thermal strains
+    /// load the bonds dynamically (a time-scale effect of the model, MODEL §6).
+    Cycled {
+        /// Mechanical steps per minute of furnace (thermal-clock) time, 1/min. Allowed
+        /// 1 ≤ N ≤ 1e6; no default (*calibrated*: docs/calibration.md, "Heating rate").
+        steps_per_minute: f64,
+    },
+}
+
+impl TreatmentMechanics {
+    /// The budget of steps per minute of a cycled treatment, `None` for quasi-static.
+    pub fn steps_per_minute(&self) -> Option<f64> {
+        match self {
+            TreatmentMechanics::QuasiStatic => None,
+            TreatmentMechanics::Cycled { steps_per_minute } => Some(*steps_per_minute),
+        }
+    }
 }
 
 impl Default for Treatment {
@@ -438,6 +472,7 @@ impl Default for Treatment {
             increment_c: 10.0,
             relax_tolerance: 1e-3,
             relax_max_steps: 20_000,
+            mechanics: TreatmentMechanics::QuasiStatic,
         }
     }
 }
@@ -1231,6 +1266,15 @@ impl Scenario {
                 t.relax_max_steps,
                 "1 ≤ steps ≤ 1e8",
             );
+            if let Some(n) = t.mechanics.steps_per_minute() {
+                c.range(
+                    n,
+                    1.0,
+                    1e6,
+                    "treatment.mechanics.cycled.steps_per_minute",
+                    "1 ≤ mechanical steps per minute of furnace time ≤ 1e6",
+                );
+            }
         }
         let s = &self.stop;
         c.range(
@@ -1380,6 +1424,48 @@ mod tests {
         };
         let fields = failing_fields(&c);
         assert_eq!(fields, ["heat"]);
+    }
+
+    #[test]
+    fn a_cycled_budget_is_checked_by_field_and_range() {
+        let mut s = Scenario {
+            heat: Some(HeatSettings::default()),
+            treatment: Some(Treatment::default()),
+            ..Default::default()
+        };
+        assert_eq!(
+            s.treatment.as_ref().map(|t| t.mechanics),
+            Some(TreatmentMechanics::QuasiStatic)
+        );
+        for (n, ok) in [
+            (1.0, true),
+            (30.0, true),
+            (1e6, true),
+            (0.5, false),
+            (0.0, false),
+            (2e6, false),
+            (f64::NAN, false),
+        ] {
+            if let Some(t) = &mut s.treatment {
+                t.mechanics = TreatmentMechanics::Cycled {
+                    steps_per_minute: n,
+                };
+            }
+            let fields: Vec<String> = s
+                .validate()
+                .err()
+                .unwrap_or_default()
+                .into_iter()
+                .map(|e| e.field)
+                .collect();
+            if ok {
+                assert!(fields.is_empty(), "{n}: {fields:?}");
+            } else {
+                assert_eq!(fields, ["treatment.mechanics.cycled.steps_per_minute"], "{n}");
+            }
+        }
+        let e = s.validate().unwrap_err();
+        assert!(e[0].allowed.contains("1 ≤") && e[0].allowed.contains("1e6"), "{}", e[0]);
     }
 
     #[test]
