@@ -10,7 +10,7 @@ use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, WallControl};
 use hotfrac_scenario::{
     ExpansionDistribution, HeatSettings, Scenario, Treatment, TreatmentMechanics,
 };
-use hotfrac_tests::{quick_ucs, run, small_ron, write_file, fresh_dir};
+use hotfrac_tests::{fresh_dir, quick_ucs, run, small_ron, write_file};
 
 /// A small treated UCS scene: 25 → 225 °C at `rate` °C/min in 50 °C increments, cooled.
 fn treated(mechanics: TreatmentMechanics, rate: Real) -> Scenario {
@@ -51,7 +51,10 @@ fn a_cycled_treatment_spends_its_budget_exactly() {
         20.0,
     );
     let sch = Schedule::for_scenario(&s);
-    assert!(!sch.has(Stage::Relax), "a cycled treatment has no relax stage");
+    assert!(
+        !sch.has(Stage::Relax),
+        "a cycled treatment has no relax stage"
+    );
     let text = sch.to_string();
     assert!(text.contains("73.3 steps per furnace minute"), "{text}");
     assert!(text.contains("3.665 steps per °C"), "{text}");
@@ -83,11 +86,16 @@ fn a_cycled_treatment_spends_its_budget_exactly() {
 
 #[test]
 fn quasi_static_stays_the_default_and_relaxes() {
-    assert_eq!(Treatment::default().mechanics, TreatmentMechanics::QuasiStatic);
+    assert_eq!(
+        Treatment::default().mechanics,
+        TreatmentMechanics::QuasiStatic
+    );
     let s = treated(TreatmentMechanics::QuasiStatic, 20.0);
     let sch = Schedule::for_scenario(&s);
     assert!(sch.has(Stage::Relax));
-    assert!(sch.to_string().contains("mechanics relaxed after every 50 °C"));
+    assert!(sch
+        .to_string()
+        .contains("mechanics relaxed after every 50 °C"));
 }
 
 #[test]
@@ -146,7 +154,9 @@ fn the_mechanics_field_is_read_and_unknown_fields_are_refused() {
 }
 
 /// A free specimen with a wide α spread, its heat state and a treatment of `mechanics`.
-fn furnace(mechanics: TreatmentMechanics) -> (MechanicsWorld, MechanicsPipeline, ThermalRun, TreatState) {
+fn furnace(
+    mechanics: TreatmentMechanics,
+) -> (MechanicsWorld, MechanicsPipeline, ThermalRun, TreatState) {
     let mut s = quick_ucs(1);
     let h = HeatSettings {
         expansion: ExpansionDistribution::TruncatedNormal {
@@ -171,58 +181,63 @@ fn furnace(mechanics: TreatmentMechanics) -> (MechanicsWorld, MechanicsPipeline,
     pipe.update_time_step(&mut w);
     relax(&mut w, &mut pipe, 1e-4, 20_000).expect("relax");
     let th = ThermalRun::new(&w, &h, s.seed, ROOM_TEMPERATURE_C);
-    let b = [
-        0.0,
-        0.0,
-        s.specimen.width_m,
-        s.specimen.height_m,
-    ];
+    let b = [0.0, 0.0, s.specimen.width_m, s.specimen.height_m];
     let ts = TreatState::new(&w, &th, &tr, b);
     (w, pipe, th, ts)
 }
 
-/// Heat to `to_c` at `rate` °C/min in 10 °C increments; the largest bond normal force seen at
-/// the end of any increment and the summed bond damage D at the end.
-fn heat_to(mechanics: TreatmentMechanics, rate: Real, to_c: Real) -> (Real, Real, usize) {
+/// Heat to `to_c` and cool back to 25 °C at `rate` °C/min in 10 °C increments: the largest
+/// bond normal force at the end of any heating increment, N/m, and the bonds broken.
+fn heat_and_cool(mechanics: TreatmentMechanics, rate: Real, to_c: Real) -> (Real, usize) {
     let (mut w, mut pipe, mut th, mut ts) = furnace(mechanics);
-    ts.begin_phase(&w, "heat");
     let mut max_fn: Real = 0.0;
-    while !ts.furnace_reached(to_c) {
-        ts.heat(&mut th, to_c, rate, 10.0, false).expect("heat");
-        ts.apply_temperatures(&mut th, &mut w, &mut pipe).expect("temperatures");
-        if mechanics == TreatmentMechanics::QuasiStatic {
-            ts.relax(&mut th, &mut w, &mut pipe).expect("relax");
+    for (to, report) in [(to_c, "heat"), (ROOM_TEMPERATURE_C, "cool")] {
+        ts.begin_phase(&w, report);
+        while !ts.furnace_reached(to) {
+            ts.heat(&mut th, to, rate, 10.0, false).expect("heat");
+            ts.apply_temperatures(&mut th, &mut w, &mut pipe)
+                .expect("temperatures");
+            if mechanics == TreatmentMechanics::QuasiStatic {
+                ts.relax(&mut th, &mut w, &mut pipe).expect("relax");
+            }
+            ts.measure(&th, &w, report, report, &mut Silent);
+            if report == "heat" {
+                let f = w
+                    .bonds
+                    .state
+                    .iter()
+                    .filter(|b| b.alive)
+                    .map(|b| b.fn_.abs())
+                    .fold(0.0, Real::max);
+                max_fn = max_fn.max(f);
+            }
         }
-        ts.measure(&th, &w, "heat", "heat", &mut Silent);
-        let f = w
-            .bonds
-            .state
-            .iter()
-            .filter(|b| b.alive)
-            .map(|b| b.fn_.abs())
-            .fold(0.0, Real::max);
-        max_fn = max_fn.max(f);
+        ts.end_phase(&w, &th, report, false);
     }
-    let damage: Real = w.bonds.state.iter().map(|b| if b.alive { b.damage } else { 1.0 }).sum();
     let broken = w.bonds.state.iter().filter(|b| !b.alive).count();
-    (max_fn, damage, broken)
+    (max_fn, broken)
 }
 
 #[test]
 fn a_fast_cycled_treatment_loads_bonds_more_than_a_quasi_static_one() {
-    // The same specimen heated to 200 °C (below T_th: no stiffness loss, no Eq. 11 gain):
-    // quasi-static, and cycled at 5 steps per minute at 20 °C/min, 0.25 steps per °C, so the
-    // mismatch strains arrive faster than the rock settles.
-    let (qs_fn, qs_d, qs_broken) = heat_to(TreatmentMechanics::QuasiStatic, 20.0, 200.0);
-    let (cy_fn, cy_d, cy_broken) = heat_to(
+    // The same specimen heated to 200 °C (below T_th: no stiffness loss, no Eq. 11 gain) and
+    // cooled, quasi-static and cycled at 5 steps per minute at 20 °C/min (0.25 steps per °C): the
+    // grains grow and shrink faster than the rock settles, so at the same furnace temperatures
+    // the bonds carry larger forces, and the lagging contraction breaks bonds that the
+    // quasi-static path leaves intact.
+    let (qs_fn, qs_broken) = heat_and_cool(TreatmentMechanics::QuasiStatic, 20.0, 200.0);
+    let (cy_fn, cy_broken) = heat_and_cool(
         TreatmentMechanics::Cycled {
             steps_per_minute: 5.0,
         },
         20.0,
         200.0,
     );
+    println!(
+        "quasi-static: {qs_fn} N/m, {qs_broken} broken; cycled: {cy_fn} N/m, {cy_broken} broken"
+    );
     assert!(
-        cy_d > 1.5 * qs_d.max(1e-9) || cy_broken > qs_broken,
-        "damage: quasi-static {qs_d} ({qs_broken} broken), cycled {cy_d} ({cy_broken} broken); largest bond force {qs_fn} / {cy_fn} N"
+        cy_fn > 1.5 * qs_fn && cy_broken > qs_broken,
+        "largest bond force at the end of a heating increment: quasi-static {qs_fn} N/m, cycled {cy_fn} N/m; bonds broken {qs_broken} / {cy_broken}"
     );
 }

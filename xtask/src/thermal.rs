@@ -374,6 +374,22 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
                     .map_or("-".into(), |s| format!("{:.0}", s.fourier_number))
             })
             .collect();
+        // Mechanical steps per °C of the heating stage (MODEL §6: a cycled treatment spends a
+        // fixed budget per furnace minute, so a faster rate gives fewer per °C).
+        let per_c: Vec<String> = runs
+            .iter()
+            .zip(RATES)
+            .map(|(r, rate)| {
+                r.thermal()
+                    .and_then(|t| t.stages.first())
+                    .map_or("-".into(), |s| {
+                        format!(
+                            "{:.1}",
+                            s.mechanical_steps as f64 / (rate * s.duration_s / 60.0)
+                        )
+                    })
+            })
+            .collect();
         let (a, b, c) = (spearman(&ucs), spearman(&e), spearman(&eps));
         // The change from the slowest to the fastest rate must exceed the seed-to-seed spread
         // at the slowest rate (three seeds), else the trend is noise.
@@ -391,13 +407,14 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         let beyond = change.iter().zip(&sc).all(|(d, s)| d > s);
         ok &= a <= -0.7 && b <= -0.7 && c >= 0.7 && beyond;
         lines.push(format!(
-            "{target} °C: UCS {} MPa (ρ {a:.2}), E {} GPa (ρ {b:.2}), peak strain {} % (ρ {c:.2}); change slowest→fastest (UCS fall, E fall, strain rise) {} against the seed spread {} (beyond: {beyond}); heating-stage Fourier numbers [{}]",
+            "{target} °C: UCS {} MPa (ρ {a:.2}), E {} GPa (ρ {b:.2}), peak strain {} % (ρ {c:.2}); change slowest→fastest (UCS fall, E fall, strain rise) {} against the seed spread {} (beyond: {beyond}); heating-stage Fourier numbers [{}], mechanical steps per °C [{}]",
             fmt_list(&ucs, 1),
             fmt_list(&e, 1),
             fmt_list(&eps, 3),
             fmt_list(&change, 3),
             fmt_list(&sc, 3),
-            fo.join(", ")
+            fo.join(", "),
+            per_c.join(", ")
         ));
     }
     report(

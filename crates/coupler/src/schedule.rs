@@ -387,7 +387,11 @@ fn furnace_phases(s: &Scenario) -> Vec<Phase> {
         ),
         Some(_) => entries(
             Clock::Thermal,
-            &[(Stage::Heat, 1), (Stage::Temperature, 1), (Stage::Measure, 1)],
+            &[
+                (Stage::Heat, 1),
+                (Stage::Temperature, 1),
+                (Stage::Measure, 1),
+            ],
         ),
     };
     let mechanics = match budget {
@@ -410,16 +414,16 @@ fn furnace_phases(s: &Scenario) -> Vec<Phase> {
         max_ticks: crate::treatment::MAX_SOAK_CHUNKS as u64,
     };
     phases.push(Phase {
-            name: "heat",
-            boundary: furnace(t.target_c, false, "heat"),
-            description: format!(
-                "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min; {mechanics}",
-                t.target_c, t.rate_c_per_min
-            ),
-            until: Until::FurnaceReached,
-            clock: Clock::Thermal,
-            stages: thermal.clone(),
-        });
+        name: "heat",
+        boundary: furnace(t.target_c, false, "heat"),
+        description: format!(
+            "no walls; furnace heats the outer particles 25 → {} °C at {} °C/min; {mechanics}",
+            t.target_c, t.rate_c_per_min
+        ),
+        until: Until::FurnaceReached,
+        clock: Clock::Thermal,
+        stages: thermal.clone(),
+    });
     phases.push(Phase {
         name: "soak",
         boundary: furnace(t.target_c, true, "soak"),

@@ -388,7 +388,12 @@ impl TreatState {
                     for ((v, o), n) in t.iter_mut().zip(&self.t_applied).zip(&t_new) {
                         *v = o + (n - o) * f;
                     }
-                    th.laws.apply_affine(&t, w);
+                    // PFC-style: the radii change where the grains are and the mechanics
+                    // must move them (no affine displacement), so the expansion and the
+                    // contraction load the bonds dynamically when the steps per °C are few.
+                    // (With the affine move a faster rate gave a stronger rock instead,
+                    // docs/calibration.md, "Heating rate".)
+                    th.laws.apply(&t, w);
                     // Steps 0..steps shared out evenly over the applications.
                     let upto = steps * a / applications;
                     for _ in done..upto {

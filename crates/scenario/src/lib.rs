@@ -1461,11 +1461,19 @@ mod tests {
             if ok {
                 assert!(fields.is_empty(), "{n}: {fields:?}");
             } else {
-                assert_eq!(fields, ["treatment.mechanics.cycled.steps_per_minute"], "{n}");
+                assert_eq!(
+                    fields,
+                    ["treatment.mechanics.cycled.steps_per_minute"],
+                    "{n}"
+                );
             }
         }
         let e = s.validate().unwrap_err();
-        assert!(e[0].allowed.contains("1 ≤") && e[0].allowed.contains("1e6"), "{}", e[0]);
+        assert!(
+            e[0].allowed.contains("1 ≤") && e[0].allowed.contains("1e6"),
+            "{}",
+            e[0]
+        );
     }
 
     #[test]
