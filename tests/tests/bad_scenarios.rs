@@ -250,9 +250,19 @@ fn good_run_writes_every_output_atomically_and_the_recording_reads_back() {
     assert_eq!(series.columns, rec.series.columns);
     assert_eq!(series.rows, rec.series.rows);
 
-    // Running again into the same directory replaces the outputs and still leaves no
-    // temporary file.
-    let again = hotfrac_cli::run_file(&path, &out, false).expect("a second run");
+    // Running again into the same directory is refused (outputs of two runs never mix) ...
+    let e = hotfrac_cli::run_file(&path, &out, false).expect_err("an earlier run is there");
+    let msg = format!("{e:#}");
+    assert!(
+        msg.contains("earlier run") && msg.contains("--overwrite"),
+        "{msg}"
+    );
+    // ... unless asked to overwrite, which replaces the outputs and leaves no temporary file.
+    let options = hotfrac_cli::RunOptions {
+        progress: false,
+        overwrite: true,
+    };
+    let again = hotfrac_cli::run_file_with(&path, &out, &options).expect("a second run");
     assert_eq!(
         hotfrac_tests::comparable(&again.summary),
         hotfrac_tests::comparable(&rec.summary)

@@ -17,13 +17,16 @@ pub mod check;
 pub mod sweep;
 
 use anyhow::{Context, Result};
-use hotfrac_core::record::RunRecord;
+use hotfrac_core::record::{
+    CellFrame, CrackRow, ParticleFrame, RecordPart, RunRecord, ScalarSeries, StageCount,
+};
 use hotfrac_coupler::{Observer, Progress};
 use hotfrac_io::scenario::load_scenario;
 use hotfrac_packing::Packing;
 use hotfrac_scenario::{PackingSource, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// The packing of a scenario: generated, or loaded from a file relative to `base`.
 pub fn packing_for(s: &Scenario, base: &Path) -> Result<Packing> {
@@ -92,21 +95,142 @@ impl Observer for Bar {
     }
 }
 
-/// Run a scenario already loaded (its files relative to `base`), writing outputs into `out`.
+/// How a run writes its outputs.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Show a progress bar. Default false.
+    pub progress: bool,
+    /// Remove the outputs of an earlier run in the output directory first (`--overwrite`);
+    /// without it such a directory is refused. Default false.
+    pub overwrite: bool,
+}
+
+/// The observer of a run: the progress bar, and every record streamed to the outputs as it is
+/// made ([`hotfrac_io::StreamWriter`]). The first write error stops the writing (the run goes
+/// on; the error is reported when it ends).
+struct Streaming {
+    bar: Bar,
+    writer: Option<hotfrac_io::StreamWriter>,
+    error: Option<hotfrac_io::IoError>,
+    /// Records written and the wall-clock seconds the writes took.
+    records: u64,
+    seconds: f64,
+}
+
+impl Streaming {
+    fn write(
+        &mut self,
+        f: impl FnOnce(&mut hotfrac_io::StreamWriter) -> Result<(), hotfrac_io::IoError>,
+    ) {
+        if let Some(w) = self.writer.as_mut() {
+            let t = Instant::now();
+            if let Err(e) = f(w) {
+                self.error = Some(e);
+                self.writer = None;
+            }
+            self.seconds += t.elapsed().as_secs_f64();
+            self.records += 1;
+        }
+    }
+}
+
+impl Observer for Streaming {
+    fn progress(&mut self, p: &Progress) {
+        self.bar.progress(p);
+    }
+    fn row(&mut self, part: RecordPart<'_>, series: &ScalarSeries) {
+        self.write(|w| w.row(part, series));
+    }
+    fn frame(&mut self, part: RecordPart<'_>, frame: &ParticleFrame) {
+        self.write(|w| w.frame(part, frame));
+    }
+    fn cells(&mut self, part: RecordPart<'_>, cells: &CellFrame) {
+        self.write(|w| w.cells(part, cells));
+    }
+    fn cracks(&mut self, cracks: &[CrackRow]) {
+        self.write(|w| w.cracks(cracks));
+    }
+}
+
+/// Run a scenario already loaded (its files relative to `base`), writing outputs into `out`
+/// (refused if it holds an earlier run's outputs).
 pub fn run_scenario(s: &Scenario, base: &Path, out: &Path, progress: bool) -> Result<RunRecord> {
+    let options = RunOptions {
+        progress,
+        overwrite: false,
+    };
+    run_scenario_with(s, base, out, &options)
+}
+
+/// [`run_scenario`] with `options`. The series rows and `run.mcap` messages are written as they
+/// are recorded; the figures, the ParaView files and last `summary.json` when the run ends.
+/// The summary's `stages` gain `packing` (making or loading the packing) and `outputs` (every
+/// write: the streamed records and the end-of-run files), after the coupler's `setup` and the
+/// schedule's stages.
+pub fn run_scenario_with(
+    s: &Scenario,
+    base: &Path,
+    out: &Path,
+    options: &RunOptions,
+) -> Result<RunRecord> {
+    let t_packing = Instant::now();
     let packing = packing_for(s, base).with_context(|| format!("packing of `{}`", s.name))?;
     if let Some(p) = &s.specimen.save_packing {
         hotfrac_io::packing_file::save_packing(&base.join(p), &packing)?;
     }
-    let mut bar = Bar::new(&s.name, progress);
-    let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
-    bar.finish();
-    let rec = rec.with_context(|| format!("running `{}`", s.name))?;
-    hotfrac_io::outputs::write_run_dir_with(
-        out,
-        &rec,
-        &hotfrac_io::OutputOptions { vtk: s.record.vtk },
-    )?;
+    let packing_seconds = t_packing.elapsed().as_secs_f64();
+    let start = RunRecord {
+        scenario: s.name.clone(),
+        schedule: hotfrac_coupler::Schedule::for_scenario(s).lines(),
+        specimen_box: packing.bounds,
+        ..RunRecord::default()
+    };
+    let stream_options = hotfrac_io::StreamOptions {
+        outputs: hotfrac_io::OutputOptions { vtk: s.record.vtk },
+        overwrite: options.overwrite,
+        ..hotfrac_io::StreamOptions::default()
+    };
+    let t_start = Instant::now();
+    let writer = hotfrac_io::StreamWriter::start(out, &start, &stream_options)?;
+    let mut obs = Streaming {
+        bar: Bar::new(&s.name, options.progress),
+        writer: Some(writer),
+        error: None,
+        records: 0,
+        seconds: t_start.elapsed().as_secs_f64(),
+    };
+    let rec = hotfrac_coupler::run_lab(s, &packing, &mut obs);
+    obs.bar.finish();
+    let mut rec = rec.with_context(|| format!("running `{}`", s.name))?;
+    if let Some(e) = obs.error.take() {
+        return Err(anyhow::Error::new(e).context(format!(
+            "writing the outputs of `{}` into {}",
+            s.name,
+            out.display()
+        )));
+    }
+    let writer = obs
+        .writer
+        .take()
+        .expect("no write error: the writer is there");
+    let t_end = Instant::now();
+    let finished = writer.finish_outputs(&rec)?;
+    let outputs_seconds = obs.seconds + t_end.elapsed().as_secs_f64();
+    let stages = &mut rec.summary.stages;
+    stages.insert(
+        0,
+        StageCount {
+            stage: "packing".into(),
+            runs: 1,
+            seconds: packing_seconds,
+        },
+    );
+    stages.push(StageCount {
+        stage: "outputs".into(),
+        runs: obs.records + 1,
+        seconds: outputs_seconds,
+    });
+    finished.write_summary(&rec.summary)?;
     Ok(rec)
 }
 
@@ -114,6 +238,12 @@ pub fn run_scenario(s: &Scenario, base: &Path, out: &Path, progress: bool) -> Re
 pub fn run_file(path: &Path, out: &Path, progress: bool) -> Result<RunRecord> {
     let s = load_scenario(path)?;
     run_scenario(&s, &base_dir(path), out, progress)
+}
+
+/// Load a scenario file and run it with `options`.
+pub fn run_file_with(path: &Path, out: &Path, options: &RunOptions) -> Result<RunRecord> {
+    let s = load_scenario(path)?;
+    run_scenario_with(&s, &base_dir(path), out, options)
 }
 
 /// The directory scenario-relative paths are resolved against.

@@ -26,9 +26,12 @@ enum Cmd {
     Run {
         /// The scenario file (RON).
         scenario: PathBuf,
-        /// Output directory.
+        /// Output directory (refused if it holds the outputs of an earlier run).
         #[arg(long)]
         out: PathBuf,
+        /// Remove the outputs of an earlier run in --out first (other files stay).
+        #[arg(long)]
+        overwrite: bool,
     },
     /// Validate a scenario without running it (every limit `run` applies); prints the schedule,
     /// the stable step, the disc count, the loading steps and a memory estimate.
@@ -78,8 +81,18 @@ fn real_main() -> Result<()> {
             .build_global()?;
     }
     match cli.cmd {
-        Cmd::Run { scenario, out } => {
-            let rec = hotfrac_cli::run_file(&scenario, &out, std::io::stderr().is_terminal())?;
+        Cmd::Run {
+            scenario,
+            out,
+            overwrite,
+        } => {
+            let t = std::time::Instant::now();
+            let options = hotfrac_cli::RunOptions {
+                progress: std::io::stderr().is_terminal(),
+                overwrite,
+            };
+            let rec = hotfrac_cli::run_file_with(&scenario, &out, &options)?;
+            let whole = t.elapsed().as_secs_f64();
             let s = &rec.summary;
             println!(
                 "{}: {} particles, {} bonds, {} steps in {:.1} s ({:.3e} particle-steps/s)",
@@ -129,6 +142,11 @@ fn real_main() -> Result<()> {
             if !stages.is_empty() {
                 println!("  time per stage: {}", stages.join(", "));
             }
+            println!(
+                "  whole run {whole:.1} s ({:.3e} particle-steps/s, {:.0} % of the loop's)",
+                (s.particles as f64) * (s.steps as f64) / whole.max(1e-9),
+                100.0 * s.wall_seconds / whole.max(1e-9)
+            );
             println!("  stopped: {}", s.stop_reason);
             println!("  outputs in {}", out.display());
         }

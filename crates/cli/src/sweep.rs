@@ -142,7 +142,13 @@ fn run_point(sweep: &Sweep, i: usize, base_dir: &Path, dir: &Path) -> Result<()>
     let s = point_scenario(&sweep.points[i].scenario, base_dir, dir);
     let text = scenario_to_ron(&s).context("writing the point's scenario as RON")?;
     hotfrac_io::write_atomic(&dir.join("scenario.ron"), text.as_bytes())?;
-    crate::run_scenario(&s, base_dir, dir, false)?;
+    // The point has no summary.json: whatever an earlier, interrupted attempt left is
+    // replaced (its scenario.ron is not an output and was just rewritten).
+    let options = crate::RunOptions {
+        progress: false,
+        overwrite: true,
+    };
+    crate::run_scenario_with(&s, base_dir, dir, &options)?;
     Ok(())
 }
 

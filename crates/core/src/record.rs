@@ -402,3 +402,18 @@ impl RunRecord {
         }
     }
 }
+
+/// Which part of a [`RunRecord`] a streamed record belongs to (the coupler's observer reports
+/// each row and frame with it, and the streaming writer of `hotfrac-io` files it there).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RecordPart<'a> {
+    /// The run's own series ([`RunRecord::series`]) and frames ([`RunRecord::frames`]).
+    Run,
+    /// The physics record of this name and clock ([`PhysicsRecord`]).
+    Physics {
+        /// [`PhysicsRecord::name`].
+        name: &'a str,
+        /// [`PhysicsRecord::clock`].
+        clock: RecordClock,
+    },
+}

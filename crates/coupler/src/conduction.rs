@@ -15,7 +15,9 @@ use crate::error::CouplerError;
 use crate::measure::{particle_extent, temperature_frame};
 use crate::progress::{Observer, Progress};
 use crate::thermal::ThermalRun;
-use hotfrac_core::record::{ParticleFrame, PhysicsRecord, RecordClock, ScalarSeries, THERMAL};
+use hotfrac_core::record::{
+    ParticleFrame, PhysicsRecord, RecordClock, RecordPart, ScalarSeries, THERMAL,
+};
 use hotfrac_core::Real;
 use hotfrac_heat::{layer_conductivity, Boundary};
 use hotfrac_mechanics::MechanicsWorld;
@@ -194,6 +196,9 @@ impl CondState {
             th.account.balance_error(),
             kt.unwrap_or(Real::NAN),
         ]);
+        // The run's series is the thermal record's (see `run.rs`).
+        obs.row(RecordPart::Run, &self.series);
+        obs.row(crate::thermal::THERMAL_PART, &self.series);
         obs.progress(&Progress {
             phase: "conduct",
             step: self.steps,
@@ -203,6 +208,15 @@ impl CondState {
             furnace_c: Some(self.k.hot_c),
             ..Default::default()
         });
+    }
+
+    /// Report the frames recorded so far (the start frame of [`CondState::new`]) to `obs`, as
+    /// frames of the run and of the thermal record (the run's frames are the thermal ones).
+    pub fn report_frames(&self, obs: &mut dyn Observer) {
+        for f in &self.frames {
+            obs.frame(RecordPart::Run, f);
+            obs.frame(crate::thermal::THERMAL_PART, f);
+        }
     }
 
     /// The record of the test (its series, start and end frames).

@@ -10,13 +10,21 @@
 
 use crate::fluid::FluidRun;
 use crate::progress::{Observer, Progress};
-use hotfrac_core::record::{CellFrame, CrackCause, ParticleFrame, ScalarSeries};
+use hotfrac_core::record::{
+    CellFrame, CrackCause, ParticleFrame, RecordClock, RecordPart, ScalarSeries,
+};
 use hotfrac_core::Real;
 use hotfrac_hydraulics::hydraulic_conductivity;
 use hotfrac_mechanics::{MechanicsWorld, Side};
 
 /// Name of the fluid's physics record (its domain snapshots; its series is the run's).
 pub const FLUID: &str = "fluid";
+
+/// The fluid's record as a part of the run (for the observer's record callbacks).
+pub const FLUID_PART: RecordPart<'static> = RecordPart::Physics {
+    name: FLUID,
+    clock: RecordClock::Mechanical,
+};
 
 /// Fraction below the peak the borehole pressure must fall for the peak to count as the
 /// breakdown pressure.
@@ -166,6 +174,7 @@ impl FluidMeasure {
             q[Side::Bottom.index()],
             -q[Side::Top.index()],
         ]);
+        obs.row(RecordPart::Run, &self.series);
         obs.progress(&Progress {
             phase,
             step: w.step,

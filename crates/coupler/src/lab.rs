@@ -8,7 +8,7 @@
 
 use crate::measure::{frame_of, mean_coord, mean_dn_over_omega, slope};
 use crate::progress::{Observer, Progress};
-use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame, ScalarSeries, Summary};
+use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame, RecordPart, ScalarSeries, Summary};
 use hotfrac_core::{Real, Vec2};
 use hotfrac_mechanics::{MechanicsWorld, Motion, Side};
 use hotfrac_scenario::{LabTest, Scenario};
@@ -193,14 +193,15 @@ impl LabState {
     }
 
     /// Start measuring a phase: the grip reference is re-read; a loading phase also re-reads
-    /// the sensors on the walls' box, resets the peak and stores a first frame.
-    pub fn begin_phase(&mut self, w: &MechanicsWorld, loading: bool) {
+    /// the sensors on the walls' box, resets the peak and stores a first frame (reported to
+    /// `obs`).
+    pub fn begin_phase(&mut self, w: &MechanicsWorld, loading: bool, obs: &mut dyn Observer) {
         self.top_grip_y0 = mean_coord(w, &self.top_grip, true);
         self.loading = loading;
         if loading {
             self.sensors = Sensors::new(w, w.walls.bounds());
             self.peak = 0.0;
-            self.frames.push(frame_of(w, self.temperature.as_deref()));
+            self.snapshot(w, obs);
         }
     }
 
@@ -269,6 +270,7 @@ impl LabState {
             e.balance_error(),
             if self.loading { 1.0 } else { 0.0 },
         ]);
+        obs.row(RecordPart::Run, &self.series);
         if self.loading {
             let load = if self.tension { -axial } else { axial };
             if load > self.peak {
@@ -292,9 +294,12 @@ impl LabState {
         });
     }
 
-    /// The Snapshot stage.
-    pub fn snapshot(&mut self, w: &MechanicsWorld) {
-        self.frames.push(frame_of(w, self.temperature.as_deref()));
+    /// The Snapshot stage: a frame, reported to `obs` with the cracks so far.
+    pub fn snapshot(&mut self, w: &MechanicsWorld, obs: &mut dyn Observer) {
+        let frame = frame_of(w, self.temperature.as_deref());
+        obs.frame(RecordPart::Run, &frame);
+        obs.cracks(&crack_rows(w));
+        self.frames.push(frame);
     }
 
     /// The lab stop rule on the last row (MODEL §8): past the peak and below the fraction,

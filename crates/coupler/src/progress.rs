@@ -1,5 +1,9 @@
-//! What a long run reports while it goes (progress bars): [`Progress`] and its [`Observer`].
+//! What a long run reports while it goes: [`Progress`] (for progress bars) and, through the
+//! same [`Observer`], every record as it is made (a row of a series, a particle frame, a cell
+//! frame), so that outputs can be streamed while the run goes (`hotfrac-io`'s
+//! `StreamWriter`). The coupler knows no file format: it only calls these.
 
+use hotfrac_core::record::{CellFrame, CrackRow, ParticleFrame, RecordPart, ScalarSeries};
 use hotfrac_core::Real;
 
 /// What a long run reports while it goes (for progress bars).
@@ -26,10 +30,26 @@ pub struct Progress {
     pub furnace_c: Option<Real>,
 }
 
-/// Receives progress reports (from a worker thread of the rayon pool).
+/// Receives progress reports and records as they are made (from a worker thread of the rayon
+/// pool). Every method has a no-op default.
+///
+/// The record callbacks see each record once, in the order the run makes it, and only records
+/// that end up in the finished `RunRecord` (which may hold more: the end-of-run frames and the
+/// peak frame of a lab test, the cracks with their final widths, the summary). A frame of the
+/// finished record has a distinct step; a streamed one whose step it already holds is that
+/// frame.
 pub trait Observer: Send {
     /// Called at every measurement.
     fn progress(&mut self, _p: &Progress) {}
+    /// A row was appended to a series of `part`: `series` as it is now, the new row its last.
+    fn row(&mut self, _part: RecordPart<'_>, _series: &ScalarSeries) {}
+    /// A particle frame of `part` was recorded.
+    fn frame(&mut self, _part: RecordPart<'_>, _frame: &ParticleFrame) {}
+    /// A cell frame (domain polygons) of the physics record `part` was recorded.
+    fn cells(&mut self, _part: RecordPart<'_>, _cells: &CellFrame) {}
+    /// The cracks so far with their widths now, at each particle snapshot of the run (the
+    /// finished record's list has the widths at the end).
+    fn cracks(&mut self, _cracks: &[CrackRow]) {}
 }
 
 /// An observer that ignores everything.

@@ -13,7 +13,9 @@ use crate::specimen::world_from_packing;
 use crate::stage::all_stages;
 use crate::thermal::ThermalRun;
 use crate::treatment::TreatState;
-use hotfrac_core::record::{CrackCause, PhysicsRecord, RecordClock, RunRecord, Summary};
+use hotfrac_core::record::{
+    CrackCause, PhysicsRecord, RecordClock, RunRecord, StageCount, Summary,
+};
 use hotfrac_core::{Real, Vec2, ROOM_TEMPERATURE_C};
 use hotfrac_hydraulics::Borehole;
 use hotfrac_mechanics::MechanicsPipeline;
@@ -51,6 +53,7 @@ fn run_here(
     schedule: &Schedule,
     obs: &mut dyn Observer,
 ) -> Result<RunRecord, CouplerError> {
+    let t_setup = Instant::now();
     s.validate().map_err(|e| {
         CouplerError::Setup(
             e.iter()
@@ -83,7 +86,6 @@ fn run_here(
     let pipe = MechanicsPipeline::new(&world);
     let mut scene = Scene::new(s, b, world, pipe, obs);
     scene.borehole = borehole;
-    let t_start = Instant::now();
     if let LabTest::Conductivity(k) = &s.test {
         let h = s
             .heat
@@ -92,7 +94,9 @@ fn run_here(
         // Fills the contact list (the network includes touching contacts); no step is taken.
         scene.pipe.update_time_step(&mut scene.world);
         let mut th = ThermalRun::new(&scene.world, h, s.seed, k.initial_c);
-        scene.cond = Some(CondState::new(&scene.world, &mut th, k));
+        let cond = CondState::new(&scene.world, &mut th, k);
+        cond.report_frames(&mut *scene.obs);
+        scene.cond = Some(cond);
         scene.heat = Some(th);
     } else {
         if !matches!(s.test, LabTest::Injection(_) | LabTest::Permeability(_)) {
@@ -102,14 +106,19 @@ fn run_here(
             // The network includes touching contacts: fill the contact list first.
             scene.pipe.update_time_step(&mut scene.world);
             let th = ThermalRun::new(&scene.world, h, s.seed, ROOM_TEMPERATURE_C);
-            scene.treat = Some(TreatState::new(&scene.world, &th, tr, b));
+            let treat = TreatState::new(&scene.world, &th, tr, b);
+            treat.report_frames(&mut *scene.obs);
+            scene.treat = Some(treat);
             scene.heat = Some(th);
         }
     }
     let mut stages = all_stages();
+    let t_start = Instant::now();
+    // The world and the scene's states (the heat network, the treatment) before the loop.
+    let setup = t_start.duration_since(t_setup).as_secs_f64();
     let outcome = run_schedule(schedule, &mut stages, &mut scene)?;
     let wall = t_start.elapsed().as_secs_f64();
-    Ok(assemble(s, schedule, scene, outcome, wall, b))
+    Ok(assemble(s, schedule, scene, outcome, (setup, wall), b))
 }
 
 fn assemble(
@@ -117,9 +126,15 @@ fn assemble(
     schedule: &Schedule,
     mut scene: Scene,
     outcome: Outcome,
-    wall: Real,
+    (setup, wall): (Real, Real),
     bounds: [Real; 4],
 ) -> RunRecord {
+    let mut stages = vec![StageCount {
+        stage: "setup".into(),
+        runs: 1,
+        seconds: setup,
+    }];
+    stages.extend(outcome.counters.counts());
     let common = Summary {
         scenario: s.name.clone(),
         seed: s.seed,
@@ -130,7 +145,7 @@ fn assemble(
         threads: rayon::current_num_threads(),
         heat_balance_error: scene.heat.as_ref().map(|th| th.account.balance_error()),
         stop_reason: outcome.stop_reason,
-        stages: outcome.counters.counts(),
+        stages,
         ..Default::default()
     };
     if let Some(cond) = scene.cond.take() {

@@ -215,7 +215,7 @@ impl<'a> Scene<'a> {
                     if let Some(v) = grip_velocity_m_s {
                         lab.pull_grip(&mut self.world, *v);
                     }
-                    lab.begin_phase(&self.world, *loading);
+                    lab.begin_phase(&self.world, *loading, &mut *self.obs);
                 } else if grip_velocity_m_s.is_some() || *loading {
                     return Err(missing("a lab test", phase));
                 }
@@ -274,7 +274,7 @@ impl<'a> Scene<'a> {
         if let Boundary::Furnace { report, hold, .. } = &phase.boundary {
             let th = self.heat.as_ref().ok_or_else(|| missing("heat", phase))?;
             if let Some(t) = self.treat.as_mut() {
-                t.end_phase(&self.world, th, report, *hold);
+                t.end_phase(&self.world, th, report, *hold, &mut *self.obs);
             }
         }
         Ok(())

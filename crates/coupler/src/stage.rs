@@ -11,6 +11,7 @@
 use crate::error::CouplerError;
 use crate::scene::{missing, Scene};
 use crate::schedule::{Boundary, Phase, Stage};
+use hotfrac_core::record::RecordPart;
 
 /// One stage of the schedule.
 pub trait CouplingStage: Send {
@@ -88,15 +89,19 @@ impl CouplingStage for SnapshotStage {
     }
     fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
         if let Some(lab) = scene.lab.as_mut() {
-            lab.snapshot(&scene.world);
+            lab.snapshot(&scene.world, &mut *scene.obs);
         } else if let (Some(m), Some(f)) = (scene.fluid_measure.as_mut(), scene.fluid.as_ref()) {
             let temps = scene
                 .heat
                 .as_ref()
                 .map(|th| th.state.temperature.as_slice());
-            m.frames.push(crate::measure::frame_of(&scene.world, temps));
-            m.cells
-                .push(crate::injection::domain_cells(f, &scene.world));
+            let frame = crate::measure::frame_of(&scene.world, temps);
+            let cells = crate::injection::domain_cells(f, &scene.world);
+            scene.obs.frame(RecordPart::Run, &frame);
+            scene.obs.cells(crate::injection::FLUID_PART, &cells);
+            scene.obs.cracks(&crate::lab::crack_rows(&scene.world));
+            m.frames.push(frame);
+            m.cells.push(cells);
         } else {
             return Err(missing("a lab test or a fluid", phase));
         }

@@ -2,12 +2,20 @@
 //! crate's state, network, solver and account, with the temperature laws of `thermo.rs`.
 
 use crate::thermo::{build_links, capacities, ThermoLaws};
+use hotfrac_core::record::{RecordClock, RecordPart, THERMAL};
 use hotfrac_core::Real;
 use hotfrac_heat::{
     ConductionLinks, HeatAccount, HeatScheme, HeatSolver, HeatState, ThermalParameters,
 };
 use hotfrac_mechanics::MechanicsWorld;
 use hotfrac_scenario::HeatSettings;
+
+/// The heat's record as a part of the run (for the observer's record callbacks): the
+/// `thermal` record on the thermal clock.
+pub const THERMAL_PART: RecordPart<'static> = RecordPart::Physics {
+    name: THERMAL,
+    clock: RecordClock::Thermal,
+};
 
 /// The heat state of a scene and everything that advances it.
 pub struct ThermalRun {

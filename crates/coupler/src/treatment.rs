@@ -20,7 +20,7 @@
 use crate::error::CouplerError;
 use crate::measure::temperature_frame;
 use crate::progress::{Observer, Progress};
-use crate::thermal::ThermalRun;
+use crate::thermal::{ThermalRun, THERMAL_PART};
 use crate::thermo::build_links;
 use hotfrac_core::record::{
     CrackCause, ParticleFrame, PhysicsRecord, RecordClock, ScalarSeries, TreatmentStageReport,
@@ -225,13 +225,29 @@ impl TreatState {
         self.cracks_at_phase_start = Self::thermal_cracks(w);
     }
 
-    /// A furnace phase ended: its cracks go to its report; a hold (soak) stores a frame.
-    pub fn end_phase(&mut self, w: &MechanicsWorld, th: &ThermalRun, report: &str, hold: bool) {
+    /// A furnace phase ended: its cracks go to its report; a hold (soak) stores a frame
+    /// (reported to `obs`).
+    pub fn end_phase(
+        &mut self,
+        w: &MechanicsWorld,
+        th: &ThermalRun,
+        report: &str,
+        hold: bool,
+        obs: &mut dyn Observer,
+    ) {
         let cracks = Self::thermal_cracks(w) - self.cracks_at_phase_start;
         self.report_mut(report).cracks += cracks;
         if hold {
-            self.frames
-                .push(temperature_frame(w, &th.state.temperature, th.state.time));
+            let frame = temperature_frame(w, &th.state.temperature, th.state.time);
+            obs.frame(THERMAL_PART, &frame);
+            self.frames.push(frame);
+        }
+    }
+
+    /// Report the frames recorded so far (the start frame of [`TreatState::new`]) to `obs`.
+    pub fn report_frames(&self, obs: &mut dyn Observer) {
+        for f in &self.frames {
+            obs.frame(THERMAL_PART, f);
         }
     }
 
@@ -412,6 +428,7 @@ impl TreatState {
             inc.heat.steps as Real,
             th.account.balance_error(),
         ]);
+        obs.row(THERMAL_PART, &self.series);
         obs.progress(&Progress {
             phase,
             step: w.step,

@@ -1,12 +1,11 @@
-//! Atomic file writes: write a temporary file in the destination's directory, flush it to disk,
-//! then rename it over the destination. An interrupted run leaves either the old file or the new
+//! Atomic file writes with the `tempfile` crate: write a named temporary file in the
+//! destination's directory, flush it to disk, then rename (persist) it over the destination. An interrupted run leaves either the old file or the new
 //! one, never a truncated one.
 
 use crate::IoError;
 use std::fs;
 use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::path::Path;
 
 /// Write `bytes` to `path` atomically (temporary file in the same directory, then rename).
 ///
@@ -24,48 +23,50 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
 
 /// Let `produce` write a temporary file, then rename it to `path`.
 ///
-/// The temporary path is in the same directory as `path` and keeps its extension (some writers,
-/// like the PNG backend, choose the format from it). If `produce` fails, or the rename fails, the
-/// temporary file is removed and `path` is left untouched.
+/// The temporary file (a `tempfile` named temporary file: created exclusively, removed when
+/// dropped) is in the same directory as `path`, hidden (`.<stem>.tmp-…`) and keeps its
+/// extension (some writers, like the PNG backend, choose the format from it). If `produce`
+/// fails, or the rename fails, the temporary file is removed and `path` is left untouched.
 pub fn with_temp_path<F>(path: &Path, produce: F) -> Result<(), IoError>
 where
     F: FnOnce(&Path) -> Result<(), IoError>,
 {
-    let tmp = temp_path_for(path)?;
-    let result = produce(&tmp).and_then(|()| {
-        fs::rename(&tmp, path).map_err(|e| IoError::os(path, "rename temporary file onto", e))
-    });
-    if result.is_err() {
-        // Best effort: the temporary file may not even exist.
-        let _ = fs::remove_file(&tmp);
-    } else if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        // Best effort: persist the rename itself (not supported on every platform).
-        if let Ok(d) = fs::File::open(dir) {
-            let _ = d.sync_all();
-        }
-    }
-    result
-}
-
-/// A unique temporary path next to `path`: `.<stem>.tmp-<pid>-<n>[.<ext>]`.
-fn temp_path_for(path: &Path) -> Result<PathBuf, IoError> {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let stem = path.file_stem().ok_or_else(|| {
+    let invalid = || {
         IoError::os(
             path,
             "write",
             std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name"),
         )
-    })?;
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let mut name = std::ffi::OsString::from(".");
-    name.push(stem);
-    name.push(format!(".tmp-{}-{n}", std::process::id()));
-    if let Some(ext) = path.extension() {
-        name.push(".");
-        name.push(ext);
+    };
+    let stem = path.file_stem().ok_or_else(invalid)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut prefix = std::ffi::OsString::from(".");
+    prefix.push(stem);
+    prefix.push(".tmp-");
+    let suffix = path
+        .extension()
+        .map(|e| {
+            let mut s = std::ffi::OsString::from(".");
+            s.push(e);
+            s
+        })
+        .unwrap_or_default();
+    let tmp = tempfile::Builder::new()
+        .prefix(&prefix)
+        .suffix(&suffix)
+        .tempfile_in(dir)
+        .map_err(|e| IoError::os(path, "create temporary file for", e))?;
+    produce(tmp.path())?;
+    tmp.persist(path)
+        .map_err(|e| IoError::os(path, "rename temporary file onto", e.error))?;
+    // Best effort: persist the rename itself (not supported on every platform).
+    if let Ok(d) = fs::File::open(dir) {
+        let _ = d.sync_all();
     }
-    Ok(path.with_file_name(name))
+    Ok(())
 }
 
 #[cfg(test)]
@@ -113,14 +114,24 @@ mod tests {
     }
 
     #[test]
-    fn temp_paths_are_unique_and_hidden() {
-        let a = temp_path_for(Path::new("/d/run.mcap")).unwrap();
-        let b = temp_path_for(Path::new("/d/run.mcap")).unwrap();
-        assert_ne!(a, b);
-        let name = a.file_name().unwrap().to_str().unwrap();
-        assert!(
-            name.starts_with(".run.tmp-") && name.ends_with(".mcap"),
-            "{name}"
-        );
+    fn temp_paths_are_unique_hidden_and_beside_the_target() {
+        let dir = test_dir("atomic_names");
+        let p = dir.join("run.mcap");
+        let mut seen = Vec::new();
+        for _ in 0..2 {
+            with_temp_path(&p, |tmp| {
+                let name = tmp.file_name().unwrap().to_str().unwrap().to_string();
+                assert!(
+                    name.starts_with(".run.tmp-") && name.ends_with(".mcap"),
+                    "{name}"
+                );
+                assert_eq!(tmp.parent(), p.parent());
+                seen.push(name);
+                fs::write(tmp, b"x").map_err(|e| IoError::os(tmp, "write", e))
+            })
+            .unwrap();
+        }
+        assert_ne!(seen[0], seen[1]);
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
     }
 }

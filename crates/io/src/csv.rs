@@ -1,20 +1,20 @@
-//! `series.csv`: a [`ScalarSeries`] as comma-separated values.
+//! `series.csv`: a [`ScalarSeries`] as comma-separated values, read and written with the
+//! `csv` crate.
 //!
 //! The first line holds the column names (`time_s,stress_mpa,...`); every following line is one
 //! row, each value printed with Rust's shortest round-trip `f64` formatting (so reading the file
 //! back gives the identical numbers, including `NaN` and `inf`). Units are not stored in the CSV;
-//! they live in the MCAP schema.
+//! they live in the MCAP schema. Column names that would need quoting are refused, so a line is
+//! the same whether written whole ([`write_series_csv`]) or row by row
+//! ([`crate::stream::StreamWriter`], [`format_row`]).
 
 use crate::{atomic::write_atomic, IoError};
 use hotfrac_core::record::ScalarSeries;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Write `series` to `path` as CSV (atomically).
-///
-/// Fails without touching `path` if a column name contains a comma, quote or line break, or a
-/// row's length does not match the columns.
-pub fn write_series_csv(path: &Path, series: &ScalarSeries) -> Result<(), IoError> {
+/// Refuse column names that cannot be written without quoting (comma, quote, line break).
+pub(crate) fn check_columns(path: &Path, series: &ScalarSeries) -> Result<(), IoError> {
     if let Some(bad) = series
         .columns
         .iter()
@@ -25,8 +25,41 @@ pub fn write_series_csv(path: &Path, series: &ScalarSeries) -> Result<(), IoErro
             format!("column name {bad:?} cannot be written to CSV"),
         ));
     }
-    let mut text = series.columns.join(",");
-    text.push('\n');
+    Ok(())
+}
+
+/// Append one row as a CSV line (shortest round-trip `f64` text; numbers need no quoting, so
+/// this is the line the `csv` crate writes for the same fields).
+pub(crate) fn format_row(out: &mut String, row: &[f64]) {
+    for (c, v) in row.iter().enumerate() {
+        if c > 0 {
+            out.push(',');
+        }
+        // Writing to a String cannot fail.
+        let _ = write!(out, "{v}");
+    }
+    out.push('\n');
+}
+
+/// Write `series` to `path` as CSV (atomically).
+///
+/// Fails without touching `path` if a column name contains a comma, quote or line break, or a
+/// row's length does not match the columns.
+pub fn write_series_csv(path: &Path, series: &ScalarSeries) -> Result<(), IoError> {
+    check_columns(path, series)?;
+    let csv_err = |e: ::csv::Error| IoError::format(path, format!("CSV: {e}"));
+    let mut w = ::csv::WriterBuilder::new()
+        .terminator(::csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // A series without columns still has its (empty) header line, which the csv crate would
+    // write as `""`.
+    let mut head = Vec::new();
+    if series.columns.is_empty() {
+        head.push(b'\n');
+    } else {
+        w.write_record(&series.columns).map_err(csv_err)?;
+    }
+    let mut field = String::new();
     for (k, row) in series.rows.iter().enumerate() {
         if row.len() != series.columns.len() {
             return Err(IoError::format(
@@ -38,44 +71,51 @@ pub fn write_series_csv(path: &Path, series: &ScalarSeries) -> Result<(), IoErro
                 ),
             ));
         }
-        for (c, v) in row.iter().enumerate() {
-            if c > 0 {
-                text.push(',');
-            }
-            // Writing to a String cannot fail.
-            let _ = write!(text, "{v}");
+        for v in row {
+            field.clear();
+            let _ = write!(field, "{v}");
+            w.write_field(&field).map_err(csv_err)?;
         }
-        text.push('\n');
+        w.write_record(None::<&[u8]>).map_err(csv_err)?;
     }
-    write_atomic(path, text.as_bytes())
+    let bytes = w
+        .into_inner()
+        .map_err(|e| IoError::format(path, format!("CSV: {e}")))?;
+    head.extend_from_slice(&bytes);
+    write_atomic(path, &head)
 }
 
 /// Read a CSV written by [`write_series_csv`]. Units are unknown and come back as empty strings
 /// (one per column).
 pub fn read_series_csv(path: &Path) -> Result<ScalarSeries, IoError> {
-    let text = std::fs::read_to_string(path).map_err(|e| IoError::os(path, "read", e))?;
-    let mut lines = text.lines().enumerate();
-    let header = match lines.next() {
-        Some((_, h)) if !h.trim().is_empty() => h,
-        _ => return Err(IoError::format(path, "empty file: no header line")),
-    };
-    let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+    let file = std::fs::File::open(path).map_err(|e| IoError::os(path, "read", e))?;
+    let mut r = ::csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .trim(::csv::Trim::All)
+        .from_reader(std::io::BufReader::new(file));
+    let header = r
+        .headers()
+        .map_err(|e| IoError::format(path, format!("header: {e}")))?
+        .clone();
+    if header.iter().all(|c| c.is_empty()) {
+        return Err(IoError::format(path, "empty file: no header line"));
+    }
+    let columns: Vec<String> = header.iter().map(str::to_string).collect();
     let mut rows = Vec::new();
-    for (k, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let row = line
-            .split(',')
-            .map(|v| v.trim().parse::<f64>())
+    for record in r.records() {
+        let record = record.map_err(|e| IoError::format(path, format!("{e}")))?;
+        let line = record.position().map_or(0, |p| p.line());
+        let row = record
+            .iter()
+            .map(|v| v.parse::<f64>())
             .collect::<Result<Vec<f64>, _>>()
-            .map_err(|e| IoError::format(path, format!("line {}: {e}", k + 1)))?;
+            .map_err(|e| IoError::format(path, format!("line {line}: {e}")))?;
         if row.len() != columns.len() {
             return Err(IoError::format(
                 path,
                 format!(
-                    "line {} has {} values, expected {}",
-                    k + 1,
+                    "line {line} has {} values, expected {}",
                     row.len(),
                     columns.len()
                 ),
@@ -114,6 +154,12 @@ mod tests {
             text.starts_with("time_s,stress_mpa,strain,cracks\n"),
             "{text}"
         );
+        // The row-by-row text is the same line for line.
+        let mut lines = format!("{}\n", s.columns.join(","));
+        for row in &s.rows {
+            format_row(&mut lines, row);
+        }
+        assert_eq!(lines, text);
     }
 
     #[test]

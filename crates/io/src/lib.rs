@@ -12,11 +12,15 @@
 //!   [`fluid_map_png`]);
 //! * [`outputs`]: the output directory of a run ([`write_run_dir`]), including the thermal
 //!   treatment's files ([`temperature_snapshots`], [`temperature_range`]);
+//! * [`stream`]: the same outputs written as the run goes ([`StreamWriter`]: series rows and
+//!   MCAP messages as they are recorded, `summary.json` last);
 //! * [`vtk`]: ParaView files (VTK XML with `vtkio`, a `.pvd` time series) of particles, cracks,
 //!   walls and, later, fluid domains ([`write_run_vtk`], [`write_domains_vtk`]);
 //! * [`sweep`]: sweep files (a base scenario and the fields to vary) and the sweep table.
 //!
-//! Every write is atomic ([`atomic`]): an interrupted run never leaves a truncated file. Every
+//! Every whole-file write is atomic ([`atomic`]): an interrupted run never leaves a truncated
+//! file; the streamed `series.csv` and `run.mcap` hold whole lines and whole MCAP chunks up to
+//! their last flush. Every
 //! failure is an [`IoError`] naming the file and what was wrong; bad files never panic.
 //!
 //! ```
@@ -38,7 +42,6 @@
 //! ```
 
 pub mod atomic;
-mod base64;
 pub mod csv;
 pub mod error;
 pub mod json;
@@ -47,6 +50,7 @@ pub mod outputs;
 pub mod packing_file;
 pub mod plot;
 pub mod scenario;
+pub mod stream;
 mod style;
 pub mod sweep;
 #[cfg(test)]
@@ -57,7 +61,9 @@ pub use crate::atomic::{with_temp_path, write_atomic};
 pub use crate::csv::{read_series_csv, write_series_csv};
 pub use crate::error::IoError;
 pub use crate::json::{read_summary, write_summary};
-pub use crate::mcap::{describe_mcap, read_run_mcap, write_run_mcap};
+pub use crate::mcap::{
+    describe_mcap, read_partial_run_mcap, read_run_mcap, write_run_mcap, McapStream,
+};
 pub use crate::outputs::{
     temperature_range, temperature_snapshots, write_run_dir, write_run_dir_with, OutputOptions,
 };
@@ -66,4 +72,5 @@ pub use crate::plot::{
     particle_field_scaled_png, pressure_range, temperature_map_png, ColourMap, Curve, LinePlot,
     Marker,
 };
+pub use crate::stream::{StreamOptions, StreamWriter};
 pub use crate::vtk::{read_polydata, read_pvd, write_domains_vtk, write_run_vtk};

@@ -27,18 +27,21 @@
 //! `/thermal` topic or a `thermal_stages` key and no `physics` key) reads back with one
 //! `thermal` record on the thermal clock; a file with neither has none.
 
-use crate::atomic::write_atomic;
-use crate::{base64, style, IoError};
-use ::mcap::records::{MessageHeader, Metadata};
+use crate::atomic::with_temp_path;
+use crate::{style, IoError};
+use ::mcap::records::{MessageHeader, Metadata, Record};
+use base64::Engine as _;
 use hotfrac_core::record::{
-    CellFrame, CrackMode, CrackRow, ParticleFrame, PhysicsRecord, RecordClock, RunRecord,
-    ScalarSeries, Summary, TreatmentStageReport, THERMAL,
+    CellFrame, CrackMode, CrackRow, ParticleFrame, PhysicsRecord, RecordClock, RecordPart,
+    RunRecord, ScalarSeries, Summary, TreatmentStageReport, THERMAL,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
 
 /// Topic of the scalar time series.
 pub const SCALARS_TOPIC: &str = "/scalars";
@@ -48,8 +51,12 @@ pub const PARTICLES_TOPIC: &str = "/particles";
 pub const CRACKS_TOPIC: &str = "/cracks";
 /// Topic of the crack scene (Foxglove 3D panel).
 pub const CRACKS_SCENE_TOPIC: &str = "/cracks_scene";
-/// Name of the metadata record holding scenario, schedule, summary and specimen box.
+/// Name of the metadata record holding scenario, schedule, summary and specimen box, written
+/// when the run is complete (its presence marks a finished run).
 pub const METADATA_NAME: &str = "hotfrac";
+/// Name of the metadata record written when a file starts (scenario, schedule, specimen box),
+/// so that the file of a run that never finished still names its run.
+pub const START_METADATA_NAME: &str = "hotfrac_start";
 /// Key of the physics records' names (JSON array) in the [`METADATA_NAME`] record.
 pub const PHYSICS_KEY: &str = "physics";
 
@@ -82,19 +89,43 @@ pub fn physics_stages_key(name: &str) -> String {
 /// Coordinate frame of every spatial message.
 pub const FRAME_ID: &str = "specimen";
 
+/// Standard base64 (RFC 4648) of the binary fields: padded on write, padding optional on read.
+const B64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::new(
+    &base64::alphabet::STANDARD,
+    base64::engine::GeneralPurposeConfig::new()
+        .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
+);
+
 /// Foxglove's `PackedElementField` numeric type code of FLOAT64.
 const FLOAT64: u8 = 8;
 
 /// Write `run` to `path` as MCAP (atomically: the file appears complete or not at all).
 pub fn write_run_mcap(path: &Path, run: &RunRecord) -> Result<(), IoError> {
-    let bytes = encode_run(path, run)?;
-    write_atomic(path, &bytes)
+    with_temp_path(path, |tmp| {
+        let file = File::create(tmp).map_err(|e| IoError::os(tmp, "create temporary file", e))?;
+        let stream = McapStream::new(path, BufWriter::new(file), run)?;
+        let file = stream
+            .finish(run)?
+            .into_inner()
+            .map_err(|e| IoError::os(tmp, "write temporary file", e.into_error()))?;
+        file.sync_all()
+            .map_err(|e| IoError::os(tmp, "flush temporary file", e))
+    })
 }
 
-/// Read back a file written by [`write_run_mcap`].
+/// Read back a file written by [`write_run_mcap`] (or a finished [`McapStream`]).
 pub fn read_run_mcap(path: &Path) -> Result<RunRecord, IoError> {
     let bytes = std::fs::read(path).map_err(|e| IoError::os(path, "read", e))?;
-    Ok(decode_run(path, &bytes)?.run)
+    Ok(decode_run(path, &bytes, false)?.run)
+}
+
+/// Read a run file that may be unfinished (an [`McapStream`] whose process was killed): the
+/// record up to its last complete chunk, and whether the run finished (then it equals
+/// [`read_run_mcap`]'s). An unfinished file's summary holds only the scenario name.
+pub fn read_partial_run_mcap(path: &Path) -> Result<(RunRecord, bool), IoError> {
+    let bytes = std::fs::read(path).map_err(|e| IoError::os(path, "read", e))?;
+    let d = decode_run(path, &bytes, true)?;
+    Ok((d.run, d.complete))
 }
 
 /// A human summary of a run file, for `hotfrac inspect RUN.mcap`: channels with schema names
@@ -106,10 +137,17 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
         run,
         channels,
         span_ns,
-    } = decode_run(path, &bytes)?;
+        complete,
+    } = decode_run(path, &bytes, true)?;
     let mut out = String::new();
     // Writing to a String cannot fail: the `let _ =` below discard an always-Ok result.
     let _ = writeln!(out, "{}  (scenario {:?})", path.display(), run.scenario);
+    if !complete {
+        let _ = writeln!(
+            out,
+            "INCOMPLETE: the run did not finish (no summary); read up to the last complete chunk"
+        );
+    }
     let _ = writeln!(out, "channels:");
     for c in &channels {
         let _ = writeln!(
@@ -183,6 +221,10 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
     let _ = writeln!(out, "schedule:");
     for line in &run.schedule {
         let _ = writeln!(out, "  {line}");
+    }
+    if !complete {
+        let _ = writeln!(out, "summary: none (the run did not finish)");
+        return Ok(out);
     }
     let _ = writeln!(out, "summary:");
     for (key, value) in summary_lines(&run.summary) {
@@ -482,10 +524,16 @@ struct PointCloud {
     step: Option<u64>,
 }
 
-/// The `/cracks` message.
-#[derive(Serialize, Deserialize)]
+/// The `/cracks` message as read.
+#[derive(Deserialize)]
 struct Cracks {
     cracks: Vec<CrackRow>,
+}
+
+/// The `/cracks` message as written.
+#[derive(Serialize)]
+struct CracksRef<'a> {
+    cracks: &'a [CrackRow],
 }
 
 /// Foxglove `Color`.
@@ -525,12 +573,12 @@ fn time_ns(time_s: f64) -> u64 {
 }
 
 /// The MCAP channels of one file, with their per-channel sequence counters.
-struct Channels<W: std::io::Write + std::io::Seek> {
+struct Channels<W: Write + Seek> {
     writer: ::mcap::Writer<W>,
     sequences: BTreeMap<u16, u32>,
 }
 
-impl<W: std::io::Write + std::io::Seek> Channels<W> {
+impl<W: Write + Seek> Channels<W> {
     /// Register a jsonschema/json channel.
     fn add(
         &mut self,
@@ -559,16 +607,505 @@ impl<W: std::io::Write + std::io::Seek> Channels<W> {
     }
 }
 
-/// Encode the whole run as MCAP bytes.
-fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
-    let series = &run.series;
-    check_series(path, series, "series")?;
-    let clouds = run
-        .frames
-        .iter()
-        .map(|f| point_cloud(path, f, "frame"))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut physics = Vec::new();
+/// Which record a topic belongs to: `None` the run itself, `Some(name)` a physics record.
+type PartKey = Option<String>;
+
+/// The key of a part.
+fn part_key(part: RecordPart<'_>) -> PartKey {
+    match part {
+        RecordPart::Run => None,
+        RecordPart::Physics { name, .. } => Some(name.to_string()),
+    }
+}
+
+/// The part of the run a physics record is.
+fn physics_part(p: &PhysicsRecord) -> RecordPart<'_> {
+    RecordPart::Physics {
+        name: &p.name,
+        clock: p.clock,
+    }
+}
+
+/// What a part's series and frames are called in errors (`"series"`, `"thermal frame"`).
+fn what(part: RecordPart<'_>, thing: &str) -> String {
+    match part {
+        RecordPart::Run => thing.to_string(),
+        RecordPart::Physics { name, .. } => format!("{name} {thing}"),
+    }
+}
+
+/// The key under which a frame counts as written: its step and the bits of its time (the
+/// frames of a record have distinct keys; the heat's frames may share a mechanical step).
+fn frame_key(f: &ParticleFrame) -> (u64, u64) {
+    (f.step, f.time_s.to_bits())
+}
+
+/// `run.mcap` written as the run goes ([`RunRecord`] parts as they are recorded): every
+/// message goes into the current chunk of an [`::mcap::Writer`]; [`McapStream::flush`] closes
+/// the chunk and flushes the file, so a process killed afterwards leaves a file that
+/// [`describe_mcap`] and the official MCAP readers read up to the last complete chunk.
+///
+/// [`McapStream::new`] writes a [`START_METADATA_NAME`] metadata record (scenario, schedule,
+/// specimen box) and everything already in the record it is given; [`McapStream::finish`]
+/// writes what the finished record holds beyond what was streamed (the rows and frames not yet
+/// written, the peak and end frames, the cracks and their scene), then the [`METADATA_NAME`]
+/// record that marks a complete run, and the MCAP summary. [`write_run_mcap`] is `new` with
+/// the whole record followed by `finish`, so a streamed file and one written at the end hold
+/// the same record.
+pub struct McapStream<W: Write + Seek> {
+    path: PathBuf,
+    ch: Channels<W>,
+    /// Topic → (channel, the part that owns it).
+    topics: BTreeMap<String, (u16, PartKey)>,
+    /// Rows written per part's series.
+    rows: BTreeMap<PartKey, usize>,
+    /// Frames written per part.
+    frames: BTreeMap<PartKey, BTreeSet<(u64, u64)>>,
+    /// Cell frames written per physics record.
+    cells: BTreeMap<String, usize>,
+    /// Log time of the run's frames by step (the cells of the same step are logged at it).
+    frame_times: BTreeMap<u64, u64>,
+    /// Latest log time of the run's rows and frames so far.
+    end_ns: u64,
+}
+
+impl<W: Write + Seek> McapStream<W> {
+    /// Start a file on `writer` (`path` names it in errors) with everything `start` holds
+    /// (possibly nothing but the scenario's name, schedule and specimen box).
+    pub fn new(path: &Path, writer: W, start: &RunRecord) -> Result<Self, IoError> {
+        let mcap_err = |e| IoError::mcap(path, e);
+        let writer = ::mcap::WriteOptions::new()
+            .library(concat!("hotfrac-io ", env!("CARGO_PKG_VERSION")))
+            .create(writer)
+            .map_err(mcap_err)?;
+        let mut s = Self {
+            path: path.to_path_buf(),
+            ch: Channels {
+                writer,
+                sequences: BTreeMap::new(),
+            },
+            topics: BTreeMap::new(),
+            rows: BTreeMap::new(),
+            frames: BTreeMap::new(),
+            cells: BTreeMap::new(),
+            frame_times: BTreeMap::new(),
+            end_ns: 0,
+        };
+        let specimen_box =
+            serde_json::to_string(&start.specimen_box).map_err(|e| IoError::json(path, e))?;
+        let metadata = Metadata {
+            name: START_METADATA_NAME.to_string(),
+            metadata: BTreeMap::from([
+                ("scenario".to_string(), start.scenario.clone()),
+                ("schedule".to_string(), start.schedule.join("\n")),
+                ("specimen_box".to_string(), specimen_box),
+            ]),
+        };
+        s.ch.writer.write_metadata(&metadata).map_err(mcap_err)?;
+        s.write_record(start, false)?;
+        Ok(s)
+    }
+
+    fn mcap_err(&self, e: ::mcap::McapError) -> IoError {
+        IoError::mcap(&self.path, e)
+    }
+
+    fn json_err(&self, e: serde_json::Error) -> IoError {
+        IoError::json(&self.path, e)
+    }
+
+    /// The channel of `topic`, registered by `register` if new; refused if another part owns
+    /// it.
+    fn channel(
+        &mut self,
+        topic: &str,
+        owner: PartKey,
+        register: impl FnOnce(&mut Channels<W>) -> ::mcap::McapResult<u16>,
+    ) -> Result<u16, IoError> {
+        if let Some((id, o)) = self.topics.get(topic) {
+            if *o == owner {
+                return Ok(*id);
+            }
+            return Err(IoError::format(
+                &self.path,
+                format!("topic {topic} belongs to two records ({o:?} and {owner:?})"),
+            ));
+        }
+        let id = register(&mut self.ch).map_err(|e| self.mcap_err(e))?;
+        self.topics.insert(topic.to_string(), (id, owner));
+        Ok(id)
+    }
+
+    /// The metadata of a physics record's channel: its name and clock.
+    fn physics_meta(part: RecordPart<'_>) -> BTreeMap<String, String> {
+        match part {
+            RecordPart::Run => BTreeMap::new(),
+            RecordPart::Physics { name, clock } => BTreeMap::from([
+                (PHYSICS_KEY.to_string(), name.to_string()),
+                ("clock".to_string(), clock.name().to_string()),
+            ]),
+        }
+    }
+
+    /// The series channel of `part` (its columns from `series`).
+    fn series_channel(
+        &mut self,
+        part: RecordPart<'_>,
+        series: &ScalarSeries,
+    ) -> Result<u16, IoError> {
+        let topic = match part {
+            RecordPart::Run => SCALARS_TOPIC.to_string(),
+            RecordPart::Physics { name, .. } => {
+                check_physics_name(&self.path, name)?;
+                physics_topic(name)
+            }
+        };
+        if let Some((id, _)) = self.topics.get(&topic) {
+            if self.topics[&topic].1 == part_key(part) {
+                return Ok(*id);
+            }
+        }
+        let what = what(part, "series");
+        for (k, c) in series.columns.iter().enumerate() {
+            if series.columns[..k].contains(c) {
+                return Err(IoError::format(
+                    &self.path,
+                    format!("{what} column {c:?} appears twice"),
+                ));
+            }
+        }
+        let mut meta = series_metadata(&self.path, series)?;
+        meta.extend(Self::physics_meta(part));
+        let (schema_name, schema) = match part {
+            RecordPart::Run => (
+                "hotfrac.Scalars",
+                scalars_schema(
+                    series,
+                    "hotfrac.Scalars",
+                    "One row of the run's scalar time series (null where a value is not finite)",
+                ),
+            ),
+            RecordPart::Physics { name, clock } => (
+                "hotfrac.Physics",
+                scalars_schema(
+                    series,
+                    "hotfrac.Physics",
+                    &format!(
+                        "One row of the {name} record, on the {} clock (null where a value is \
+                         not finite)",
+                        clock.name()
+                    ),
+                ),
+            ),
+        };
+        self.channel(&topic, part_key(part), |ch| {
+            ch.add(&topic, schema_name, &schema, meta)
+        })
+    }
+
+    /// The particles channel of `part`.
+    fn particles_channel(&mut self, part: RecordPart<'_>) -> Result<u16, IoError> {
+        let topic = match part {
+            RecordPart::Run => PARTICLES_TOPIC.to_string(),
+            RecordPart::Physics { name, .. } => {
+                check_physics_name(&self.path, name)?;
+                physics_particles_topic(name)
+            }
+        };
+        let meta = Self::physics_meta(part);
+        self.channel(&topic, part_key(part), |ch| {
+            ch.add(&topic, "foxglove.PointCloud", &point_cloud_schema(), meta)
+        })
+    }
+
+    /// Write row `k` of `series` of `part`.
+    fn write_row(
+        &mut self,
+        part: RecordPart<'_>,
+        series: &ScalarSeries,
+        k: usize,
+    ) -> Result<(), IoError> {
+        let id = self.series_channel(part, series)?;
+        let row = &series.rows[k];
+        if row.len() != series.columns.len() || row.is_empty() {
+            return Err(IoError::format(
+                &self.path,
+                format!(
+                    "{} row {k} has {} values but there are {} columns",
+                    what(part, "series"),
+                    row.len(),
+                    series.columns.len()
+                ),
+            ));
+        }
+        let data =
+            serde_json::to_vec(&scalar_row(&series.columns, row)).map_err(|e| self.json_err(e))?;
+        let t = time_ns(row[0]);
+        self.ch.write(id, t, &data).map_err(|e| self.mcap_err(e))?;
+        let n = self.rows.entry(part_key(part)).or_default();
+        *n = (*n).max(k + 1);
+        if part == RecordPart::Run {
+            self.end_ns = self.end_ns.max(t);
+        }
+        Ok(())
+    }
+
+    /// A row was appended to `series` of `part`: write its last row (unless written).
+    pub fn row(&mut self, part: RecordPart<'_>, series: &ScalarSeries) -> Result<(), IoError> {
+        let Some(k) = series.rows.len().checked_sub(1) else {
+            return Ok(());
+        };
+        if self.rows.get(&part_key(part)).copied().unwrap_or(0) > k {
+            return Ok(());
+        }
+        self.write_row(part, series, k)
+    }
+
+    /// A particle frame of `part` (unless a frame of the same step and time was written).
+    pub fn frame(&mut self, part: RecordPart<'_>, frame: &ParticleFrame) -> Result<(), IoError> {
+        let key = part_key(part);
+        if self
+            .frames
+            .get(&key)
+            .is_some_and(|s| s.contains(&frame_key(frame)))
+        {
+            return Ok(());
+        }
+        let cloud = point_cloud(&self.path, frame, &what(part, "frame"))?;
+        let id = self.particles_channel(part)?;
+        let data = serde_json::to_vec(&cloud).map_err(|e| self.json_err(e))?;
+        let t = cloud.timestamp.ns();
+        self.ch.write(id, t, &data).map_err(|e| self.mcap_err(e))?;
+        self.frames.entry(key).or_default().insert(frame_key(frame));
+        if part == RecordPart::Run {
+            self.frame_times.entry(frame.step).or_insert(t);
+            self.end_ns = self.end_ns.max(t);
+        }
+        Ok(())
+    }
+
+    /// A cell frame of the physics record `part` (the run itself has none: ignored).
+    pub fn cells(&mut self, part: RecordPart<'_>, cells: &CellFrame) -> Result<(), IoError> {
+        let RecordPart::Physics { name, clock } = part else {
+            return Ok(());
+        };
+        check_physics_name(&self.path, name)?;
+        // Each frame coloured on its own pressure range (the stream cannot know the later
+        // ones; the fluid map PNG does the same).
+        let range = crate::plot::pressure_range(std::iter::once(cells));
+        let scene = cell_scene(&self.path, name, cells, range)?;
+        let topic = physics_cells_topic(name);
+        let meta = Self::physics_meta(part);
+        let id = self.channel(&topic, part_key(part), |ch| {
+            ch.add(&topic, "foxglove.SceneUpdate", &scene_update_schema(), meta)
+        })?;
+        let t = match self.frame_times.get(&cells.step) {
+            Some(&t) if clock == RecordClock::Mechanical => t,
+            _ => time_ns(cells.time_s),
+        };
+        let data = serde_json::to_vec(&scene).map_err(|e| self.json_err(e))?;
+        self.ch.write(id, t, &data).map_err(|e| self.mcap_err(e))?;
+        *self.cells.entry(name.to_string()).or_default() += 1;
+        Ok(())
+    }
+
+    /// The cracks so far: a `/cracks` message at the latest time of the run so far.
+    pub fn cracks(&mut self, cracks: &[CrackRow]) -> Result<(), IoError> {
+        let id = self.cracks_channel()?;
+        let data = serde_json::to_vec(&CracksRef { cracks }).map_err(|e| self.json_err(e))?;
+        let t = self.end_ns;
+        self.ch.write(id, t, &data).map_err(|e| self.mcap_err(e))
+    }
+
+    fn cracks_channel(&mut self) -> Result<u16, IoError> {
+        self.channel(CRACKS_TOPIC, None, |ch| {
+            ch.add(
+                CRACKS_TOPIC,
+                "hotfrac.Cracks",
+                &cracks_schema(),
+                BTreeMap::new(),
+            )
+        })
+    }
+
+    /// Close the current chunk and flush the file: everything written so far is readable
+    /// even if the process dies now.
+    pub fn flush(&mut self) -> Result<(), IoError> {
+        self.ch.writer.flush().map_err(|e| self.mcap_err(e))
+    }
+
+    /// Write what `run` holds beyond what is in the file: physics records first (a treatment
+    /// comes before loading), each series interleaved with its frames in time order (a row
+    /// before a frame of the same time), then its cells; then the run's series and frames.
+    /// `finishing`: register the series channels even without columns or rows.
+    fn write_record(&mut self, run: &RunRecord, finishing: bool) -> Result<(), IoError> {
+        check_physics_names(&self.path, run)?;
+        for f in &run.frames {
+            self.frame_times.entry(f.step).or_insert(time_ns(f.time_s));
+        }
+        if finishing || !run.series.columns.is_empty() {
+            self.series_channel(RecordPart::Run, &run.series)?;
+        }
+        self.particles_channel(RecordPart::Run)?;
+        self.cracks_channel()?;
+        for p in &run.physics {
+            let part = physics_part(p);
+            if !p.series.columns.is_empty() {
+                self.series_channel(part, &p.series)?;
+            }
+            self.write_interleaved(part, &p.series, &p.frames)?;
+            let done = self.cells.get(&p.name).copied().unwrap_or(0);
+            for c in p.cells.iter().skip(done) {
+                self.cells(part, c)?;
+            }
+        }
+        self.write_interleaved(RecordPart::Run, &run.series, &run.frames)
+    }
+
+    /// The rows of `series` and the `frames` of `part` not yet written, in time order.
+    fn write_interleaved(
+        &mut self,
+        part: RecordPart<'_>,
+        series: &ScalarSeries,
+        frames: &[ParticleFrame],
+    ) -> Result<(), IoError> {
+        let key = part_key(part);
+        let mut r = self.rows.get(&key).copied().unwrap_or(0);
+        let written = self.frames.get(&key).cloned().unwrap_or_default();
+        let frames: Vec<&ParticleFrame> = frames
+            .iter()
+            .filter(|f| !written.contains(&frame_key(f)))
+            .collect();
+        let mut f = 0;
+        while r < series.rows.len() || f < frames.len() {
+            let row_t = series
+                .rows
+                .get(r)
+                .map(|row| time_ns(row.first().copied().unwrap_or(0.0)));
+            let frame_t = frames.get(f).map(|c| time_ns(c.time_s));
+            if row_t.is_some() && (frame_t.is_none() || row_t <= frame_t) {
+                self.write_row(part, series, r)?;
+                r += 1;
+            } else {
+                self.frame(part, frames[f])?;
+                f += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Write what the finished `run` holds beyond what was streamed, its cracks, the crack
+    /// scene and the [`METADATA_NAME`] record, and close the file; the writer back.
+    pub fn finish(mut self, run: &RunRecord) -> Result<W, IoError> {
+        self.write_record(run, true)?;
+        let end_ns = run
+            .series
+            .rows
+            .last()
+            .map(|row| time_ns(row[0]))
+            .into_iter()
+            .chain(run.frames.last().map(|f| time_ns(f.time_s)))
+            .max()
+            .unwrap_or(0);
+        let id = self.cracks_channel()?;
+        let data = serde_json::to_vec(&CracksRef {
+            cracks: &run.cracks,
+        })
+        .map_err(|e| self.json_err(e))?;
+        self.ch
+            .write(id, end_ns, &data)
+            .map_err(|e| self.mcap_err(e))?;
+        if let Some(frame) = run.frames.last() {
+            let scene = self.channel(CRACKS_SCENE_TOPIC, None, |ch| {
+                ch.add(
+                    CRACKS_SCENE_TOPIC,
+                    "foxglove.SceneUpdate",
+                    &scene_update_schema(),
+                    BTreeMap::new(),
+                )
+            })?;
+            let data = serde_json::to_vec(&crack_scene(frame, &run.cracks, end_ns))
+                .map_err(|e| self.json_err(e))?;
+            self.ch
+                .write(scene, end_ns, &data)
+                .map_err(|e| self.mcap_err(e))?;
+        }
+        let json = |v: Result<String, serde_json::Error>| v.map_err(|e| self.json_err(e));
+        let mut entries = BTreeMap::from([
+            ("scenario".to_string(), run.scenario.clone()),
+            ("schedule".to_string(), run.schedule.join("\n")),
+            (
+                "summary".to_string(),
+                json(serde_json::to_string(&run.summary))?,
+            ),
+            (
+                "specimen_box".to_string(),
+                json(serde_json::to_string(&run.specimen_box))?,
+            ),
+        ]);
+        let names: Vec<&str> = run.physics.iter().map(|p| p.name.as_str()).collect();
+        entries.insert(
+            PHYSICS_KEY.to_string(),
+            json(serde_json::to_string(&names))?,
+        );
+        for p in &run.physics {
+            entries.insert(
+                physics_stages_key(&p.name),
+                json(serde_json::to_string(&p.stages))?,
+            );
+            entries.insert(physics_clock_key(&p.name), p.clock.name().to_string());
+        }
+        let metadata = Metadata {
+            name: METADATA_NAME.to_string(),
+            metadata: entries,
+        };
+        self.ch
+            .writer
+            .write_metadata(&metadata)
+            .map_err(|e| self.mcap_err(e))?;
+        self.ch.writer.finish().map_err(|e| self.mcap_err(e))?;
+        Ok(self.ch.writer.into_inner())
+    }
+}
+
+/// A physics record's name must be a lower-case identifier whose topics are not the run's.
+fn check_physics_name(path: &Path, name: &str) -> Result<(), IoError> {
+    let topics = [
+        physics_topic(name),
+        physics_particles_topic(name),
+        physics_cells_topic(name),
+    ];
+    let reserved = [
+        SCALARS_TOPIC,
+        PARTICLES_TOPIC,
+        CRACKS_TOPIC,
+        CRACKS_SCENE_TOPIC,
+    ];
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+        || topics.iter().any(|t| reserved.contains(&t.as_str()))
+    {
+        return Err(bad_physics_name(path, name));
+    }
+    Ok(())
+}
+
+fn bad_physics_name(path: &Path, name: &str) -> IoError {
+    IoError::format(
+        path,
+        format!(
+            "physics record name {name:?}: a unique lower-case identifier (a-z, 0-9, _) \
+             other than scalars, particles, cracks, cracks_scene is needed, whose \
+             topics (/<name>, /<name>_particles, /<name>_cells) are no other \
+             record's"
+        ),
+    )
+}
+
+/// Every physics record of `run` has a good name, no two the same, no topic of one another's.
+fn check_physics_names(path: &Path, run: &RunRecord) -> Result<(), IoError> {
     let topics_of = |name: &str| {
         [
             physics_topic(name),
@@ -577,231 +1114,18 @@ fn encode_run(path: &Path, run: &RunRecord) -> Result<Vec<u8>, IoError> {
         ]
     };
     for p in &run.physics {
+        check_physics_name(path, &p.name)?;
         let mine = topics_of(&p.name);
-        let clash = mine.iter().any(|t| {
-            [
-                SCALARS_TOPIC,
-                PARTICLES_TOPIC,
-                CRACKS_TOPIC,
-                CRACKS_SCENE_TOPIC,
-            ]
-            .contains(&t.as_str())
-                || run
-                    .physics
-                    .iter()
-                    .filter(|q| q.name != p.name)
-                    .any(|q| topics_of(&q.name).contains(t))
-        });
-        if p.name.is_empty()
-            || !p
-                .name
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
-            || clash
-            || run.physics.iter().filter(|q| q.name == p.name).count() > 1
-        {
-            return Err(IoError::format(
-                path,
-                format!(
-                    "physics record name {:?}: a unique lower-case identifier (a-z, 0-9, _) \
-                     other than scalars, particles, cracks, cracks_scene is needed, whose \
-                     topics (/<name>, /<name>_particles, /<name>_cells) are no other \
-                     record's",
-                    p.name
-                ),
-            ));
-        }
-        let what = format!("{} series", p.name);
-        check_series(path, &p.series, &what)?;
-        let what = format!("{} frame", p.name);
-        let clouds = p
-            .frames
+        let clash = run
+            .physics
             .iter()
-            .map(|f| point_cloud(path, f, &what))
-            .collect::<Result<Vec<_>, _>>()?;
-        let range = crate::plot::pressure_range(&p.cells);
-        let scenes = p
-            .cells
-            .iter()
-            .map(|c| cell_scene(path, &p.name, c, range))
-            .collect::<Result<Vec<_>, _>>()?;
-        physics.push((p, clouds, scenes));
-    }
-
-    let mcap_err = |e| IoError::mcap(path, e);
-    let json_err = |e| IoError::json(path, e);
-    let writer = ::mcap::WriteOptions::new()
-        .library(concat!("hotfrac-io ", env!("CARGO_PKG_VERSION")))
-        .create(std::io::Cursor::new(Vec::new()))
-        .map_err(mcap_err)?;
-    let mut ch = Channels {
-        writer,
-        sequences: BTreeMap::new(),
-    };
-
-    let scalars = ch
-        .add(
-            SCALARS_TOPIC,
-            "hotfrac.Scalars",
-            &scalars_schema(
-                series,
-                "hotfrac.Scalars",
-                "One row of the run's scalar time series (null where a value is not finite)",
-            ),
-            series_metadata(path, series)?,
-        )
-        .map_err(mcap_err)?;
-    let particles = ch
-        .add(
-            PARTICLES_TOPIC,
-            "foxglove.PointCloud",
-            &point_cloud_schema(),
-            BTreeMap::new(),
-        )
-        .map_err(mcap_err)?;
-    let cracks = ch
-        .add(
-            CRACKS_TOPIC,
-            "hotfrac.Cracks",
-            &cracks_schema(),
-            BTreeMap::new(),
-        )
-        .map_err(mcap_err)?;
-
-    // The physics records first (a treatment comes before loading), each table interleaved
-    // with its frames in time order.
-    for (p, clouds, scenes) in &physics {
-        // A record without columns (the fluid's: its series is the run's) has no series topic.
-        let rows = if p.series.columns.is_empty() {
-            None
-        } else {
-            let mut meta = series_metadata(path, &p.series)?;
-            meta.insert("clock".to_string(), p.clock.name().to_string());
-            let schema = scalars_schema(
-                &p.series,
-                "hotfrac.Physics",
-                &format!(
-                    "One row of the {} record, on the {} clock (null where a value is not \
-                     finite)",
-                    p.name,
-                    p.clock.name()
-                ),
-            );
-            let id = ch
-                .add(&physics_topic(&p.name), "hotfrac.Physics", &schema, meta)
-                .map_err(mcap_err)?;
-            Some(id)
-        };
-        // Nor one without frames a particles topic.
-        let frames = if clouds.is_empty() {
-            None
-        } else {
-            let id = ch
-                .add(
-                    &physics_particles_topic(&p.name),
-                    "foxglove.PointCloud",
-                    &point_cloud_schema(),
-                    BTreeMap::new(),
-                )
-                .map_err(mcap_err)?;
-            Some(id)
-        };
-        match (rows, frames) {
-            (Some(rows), Some(frames)) => {
-                write_interleaved(path, &mut ch, (rows, &p.series), (frames, clouds))?
-            }
-            (Some(rows), None) => write_interleaved(path, &mut ch, (rows, &p.series), (0, &[]))?,
-            (None, Some(frames)) => {
-                for c in clouds {
-                    let data = serde_json::to_vec(c).map_err(json_err)?;
-                    ch.write(frames, c.timestamp.ns(), &data)
-                        .map_err(mcap_err)?;
-                }
-            }
-            (None, None) => {}
-        }
-        if !scenes.is_empty() {
-            let cells = ch
-                .add(
-                    &physics_cells_topic(&p.name),
-                    "foxglove.SceneUpdate",
-                    &scene_update_schema(),
-                    BTreeMap::new(),
-                )
-                .map_err(mcap_err)?;
-            for (c, scene) in p.cells.iter().zip(scenes) {
-                let data = serde_json::to_vec(scene).map_err(json_err)?;
-                ch.write(cells, cells_log_time(run, p, c), &data)
-                    .map_err(mcap_err)?;
-            }
+            .filter(|q| q.name != p.name)
+            .any(|q| topics_of(&q.name).iter().any(|t| mine.contains(t)));
+        if clash || run.physics.iter().filter(|q| q.name == p.name).count() > 1 {
+            return Err(bad_physics_name(path, &p.name));
         }
     }
-    write_interleaved(path, &mut ch, (scalars, series), (particles, &clouds))?;
-
-    let end_ns = series
-        .rows
-        .last()
-        .map(|row| time_ns(row[0]))
-        .into_iter()
-        .chain(clouds.last().map(|c| c.timestamp.ns()))
-        .max()
-        .unwrap_or(0);
-    let data = serde_json::to_vec(&Cracks {
-        cracks: run.cracks.clone(),
-    })
-    .map_err(json_err)?;
-    ch.write(cracks, end_ns, &data).map_err(mcap_err)?;
-
-    if let Some(frame) = run.frames.last() {
-        let scene = ch
-            .add(
-                CRACKS_SCENE_TOPIC,
-                "foxglove.SceneUpdate",
-                &scene_update_schema(),
-                BTreeMap::new(),
-            )
-            .map_err(mcap_err)?;
-        let data =
-            serde_json::to_vec(&crack_scene(frame, &run.cracks, end_ns)).map_err(json_err)?;
-        ch.write(scene, end_ns, &data).map_err(mcap_err)?;
-    }
-
-    let summary = serde_json::to_string(&run.summary).map_err(json_err)?;
-    let specimen_box = serde_json::to_string(&run.specimen_box).map_err(json_err)?;
-    let mut entries = BTreeMap::from([
-        ("scenario".to_string(), run.scenario.clone()),
-        ("schedule".to_string(), run.schedule.join("\n")),
-        ("summary".to_string(), summary),
-        ("specimen_box".to_string(), specimen_box),
-    ]);
-    let names: Vec<&str> = run.physics.iter().map(|p| p.name.as_str()).collect();
-    entries.insert(
-        PHYSICS_KEY.to_string(),
-        serde_json::to_string(&names).map_err(json_err)?,
-    );
-    for p in &run.physics {
-        let stages = serde_json::to_string(&p.stages).map_err(json_err)?;
-        entries.insert(physics_stages_key(&p.name), stages);
-        entries.insert(physics_clock_key(&p.name), p.clock.name().to_string());
-    }
-    let metadata = Metadata {
-        name: METADATA_NAME.to_string(),
-        metadata: entries,
-    };
-    ch.writer.write_metadata(&metadata).map_err(mcap_err)?;
-    ch.writer.finish().map_err(mcap_err)?;
-    Ok(ch.writer.into_inner().into_inner())
-}
-
-/// Log time of a cell frame of `p`: on the mechanical clock, the time of the `/particles`
-/// snapshot of the same step (the fluid's clock starts at injection; this way the domains
-/// show with the particles they were taken from); else, or without such a snapshot, its own.
-fn cells_log_time(run: &RunRecord, p: &PhysicsRecord, c: &CellFrame) -> u64 {
-    let frame = run.frames.iter().find(|f| f.step == c.step);
-    match frame {
-        Some(f) if p.clock == RecordClock::Mechanical => time_ns(f.time_s),
-        _ => time_ns(c.time_s),
-    }
+    Ok(())
 }
 
 /// The channel metadata of a series topic: `columns` and `units` as JSON arrays.
@@ -815,72 +1139,11 @@ fn series_metadata(
         ("units".to_string(), to_json_array(&series.units)?),
     ]))
 }
-
-/// Write the rows of a series on the channel `rows.0` and the point clouds on `clouds.0`,
-/// interleaved in time order (a row before a cloud of the same time).
-fn write_interleaved<W: std::io::Write + std::io::Seek>(
-    path: &Path,
-    ch: &mut Channels<W>,
-    rows: (u16, &ScalarSeries),
-    clouds: (u16, &[PointCloud]),
-) -> Result<(), IoError> {
-    let mcap_err = |e| IoError::mcap(path, e);
-    let json_err = |e| IoError::json(path, e);
-    let ((row_channel, series), (cloud_channel, clouds)) = (rows, clouds);
-    let (mut r, mut f) = (0, 0);
-    while r < series.rows.len() || f < clouds.len() {
-        let row_t = series.rows.get(r).map(|row| time_ns(row[0]));
-        let frame_t = clouds.get(f).map(|c| c.timestamp.ns());
-        if row_t.is_some() && (frame_t.is_none() || row_t <= frame_t) {
-            let data = serde_json::to_vec(&scalar_row(series, r)).map_err(json_err)?;
-            ch.write(row_channel, row_t.unwrap_or(0), &data)
-                .map_err(mcap_err)?;
-            r += 1;
-        } else {
-            let data = serde_json::to_vec(&clouds[f]).map_err(json_err)?;
-            ch.write(cloud_channel, frame_t.unwrap_or(0), &data)
-                .map_err(mcap_err)?;
-            f += 1;
-        }
-    }
-    Ok(())
-}
-
-/// Reject series that cannot be written faithfully: ragged rows or duplicate column names.
-/// `what` names the series in the error (`"series"`, `"thermal series"`).
-fn check_series(path: &Path, series: &ScalarSeries, what: &str) -> Result<(), IoError> {
-    if let Some((k, row)) = series
-        .rows
-        .iter()
-        .enumerate()
-        .find(|(_, row)| row.len() != series.columns.len() || row.is_empty())
-    {
-        return Err(IoError::format(
-            path,
-            format!(
-                "{what} row {k} has {} values but there are {} columns",
-                row.len(),
-                series.columns.len()
-            ),
-        ));
-    }
-    for (k, c) in series.columns.iter().enumerate() {
-        if series.columns[..k].contains(c) {
-            return Err(IoError::format(
-                path,
-                format!("{what} column {c:?} appears twice"),
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// One series row as a JSON object (non-finite values become `null`).
-fn scalar_row(series: &ScalarSeries, r: usize) -> Value {
-    let map: Map<String, Value> = series
-        .columns
+fn scalar_row(columns: &[String], row: &[f64]) -> Value {
+    let map: Map<String, Value> = columns
         .iter()
-        .zip(&series.rows[r])
+        .zip(row)
         .map(|(c, &v)| (c.clone(), json!(v)))
         .collect();
     Value::Object(map)
@@ -938,7 +1201,7 @@ fn point_cloud(path: &Path, frame: &ParticleFrame, what: &str) -> Result<PointCl
         pose: IDENTITY,
         point_stride: stride as u32,
         fields,
-        data: base64::encode(&data),
+        data: B64.encode(&data),
         time_s: Some(frame.time_s),
         step: Some(frame.step),
     })
@@ -1091,7 +1354,7 @@ fn cell_scene(
             let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
             CellField {
                 name: n.clone(),
-                data: base64::encode(&bytes),
+                data: B64.encode(&bytes),
             }
         })
         .collect();
@@ -1134,7 +1397,9 @@ fn parse_cell_scene(data: &[u8]) -> Result<CellFrame, String> {
         c.offsets.push(c.x.len() as u32);
     }
     for f in scene.fields {
-        let bytes = base64::decode(&f.data).ok_or("field data is not valid base64")?;
+        let bytes = B64
+            .decode(&f.data)
+            .map_err(|e| format!("field data is not valid base64: {e}"))?;
         if bytes.len() % 8 != 0 {
             return Err(format!("field {:?} is not FLOAT64 data", f.name));
         }
@@ -1326,6 +1591,8 @@ struct Decoded {
     run: RunRecord,
     channels: Vec<ChannelInfo>,
     span_ns: Option<(u64, u64)>,
+    /// Whether the file holds the [`METADATA_NAME`] record of a finished run.
+    complete: bool,
 }
 
 /// What a physics record's topic holds.
@@ -1339,23 +1606,62 @@ enum Part {
     Cells,
 }
 
-/// Parse a run file's bytes.
-fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
+/// Parse a run file's bytes. `partial`: accept a file whose run did not finish (a process
+/// killed while streaming): it is read up to its last complete record, its names from the
+/// [`START_METADATA_NAME`] record and its physics records from the channels' metadata.
+fn decode_run(path: &Path, bytes: &[u8], partial: bool) -> Result<Decoded, IoError> {
     let mcap_err = |e| IoError::mcap(path, e);
     let bad = |m: String| IoError::format(path, m);
-    let summary = ::mcap::Summary::read(bytes)
-        .map_err(mcap_err)?
-        .ok_or_else(|| bad("no MCAP summary section (was the file written completely?)".into()))?;
-
-    // Metadata record.
-    let index = summary
-        .metadata_indexes
-        .iter()
-        .find(|m| m.name == METADATA_NAME)
-        .ok_or_else(|| bad(format!("no metadata record named {METADATA_NAME:?}")))?;
-    let meta = ::mcap::read::metadata(bytes, index)
-        .map_err(mcap_err)?
-        .metadata;
+    if !bytes.starts_with(::mcap::MAGIC) {
+        return Err(bad(
+            "not an MCAP file (it does not start with the MCAP magic)".into(),
+        ));
+    }
+    let complete_file = matches!(::mcap::Summary::read(bytes), Ok(Some(_)));
+    if !complete_file && !partial {
+        return Err(bad(
+            "no MCAP summary section (was the file written completely?)".into(),
+        ));
+    }
+    let records = if complete_file {
+        ::mcap::read::ChunkFlattener::new(bytes)
+    } else {
+        ::mcap::read::ChunkFlattener::new_with_options(
+            bytes,
+            ::mcap::read::Options::IgnoreEndMagic.into(),
+        )
+    }
+    .map_err(mcap_err)?;
+    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+    let mut channels: BTreeMap<u16, ::mcap::records::Channel> = BTreeMap::new();
+    let mut messages = Vec::new();
+    let mut metas = Vec::new();
+    for record in records {
+        match record {
+            Ok(Record::Schema { header, .. }) => {
+                schemas.insert(header.id, header.name);
+            }
+            Ok(Record::Channel(c)) => {
+                channels.insert(c.id, c);
+            }
+            Ok(Record::Message { header, data }) => {
+                messages.push((header.channel_id, header.log_time, header.sequence, data))
+            }
+            Ok(Record::Metadata(m)) => metas.push(m),
+            Ok(_) => {}
+            // A killed writer leaves a last record cut short: read up to it.
+            Err(_) if !complete_file => break,
+            Err(e) => return Err(mcap_err(e)),
+        }
+    }
+    let finished = metas.iter().rev().find(|m| m.name == METADATA_NAME);
+    let started = metas.iter().find(|m| m.name == START_METADATA_NAME);
+    let complete = finished.is_some();
+    let meta = match (finished, started) {
+        (Some(m), _) => &m.metadata,
+        (None, Some(m)) if partial => &m.metadata,
+        _ => return Err(bad(format!("no metadata record named {METADATA_NAME:?}"))),
+    };
     let key = |k: &str| {
         meta.get(k)
             .ok_or_else(|| bad(format!("metadata {METADATA_NAME:?} has no key {k:?}")))
@@ -1366,21 +1672,42 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
             "" => Vec::new(),
             s => s.split('\n').map(str::to_string).collect(),
         },
-        summary: parse_metadata_json(path, "summary", key("summary")?)?,
         specimen_box: parse_metadata_json(path, "specimen_box", key("specimen_box")?)?,
         ..RunRecord::default()
     };
+    run.summary = if complete {
+        parse_metadata_json(path, "summary", key("summary")?)?
+    } else {
+        Summary {
+            scenario: run.scenario.clone(),
+            ..Summary::default()
+        }
+    };
 
     // Series columns from the /scalars channel metadata.
-    let find_channel = |topic: &str| summary.channels.values().find(|c| c.topic == topic);
-    let scalars =
-        find_channel(SCALARS_TOPIC).ok_or_else(|| bad(format!("no {SCALARS_TOPIC} channel")))?;
-    (run.series.columns, run.series.units) = series_columns(path, scalars)?;
+    let find_channel = |topic: &str| channels.values().find(|c| c.topic == topic);
+    match find_channel(SCALARS_TOPIC) {
+        Some(c) => (run.series.columns, run.series.units) = series_columns(path, c)?,
+        None if !complete => {}
+        None => return Err(bad(format!("no {SCALARS_TOPIC} channel"))),
+    }
 
-    // The physics records: listed by name, or (files written before records had names) a
-    // thermal record if the file has any part of one.
+    // The physics records: listed by name; in a file whose run did not finish, named by their
+    // channels; in a file written before records had names (a `/thermal` topic or a
+    // `thermal_stages` key and no `physics` key), a thermal record if it has any part of one.
     let names: Vec<String> = match meta.get(PHYSICS_KEY) {
         Some(text) => parse_metadata_json(path, PHYSICS_KEY, text)?,
+        None if !complete => {
+            let mut names: Vec<String> = Vec::new();
+            for c in channels.values() {
+                if let Some(n) = c.metadata.get(PHYSICS_KEY) {
+                    if !names.contains(n) {
+                        names.push(n.clone());
+                    }
+                }
+            }
+            names
+        }
         None => {
             let legacy = find_channel(&physics_topic(THERMAL)).is_some()
                 || find_channel(&physics_particles_topic(THERMAL)).is_some()
@@ -1401,9 +1728,19 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
         } else {
             RecordClock::Mechanical
         };
+        let any_channel = || {
+            [
+                physics_topic(name),
+                physics_particles_topic(name),
+                physics_cells_topic(name),
+            ]
+            .iter()
+            .find_map(|t| find_channel(t).and_then(|c| c.metadata.get("clock")))
+        };
         let stored = meta
             .get(&physics_clock_key(name))
-            .or_else(|| channel.and_then(|c| c.metadata.get("clock")));
+            .or_else(|| channel.and_then(|c| c.metadata.get("clock")))
+            .or_else(any_channel);
         let clock = match stored {
             Some(c) if c == "thermal" => RecordClock::Thermal,
             Some(c) if c == "mechanical" => RecordClock::Mechanical,
@@ -1429,31 +1766,39 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
         physics_topics.insert(physics_cells_topic(name), (k, Part::Cells));
     }
 
-    let stream = ::mcap::MessageStream::new(bytes).map_err(mcap_err)?;
-    for message in stream {
-        let message = message.map_err(mcap_err)?;
-        let topic = message.channel.topic.as_str();
-        let at = |e: String| bad(format!("{topic} message {}: {e}", message.sequence));
+    let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
+    let mut span_ns: Option<(u64, u64)> = None;
+    for (channel_id, log_time, sequence, data) in &messages {
+        *counts.entry(*channel_id).or_default() += 1;
+        span_ns = Some(match span_ns {
+            Some((a, b)) => (a.min(*log_time), b.max(*log_time)),
+            None => (*log_time, *log_time),
+        });
+        let Some(channel) = channels.get(channel_id) else {
+            return Err(bad(format!(
+                "message {sequence} on unknown channel {channel_id}"
+            )));
+        };
+        let topic = channel.topic.as_str();
+        let at = |e: String| bad(format!("{topic} message {sequence}: {e}"));
         let cloud = || -> Result<ParticleFrame, IoError> {
-            let cloud: PointCloud =
-                serde_json::from_slice(&message.data).map_err(|e| at(e.to_string()))?;
+            let cloud: PointCloud = serde_json::from_slice(data).map_err(|e| at(e.to_string()))?;
             parse_point_cloud(&cloud).map_err(at)
         };
         match topic {
             SCALARS_TOPIC => {
-                let row = parse_scalar_row(&run.series.columns, &message.data).map_err(at)?;
+                let row = parse_scalar_row(&run.series.columns, data).map_err(at)?;
                 run.series.rows.push(row);
             }
             PARTICLES_TOPIC => run.frames.push(cloud()?),
             CRACKS_TOPIC => {
-                let cracks: Cracks =
-                    serde_json::from_slice(&message.data).map_err(|e| at(e.to_string()))?;
+                let cracks: Cracks = serde_json::from_slice(data).map_err(|e| at(e.to_string()))?;
                 run.cracks = cracks.cracks;
             }
             _ => match physics_topics.get(topic) {
                 Some(&(k, Part::Series)) => {
                     let series = &mut run.physics[k].series;
-                    let row = parse_scalar_row(&series.columns, &message.data).map_err(at)?;
+                    let row = parse_scalar_row(&series.columns, data).map_err(at)?;
                     series.rows.push(row);
                 }
                 Some(&(k, Part::Frames)) => {
@@ -1461,47 +1806,45 @@ fn decode_run(path: &Path, bytes: &[u8]) -> Result<Decoded, IoError> {
                     run.physics[k].frames.push(frame);
                 }
                 Some(&(k, Part::Cells)) => {
-                    let cells = parse_cell_scene(&message.data).map_err(at)?;
+                    let cells = parse_cell_scene(data).map_err(at)?;
                     run.physics[k].cells.push(cells);
                 }
                 None => {}
             },
         }
     }
+    // A streamed file holds the peak frame of a lab test after the later ones: frames are
+    // kept in (step, time) order, as the record holds them.
+    let by_step = |a: &ParticleFrame, b: &ParticleFrame| {
+        a.step.cmp(&b.step).then(a.time_s.total_cmp(&b.time_s))
+    };
+    run.frames.sort_by(by_step);
+    for p in &mut run.physics {
+        p.frames.sort_by(by_step);
+    }
 
-    let stats = summary.stats.as_ref();
-    let mut channels: Vec<(u16, ChannelInfo)> = summary
-        .channels
+    let channels = channels
         .iter()
-        .map(|(&id, c)| {
-            let info = ChannelInfo {
-                topic: c.topic.clone(),
-                schema: c
-                    .schema
-                    .as_ref()
-                    .map_or_else(|| "(no schema)".to_string(), |s| s.name.clone()),
-                messages: stats
-                    .and_then(|s| s.channel_message_counts.get(&id).copied())
-                    .unwrap_or(0),
-            };
-            (id, info)
+        .map(|(id, c)| ChannelInfo {
+            topic: c.topic.clone(),
+            schema: schemas
+                .get(&c.schema_id)
+                .cloned()
+                .unwrap_or_else(|| "(no schema)".to_string()),
+            messages: counts.get(id).copied().unwrap_or(0),
         })
         .collect();
-    channels.sort_by_key(|(id, _)| *id);
-    let span_ns = stats
-        .filter(|s| s.message_count > 0)
-        .map(|s| (s.message_start_time, s.message_end_time));
     Ok(Decoded {
         run,
-        channels: channels.into_iter().map(|(_, c)| c).collect(),
+        channels,
         span_ns,
+        complete,
     })
 }
-
 /// The column names and units of a series channel, from its `columns` and `units` metadata.
 fn series_columns(
     path: &Path,
-    channel: &::mcap::Channel<'_>,
+    channel: &::mcap::records::Channel,
 ) -> Result<(Vec<String>, Vec<String>), IoError> {
     let topic = &channel.topic;
     let list = |k: &str| -> Result<Vec<String>, IoError> {
@@ -1540,7 +1883,9 @@ fn parse_scalar_row(columns: &[String], data: &[u8]) -> Result<Vec<f64>, String>
 
 /// A point cloud back to a frame: `x`, `y`, `radius` and every other field except `z`.
 fn parse_point_cloud(cloud: &PointCloud) -> Result<ParticleFrame, String> {
-    let data = base64::decode(&cloud.data).ok_or("data is not valid base64")?;
+    let data = B64
+        .decode(&cloud.data)
+        .map_err(|e| format!("data is not valid base64: {e}"))?;
     let stride = cloud.point_stride as usize;
     if stride == 0 || data.len() % stride != 0 {
         return Err(format!(
@@ -1808,7 +2153,7 @@ mod tests {
                     assert_eq!(v["point_stride"], 48);
                     assert_eq!(v["fields"][5]["offset"], 40);
                     assert_eq!(v["fields"][5]["type"], 8);
-                    let data = base64::decode(v["data"].as_str().unwrap()).unwrap();
+                    let data = B64.decode(v["data"].as_str().unwrap()).unwrap();
                     assert_eq!(data.len(), 48 * 48);
                     // Second point's x, and z = 0.
                     let x1 = f64::from_le_bytes(data[48..56].try_into().unwrap());
@@ -1887,7 +2232,10 @@ mod tests {
         let bytes = std::fs::read(&good).unwrap();
         std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
         assert!(read_run_mcap(&p).is_err());
-        assert!(describe_mcap(&p).is_err());
+        // `hotfrac inspect` reads what is there (a streamed run killed midway) and says so.
+        let text = describe_mcap(&p).unwrap();
+        assert!(text.contains("INCOMPLETE"), "{text}");
+        assert!(read_partial_run_mcap(&p).is_ok_and(|(_, complete)| !complete));
 
         // Inconsistent frames are refused on write, and nothing is left behind.
         let mut run = sample_record();

@@ -22,6 +22,10 @@
 //! * with [`OutputOptions::vtk`] (the scenario's `record.vtk`): the ParaView files of
 //!   [`crate::vtk::write_run_vtk`] (`run.pvd`, `thermal.pvd`, `vtk/*.vtp`);
 //! * `run.mcap`, then `summary.json` last, so its presence marks a complete run.
+//!
+//! [`write_run_dir_with`] writes them all at the end from the finished record (replacing the
+//! files of the same names); [`crate::stream::StreamWriter`] writes the same files, the series
+//! and `run.mcap` as the run goes.
 
 use crate::error::IoError;
 use crate::plot::{
@@ -225,6 +229,24 @@ pub fn write_run_dir_with(
 ) -> Result<(), IoError> {
     std::fs::create_dir_all(dir).map_err(|e| IoError::os(dir, "create directory", e))?;
     write_series_csv(&dir.join("series.csv"), &run.series)?;
+    // Every physics record's series as `<name>.csv`.
+    for p in run.physics.iter().filter(|p| !p.series.columns.is_empty()) {
+        write_series_csv(&dir.join(format!("{}.csv", p.name)), &p.series)?;
+    }
+    write_run_files(dir, run, options)?;
+    write_run_mcap(&dir.join("run.mcap"), run)?;
+    write_summary(&dir.join("summary.json"), &run.summary)?;
+    Ok(())
+}
+
+/// The outputs of a run made from the finished record only: the figures and the ParaView
+/// files (not the series CSVs, `run.mcap` and `summary.json`, which
+/// [`crate::stream::StreamWriter`] writes as the run goes).
+pub(crate) fn write_run_files(
+    dir: &Path,
+    run: &RunRecord,
+    options: &OutputOptions,
+) -> Result<(), IoError> {
     match borehole_pressure_plot(run) {
         Some((plot, markers)) => {
             line_plot_marked_png(&dir.join("borehole_pressure.png"), &plot, &markers)?
@@ -269,16 +291,10 @@ pub fn write_run_dir_with(
             &title,
         )?;
     }
-    // Every physics record's series as `<name>.csv`.
-    for p in run.physics.iter().filter(|p| !p.series.columns.is_empty()) {
-        write_series_csv(&dir.join(format!("{}.csv", p.name)), &p.series)?;
-    }
     write_thermal_files(dir, run)?;
     if options.vtk {
         crate::vtk::write_run_vtk(dir, run)?;
     }
-    write_run_mcap(&dir.join("run.mcap"), run)?;
-    write_summary(&dir.join("summary.json"), &run.summary)?;
     Ok(())
 }
 
