@@ -2188,7 +2188,13 @@ mod tests {
         assert_eq!(seen, expected);
 
         let summary = ::mcap::Summary::read(&bytes).unwrap().unwrap();
-        let meta = ::mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+        // The record of the finished run (after the one written at the start).
+        let index = summary
+            .metadata_indexes
+            .iter()
+            .find(|m| m.name == METADATA_NAME)
+            .unwrap();
+        let meta = ::mcap::read::metadata(&bytes, index).unwrap();
         assert_eq!(meta.name, "hotfrac");
         assert_eq!(meta.metadata["schedule"], run.schedule.join("\n"));
         assert_eq!(meta.metadata["specimen_box"], "[0.0,0.0,0.012,0.014]");
@@ -2311,7 +2317,13 @@ mod tests {
             .collect();
         assert!(!topics.contains(&"/thermal"), "{topics:?}");
         assert!(!topics.contains(&"/thermal_particles"), "{topics:?}");
-        let meta = ::mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+        // The record of the finished run (after the one written at the start).
+        let index = summary
+            .metadata_indexes
+            .iter()
+            .find(|m| m.name == METADATA_NAME)
+            .unwrap();
+        let meta = ::mcap::read::metadata(&bytes, index).unwrap();
         assert!(!meta.metadata.contains_key("thermal_stages"));
         assert_eq!(meta.metadata[PHYSICS_KEY], "[]");
         // ... and reads back without one, and describes without a thermal section.
@@ -2375,7 +2387,13 @@ mod tests {
         assert!(expected[2] > 100_000 * 1_000_000_000);
 
         let summary = ::mcap::Summary::read(&bytes).unwrap().unwrap();
-        let meta = ::mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+        // The record of the finished run (after the one written at the start).
+        let index = summary
+            .metadata_indexes
+            .iter()
+            .find(|m| m.name == METADATA_NAME)
+            .unwrap();
+        let meta = ::mcap::read::metadata(&bytes, index).unwrap();
         let stages: Value = serde_json::from_str(&meta.metadata["thermal_stages"]).unwrap();
         assert_eq!(stages[0]["name"], "heat");
         assert_eq!(stages[1]["name"], "cool");
