@@ -46,7 +46,10 @@ fn a_killed_run_leaves_readable_partial_outputs() {
     child.kill().unwrap();
     child.wait().unwrap();
 
-    assert!(!out.join("summary.json").exists(), "a killed run is no complete run");
+    assert!(
+        !out.join("summary.json").exists(),
+        "a killed run is no complete run"
+    );
     let csv = hotfrac_io::read_series_csv(&series).expect("series.csv reads");
     assert!(csv.rows.len() >= 3, "{} rows", csv.rows.len());
     assert_eq!(csv.columns[0], "time_s");
@@ -66,7 +69,10 @@ fn a_killed_run_leaves_readable_partial_outputs() {
         .unwrap();
     assert!(inspect.status.success());
     let text = String::from_utf8(inspect.stdout).unwrap();
-    assert!(text.contains("INCOMPLETE") && text.contains("/scalars"), "{text}");
+    assert!(
+        text.contains("INCOMPLETE") && text.contains("/scalars"),
+        "{text}"
+    );
 
     // Running again into it is refused, naming the files and the way out.
     let again = Command::new(env!("CARGO_BIN_EXE_hotfrac"))

@@ -60,6 +60,13 @@ where
         .tempfile_in(dir)
         .map_err(|e| IoError::os(path, "create temporary file for", e))?;
     produce(tmp.path())?;
+    // A named temporary file is created private (0600); the output is an ordinary file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        fs::set_permissions(tmp.path(), fs::Permissions::from_mode(0o644))
+            .map_err(|e| IoError::os(tmp.path(), "set permissions of", e))?;
+    }
     tmp.persist(path)
         .map_err(|e| IoError::os(path, "rename temporary file onto", e.error))?;
     // Best effort: persist the rename itself (not supported on every platform).
@@ -133,5 +140,11 @@ mod tests {
         }
         assert_ne!(seen[0], seen[1]);
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = fs::metadata(&p).unwrap().permissions().mode();
+            assert_eq!(mode & 0o777, 0o644, "{mode:o}");
+        }
     }
 }

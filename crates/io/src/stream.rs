@@ -38,6 +38,10 @@ pub struct StreamOptions {
     /// Wall-clock time between two flushes of the buffered rows and messages to the files.
     /// Default 1 s.
     pub flush_every: Duration,
+    /// Least wall-clock time between two streamed crack lists (`/cracks` messages): each holds
+    /// every crack so far, so on the UCS run one per snapshot made `run.mcap` 31 % larger.
+    /// Default 30 s; the finished record's list is always written.
+    pub cracks_every: Duration,
 }
 
 impl Default for StreamOptions {
@@ -46,6 +50,7 @@ impl Default for StreamOptions {
             outputs: OutputOptions::default(),
             overwrite: false,
             flush_every: Duration::from_secs(1),
+            cracks_every: Duration::from_secs(30),
         }
     }
 }
@@ -161,6 +166,8 @@ pub struct StreamWriter {
     physics: BTreeMap<String, CsvStream>,
     mcap: McapStream<BufWriter<File>>,
     last_flush: Instant,
+    /// When the last crack list was written, and how many cracks it held.
+    last_cracks: Option<(Instant, usize)>,
 }
 
 impl StreamWriter {
@@ -204,6 +211,7 @@ impl StreamWriter {
             physics: BTreeMap::new(),
             mcap,
             last_flush: Instant::now(),
+            last_cracks: None,
         };
         if !run.series.columns.is_empty() {
             w.csv_rows(RecordPart::Run, &run.series)?;
@@ -282,9 +290,16 @@ impl StreamWriter {
         self.maybe_flush()
     }
 
-    /// The cracks so far (widths now).
+    /// The cracks so far (widths now): written when the list grew and
+    /// [`StreamOptions::cracks_every`] passed since the last one.
     pub fn cracks(&mut self, cracks: &[CrackRow]) -> Result<(), IoError> {
-        self.mcap.cracks(cracks)?;
+        let due = self
+            .last_cracks
+            .is_none_or(|(t, n)| cracks.len() != n && t.elapsed() >= self.options.cracks_every);
+        if due {
+            self.mcap.cracks(cracks)?;
+            self.last_cracks = Some((Instant::now(), cracks.len()));
+        }
         self.maybe_flush()
     }
 
@@ -437,6 +452,7 @@ mod tests {
             let stream_options = StreamOptions {
                 outputs: options.clone(),
                 flush_every: Duration::ZERO,
+                cracks_every: Duration::ZERO,
                 ..StreamOptions::default()
             };
             let mut w = StreamWriter::start(&dir, &empty_start(&run), &stream_options).unwrap();
@@ -516,6 +532,7 @@ mod tests {
         let dir = test_dir("stream_killed");
         let options = StreamOptions {
             flush_every: Duration::ZERO,
+            cracks_every: Duration::ZERO,
             ..StreamOptions::default()
         };
         let mut w = StreamWriter::start(&dir, &empty_start(&run), &options).unwrap();
