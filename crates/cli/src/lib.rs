@@ -164,9 +164,9 @@ pub fn run_scenario(s: &Scenario, base: &Path, out: &Path, progress: bool) -> Re
 
 /// [`run_scenario`] with `options`. The series rows and `run.mcap` messages are written as they
 /// are recorded; the figures, the ParaView files and last `summary.json` when the run ends.
-/// The summary's `stages` gain `packing` (making or loading the packing) and `outputs` (every
-/// write: the streamed records and the end-of-run files), after the coupler's `setup` and the
-/// schedule's stages.
+/// The summary's `stages` gain `packing` (making or loading the packing) and `outputs` (the
+/// writes of the records streamed while the run went, runs = records), around the coupler's
+/// `setup` and the schedule's stages.
 pub fn run_scenario_with(
     s: &Scenario,
     base: &Path,
@@ -213,9 +213,8 @@ pub fn run_scenario_with(
         .writer
         .take()
         .expect("no write error: the writer is there");
-    let t_end = Instant::now();
-    let finished = writer.finish_outputs(&rec)?;
-    let outputs_seconds = obs.seconds + t_end.elapsed().as_secs_f64();
+    // The same summary goes into run.mcap and summary.json, so the end-of-run files' own
+    // time cannot be in it: `outputs` is what the writes cost while the run went.
     let stages = &mut rec.summary.stages;
     stages.insert(
         0,
@@ -227,10 +226,10 @@ pub fn run_scenario_with(
     );
     stages.push(StageCount {
         stage: "outputs".into(),
-        runs: obs.records + 1,
-        seconds: outputs_seconds,
+        runs: obs.records,
+        seconds: obs.seconds,
     });
-    finished.write_summary(&rec.summary)?;
+    writer.finish(&rec)?;
     Ok(rec)
 }
 

@@ -6,7 +6,7 @@
 //! back gives the identical numbers, including `NaN` and `inf`). Units are not stored in the CSV;
 //! they live in the MCAP schema. Column names that would need quoting are refused, so a line is
 //! the same whether written whole ([`write_series_csv`]) or row by row
-//! ([`crate::stream::StreamWriter`], [`format_row`]).
+//! (`StreamWriter` (the `stream` module), [`format_row`]).
 
 use crate::{atomic::write_atomic, IoError};
 use hotfrac_core::record::ScalarSeries;

@@ -24,7 +24,7 @@
 //! * `run.mcap`, then `summary.json` last, so its presence marks a complete run.
 //!
 //! [`write_run_dir_with`] writes them all at the end from the finished record (replacing the
-//! files of the same names); [`crate::stream::StreamWriter`] writes the same files, the series
+//! files of the same names); `StreamWriter` (the `stream` module) writes the same files, the series
 //! and `run.mcap` as the run goes.
 
 use crate::error::IoError;
@@ -241,7 +241,7 @@ pub fn write_run_dir_with(
 
 /// The outputs of a run made from the finished record only: the figures and the ParaView
 /// files (not the series CSVs, `run.mcap` and `summary.json`, which
-/// [`crate::stream::StreamWriter`] writes as the run goes).
+/// `StreamWriter` (the `stream` module) writes as the run goes).
 pub(crate) fn write_run_files(
     dir: &Path,
     run: &RunRecord,
