@@ -26,6 +26,10 @@
 //!   to advance long furnace increments (hundreds to thousands of seconds), with `max_step_s`
 //!   small against the time scales of the transients one wants resolved.
 //!
+//! Heat exchange with the fluid (Eq. 25–27: convection between domains and their particles,
+//! advection through channels with the exact exponential of Eq. 27) is in [`fluid`], on plain
+//! slices the coupler fills from the hydraulics.
+//!
 //! This crate knows nothing of forces, bonds as mechanical objects, fluid or files: the coupler
 //! builds the links from the bonds and contacts and the capacities m_i c_g from the particles.
 //!
@@ -90,6 +94,7 @@
 
 pub mod analytic;
 pub mod error;
+pub mod fluid;
 pub mod links;
 pub mod measure;
 pub mod params;
@@ -97,6 +102,10 @@ pub mod solver;
 pub mod state;
 
 pub use error::HeatError;
+pub use fluid::{
+    convect, stable_convection_step, Advector, Channels, DomainArcs, DomainHeat, ExchangeReport,
+    FluidHeatAccount, FluidHeatParameters, FluidStep, Remap,
+};
 pub use links::ConductionLinks;
 pub use measure::{layer_conductivity, LayerConductivity};
 pub use params::{conductance, ThermalParameters};

@@ -200,6 +200,10 @@ pub struct HeatAccount {
     /// It shrinks with the solver tolerance; see
     /// [`HeatSolver::step_implicit`](crate::HeatSolver::step_implicit).
     pub solve_defect: Real,
+    /// Heat the particles received from outside the conduction network (the fluid's
+    /// convection and channel exchange, Eq. 25–27), J/m, booked by
+    /// [`book_exchange`](Self::book_exchange).
+    pub exchanged: Real,
     started: bool,
 }
 
@@ -213,6 +217,7 @@ impl HeatAccount {
             current: e,
             steps: 0,
             solve_defect: 0.0,
+            exchanged: 0.0,
             started: true,
         }
     }
@@ -238,18 +243,27 @@ impl HeatAccount {
         self.steps += 1;
     }
 
-    /// Absolute imbalance E_now − E_0 − Q_in, J/m.
-    pub fn balance(&self) -> Real {
-        self.current - self.initial - self.boundary_in
+    /// Book `heat` J/m that the particles of `state` received from outside the network (the
+    /// fluid), after it was added to their temperatures: E_now is re-summed.
+    pub fn book_exchange(&mut self, heat: Real, state: &HeatState) {
+        self.start_if_needed(state);
+        self.exchanged += heat;
+        self.current = state.total_heat();
     }
 
-    /// Relative imbalance |E_now − E_0 − Q_in| / max(|E_0|, |Q_in|, tiny) (0 before any step
-    /// that changed anything).
+    /// Absolute imbalance E_now − E_0 − Q_in − exchanged, J/m.
+    pub fn balance(&self) -> Real {
+        self.current - self.initial - self.boundary_in - self.exchanged
+    }
+
+    /// Relative imbalance |E_now − E_0 − Q_in − exchanged| / max(|E_0|, |Q_in|, |exchanged|,
+    /// tiny) (0 before any step that changed anything).
     pub fn balance_error(&self) -> Real {
         let scale = self
             .initial
             .abs()
             .max(self.boundary_in.abs())
+            .max(self.exchanged.abs())
             .max(Real::MIN_POSITIVE);
         self.balance().abs() / scale
     }
