@@ -109,6 +109,14 @@ fn real_main() -> Result<()> {
             if let Some(e) = s.fluid_balance_error {
                 println!("  fluid balance error {e:.2e}");
             }
+            if let (Some(q), Some(w)) = (s.fluid_heat_to_rock_j, s.borehole_wall_mean_c) {
+                println!(
+                    "  fluid heat: rock received {q:.4e} J/m; borehole wall mean {:.1} → {:.1} °C (lowest {:.1} °C)",
+                    w[0],
+                    w[1],
+                    s.borehole_wall_min_c.unwrap_or(f64::NAN)
+                );
+            }
             if let Some(p) = s.breakdown_pressure_mpa {
                 println!("  breakdown pressure {p:.2} MPa");
             } else if let Some(p) = s.peak_borehole_pressure_mpa {

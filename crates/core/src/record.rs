@@ -190,7 +190,10 @@ pub struct Summary {
     /// Conductivity of the particle model measured by Eq. 30, W/(m·K) (conductivity scenes).
     #[serde(default)]
     pub conductivity_w_mk: Option<f64>,
-    /// Relative heat balance error |E − E₀ − Q_in| / max(|E₀|, |Q_in|) of the heat account.
+    /// Relative heat balance error |E − E₀ − Q_in| / max(|E₀|, |Q_in|) of the heat account; in
+    /// an injection with heat, of rock and fluid together over the injection
+    /// (|E − E₀ − injected + drained + spilled − Q_in| / max(|E₀|, |injected|, |Q_in|),
+    /// E = Σ C_i T_i + Σ ρ_f c_f V_d T_d).
     #[serde(default)]
     pub heat_balance_error: Option<f64>,
     /// Target temperature of the thermal treatment, °C.
@@ -224,6 +227,21 @@ pub struct Summary {
     /// Bonds broken with a pressurised domain beside them (cause `hydraulic`).
     #[serde(default)]
     pub hydraulic_cracks: usize,
+    /// Heat the rock received from the fluid during injection (convection, Eq. 25, and the
+    /// channel exchange, Eq. 27), J per metre of thickness; negative when the fluid cooled the
+    /// rock. None without fluid heat.
+    #[serde(default)]
+    pub fluid_heat_to_rock_j: Option<f64>,
+    /// Heat that entered with the injected fluid (at T_f), J per metre of thickness.
+    #[serde(default)]
+    pub injected_heat_j: Option<f64>,
+    /// Mean temperature of the borehole's ring particles when injection started and at the end,
+    /// °C.
+    #[serde(default)]
+    pub borehole_wall_mean_c: Option<[f64; 2]>,
+    /// Lowest temperature a particle of the borehole's ring has at the end, °C.
+    #[serde(default)]
+    pub borehole_wall_min_c: Option<f64>,
     /// Runs and wall-clock seconds of every stage that ran (the schedule's counters).
     #[serde(default)]
     pub stages: Vec<StageCount>,

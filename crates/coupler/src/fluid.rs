@@ -21,8 +21,14 @@
 //!    tagged [`CrackCause::Hydraulic`] (the coupler owns the crack cause);
 //! 4. the particles' `external_force` is zeroed and the pressure and channel-shear forces of
 //!    Eq. 19–20 are added: the only contribution to it in an injection scene.
+//!
+//! In a scene with heat, the fluid's heat ([`FluidHeat`], `fluid_heat.rs`) follows the fluid:
+//! it is carried over every re-walk of the domains in step 1, and after step 2
+//! [`FluidRun::exchange_heat`] advects it over the step just taken (Eq. 26–27).
 
 use crate::error::CouplerError;
+use crate::fluid_heat::FluidHeat;
+use crate::thermal::ThermalRun;
 use hotfrac_core::record::CrackCause;
 use hotfrac_core::{Real, Vec2, THICKNESS};
 use hotfrac_hydraulics::{
@@ -96,6 +102,10 @@ pub struct FluidRun {
     pub last: FluidStepReport,
     /// Time per part of the steps so far.
     pub profile: FluidProfile,
+    /// The fluid's heat, in a scene with heat ([`FluidRun::start_heat`]).
+    pub heat: Option<FluidHeat>,
+    /// Length of the last fluid step, s (what [`FluidRun::exchange_heat`] advects over).
+    last_dt: Real,
 }
 
 fn wall_box(w: &MechanicsWorld) -> WallBox {
@@ -152,7 +162,29 @@ impl FluidRun {
             hydraulic_cracks: 0,
             last: FluidStepReport::default(),
             profile: FluidProfile::default(),
+            heat: None,
+            last_dt: 0.0,
         })
+    }
+
+    /// Start the fluid's heat (a scene with heat): domains at their ring's temperature, the
+    /// borehole's fluid at T_f.
+    pub fn start_heat(&mut self, th: &ThermalRun, params: hotfrac_heat::FluidHeatParameters) {
+        self.heat = Some(FluidHeat::new(&self.hyd, th, params));
+    }
+
+    /// Advect the fluid's heat over the last fluid step (Eq. 26–27), exchanging heat with the
+    /// channel particles of `th`; nothing without fluid heat or before a step.
+    pub fn exchange_heat(
+        &mut self,
+        w: &MechanicsWorld,
+        th: &mut ThermalRun,
+    ) -> Result<(), CouplerError> {
+        if let (Some(h), true) = (self.heat.as_mut(), self.last_dt > 0.0) {
+            h.advect(&self.hyd, &w.particles.radius, th, self.last_dt)?;
+            self.last_dt = 0.0;
+        }
+        Ok(())
     }
 
     /// One fluid step of `dt` s (module docs: topology, fluid, crack causes, forces).
@@ -205,7 +237,10 @@ impl FluidRun {
         let result = (|| {
             let input = input_of(w, &self.pairs, self.borehole, self.walls, temperature);
             if !self.changed.is_empty() {
-                self.hyd.update_topology(&input, &self.changed)?;
+                let change = self.hyd.update_topology(&input, &self.changed)?;
+                if let Some(h) = self.heat.as_mut() {
+                    h.remap(&self.hyd, &change);
+                }
             }
             let crossings = self.hyd.domains().crossing_events();
             if crossings != self.crossings_seen || !self.pending.is_empty() {
@@ -217,7 +252,11 @@ impl FluidRun {
                 self.crossings_seen = crossings;
             }
             t[0] = Instant::now();
+            if let Some(h) = self.heat.as_mut() {
+                h.before_advance(&self.hyd);
+            }
             self.last = self.hyd.advance(&input, dt)?;
+            self.last_dt = dt;
             t[1] = Instant::now();
             for f in ext.iter_mut() {
                 *f = Vec2::ZERO;

@@ -9,7 +9,7 @@
 //! files and every output format live in `hotfrac-io`.
 //!
 //! Modules, leaves first: `progress`, `measure`, `thermo` (Eq. 8–12), `thermal` (the heat
-//! state), `lab`, `treatment`, `conduction` (each scene kind's measurements and stage bodies,
+//! state), `fluid_heat` (the fluid's heat beside the hydraulics, Eq. 25–27), `lab`, `treatment`, `conduction` (each scene kind's measurements and stage bodies,
 //! none importing another), `schedule` (the data), `scene` (the shared state, boundaries and
 //! until rules, the coupling contract), `stage` (the trait and its values), `executor` (the
 //! loop), `run` (scenario → scene → record).
@@ -37,6 +37,7 @@ pub mod conduction;
 mod error;
 pub mod executor;
 pub mod fluid;
+pub mod fluid_heat;
 pub mod injection;
 pub mod lab;
 pub mod measure;

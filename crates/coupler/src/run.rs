@@ -104,6 +104,10 @@ fn run_here(
             let th = ThermalRun::new(&scene.world, h, s.seed, ROOM_TEMPERATURE_C);
             scene.treat = Some(TreatState::new(&scene.world, &th, tr, b));
             scene.heat = Some(th);
+        } else if let (Some(h), LabTest::Injection(_)) = (&s.heat, &s.test) {
+            // An injection at room temperature with heat: the rock starts at 25 °C.
+            scene.pipe.update_time_step(&mut scene.world);
+            scene.heat = Some(ThermalRun::new(&scene.world, h, s.seed, ROOM_TEMPERATURE_C));
         }
     }
     let mut stages = all_stages();
@@ -199,6 +203,19 @@ fn assemble(
             fluid_balance_error: Some(a.balance_error()),
             ..common
         };
+        if let (Some(h), Some(th)) = (fluid.heat.as_ref(), scene.heat.as_ref()) {
+            let mut h = h.clone();
+            h.refresh(th);
+            let t = &th.state.temperature;
+            summary.heat_balance_error = Some(h.account.balance_error());
+            summary.fluid_heat_to_rock_j = Some(h.account.to_rock);
+            summary.injected_heat_j = Some(h.account.injected);
+            summary.borehole_wall_mean_c = h
+                .wall_mean(&h.start_temperature)
+                .zip(h.wall_mean(t))
+                .map(|(a, b)| [a, b]);
+            summary.borehole_wall_min_c = h.wall_min(t);
+        }
         match &s.test {
             LabTest::Injection(_) => {
                 summary.peak_borehole_pressure_mpa = Some(m.peak.0 * 1e-6);

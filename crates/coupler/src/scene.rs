@@ -250,7 +250,7 @@ impl<'a> Scene<'a> {
             .fluid
             .ok_or_else(|| missing("a `fluid` section", phase))?;
         let temps = self.heat.as_ref().map(|th| th.state.temperature.clone());
-        let fluid = FluidRun::new(
+        let mut fluid = FluidRun::new(
             &self.world,
             params,
             walls,
@@ -259,6 +259,9 @@ impl<'a> Scene<'a> {
             true,
             temps.as_deref(),
         )?;
+        if let (Some(th), Boundary::Injection { .. }) = (&self.heat, &phase.boundary) {
+            fluid.start_heat(th, hotfrac_scenario::fluid_heat(&params));
+        }
         self.world.crack_cause = CrackCause::Mechanical;
         let measure = FluidMeasure {
             borehole_volume0: fluid.hyd.borehole().map(|b| fluid.hyd.apparent_volume(b)),

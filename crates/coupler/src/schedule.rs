@@ -610,8 +610,8 @@ impl Schedule {
 
     /// Injection (paper §5): the furnace phases of a heated specimen (if any), consolidation
     /// of the walls to σ_y (bottom, top) and σ_x (left, right), then injection with the
-    /// mechanics (left out for a rigid rock), the fluid on its cadence, measuring and the stop
-    /// rule.
+    /// mechanics (left out for a rigid rock), the fluid on its cadence, in a scene with heat
+    /// the heat and temperature stages every `heat_every_steps`, measuring and the stop rule.
     fn injection(s: &Scenario, inj: &hotfrac_scenario::Injection) -> Self {
         let every = s.record.every_steps.max(1);
         let mut phases = furnace_phases(s);
@@ -653,8 +653,15 @@ impl Schedule {
         if !inj.rigid {
             stages.push((Stage::Mechanics, 1));
         }
+        stages.push((Stage::Fluid, inj.fluid_every_steps.max(1)));
+        if s.heat.is_some() {
+            // The thermal clock follows the mechanical one (MODEL §6): conduction and
+            // convection, then the temperatures reach the rock; advection runs in the fluid
+            // stage over the fluid's own steps.
+            let n = inj.heat_every_steps.max(1);
+            stages.extend([(Stage::Heat, n), (Stage::Temperature, n)]);
+        }
         stages.extend([
-            (Stage::Fluid, inj.fluid_every_steps.max(1)),
             (Stage::Measure, every),
             (
                 Stage::Snapshot,

@@ -11,6 +11,7 @@
 use crate::error::CouplerError;
 use crate::scene::{missing, Scene};
 use crate::schedule::{Boundary, Phase, Stage};
+use crate::thermal::ThermalRun;
 
 /// One stage of the schedule.
 pub trait CouplingStage: Send {
@@ -147,13 +148,43 @@ impl CouplingStage for HeatStage {
                     .ok_or_else(|| missing("a conductivity test", phase))?;
                 c.heat(th)
             }
-            Boundary::Mechanical { .. }
-            | Boundary::Injection { .. }
-            | Boundary::HeldPressures { .. } => {
+            Boundary::Injection { .. } => {
+                // The thermal clock follows the mechanical one (MODEL §6): conduction over
+                // the bonds and contacts as they are now, then convection with the fluid.
+                let dt = scene.world.dt * phase_every(phase, Stage::Heat) as hotfrac_core::Real;
+                crate::thermo::build_links(&scene.world, th.params.conductivity_w_mk, &mut th.links);
+                th.solver.advance_with(
+                    &mut th.state,
+                    &th.links,
+                    dt,
+                    &th.params,
+                    &th.scheme,
+                    &mut th.account,
+                )?;
+                let fluid = scene
+                    .fluid
+                    .as_mut()
+                    .ok_or_else(|| missing("the fluid", phase))?;
+                if let Some(h) = fluid.heat.as_mut() {
+                    let p = &scene.world.particles;
+                    h.convect(&fluid.hyd, &p.pos, &p.radius, th, dt)?;
+                }
+                Ok(())
+            }
+            Boundary::Mechanical { .. } | Boundary::HeldPressures { .. } => {
                 Err(missing("a thermal boundary for the heat stage", phase))
             }
         }
     }
+}
+
+/// The cadence of `stage` in `phase` (1 if absent).
+fn phase_every(phase: &Phase, stage: Stage) -> u64 {
+    phase
+        .stages
+        .iter()
+        .find(|e| e.stage == stage)
+        .map_or(1, |e| e.every.max(1))
 }
 
 /// Apply the increment's temperatures to the rock (Eq. 8–11) over a ramp of mechanical steps.
@@ -165,6 +196,14 @@ impl CouplingStage for TemperatureStage {
     }
     fn run(&mut self, scene: &mut Scene, phase: &Phase) -> Result<(), CouplerError> {
         let th = scene.heat.as_mut().ok_or_else(|| missing("heat", phase))?;
+        if let Boundary::Injection { .. } = phase.boundary {
+            // On the mechanical clock the temperatures reach the rock at once (they change by
+            // little per heat step): the borehole wall's cooling shrinks its grains and loads
+            // the bonds (Eq. 8–11).
+            let ThermalRun { laws, state, .. } = th;
+            laws.apply(&state.temperature, &mut scene.world);
+            return Ok(());
+        }
         let t = scene
             .treat
             .as_mut()
@@ -213,13 +252,12 @@ impl CouplingStage for FluidStage {
                 fluid.advance_frozen(&scene.world, *step_s, temps)
             }
             _ => {
-                let every = phase
-                    .stages
-                    .iter()
-                    .find(|e| e.stage == Stage::Fluid)
-                    .map_or(1, |e| e.every.max(1));
-                let dt = scene.world.dt * every as hotfrac_core::Real;
-                fluid.step(&mut scene.world, dt, temps)
+                let dt = scene.world.dt * phase_every(phase, Stage::Fluid) as hotfrac_core::Real;
+                fluid.step(&mut scene.world, dt, temps)?;
+                if let Some(th) = scene.heat.as_mut() {
+                    fluid.exchange_heat(&scene.world, th)?;
+                }
+                Ok(())
             }
         }
     }

@@ -1015,6 +1015,33 @@ impl Hydraulics {
         }
     }
 
+    /// The channels of the last step (rebuilt at every topology change), one entry each:
+    /// node ends `a` (a domain slot) and `b` (a domain slot, or ≥ the slot count for a wall
+    /// reservoir: left, right, bottom, top) and the two particles `p`, `q` whose gap the
+    /// channel is.
+    pub fn channels(&self) -> ChannelView<'_> {
+        ChannelView {
+            a: &self.ch_a,
+            b: &self.ch_b,
+            p: &self.ch_p,
+            q: &self.ch_q,
+        }
+    }
+
+    /// Flow through channel k from its first to its second node at the current pressures,
+    /// m³/s per metre (Eq. 16); the same value [`channel_flows`](Self::channel_flows) lists,
+    /// without allocating. After a backward-Euler step these are the flows the step moved.
+    pub fn channel_flow(&self, k: usize) -> Real {
+        let slots = self.domains.slots();
+        let (a, b) = (self.ch_a[k] as usize, self.ch_b[k] as usize);
+        let pb = if b >= slots {
+            self.walls.sides()[b - slots].pressure().unwrap_or(0.0)
+        } else {
+            self.pressure[b]
+        };
+        self.ch_c[k] * (self.pressure[a] - pb)
+    }
+
     /// Flow through each channel from its first to its second node at the current pressures,
     /// m³/s per metre (Eq. 16), with the channel's node ends (second end ≥ slot count: a wall
     /// reservoir, left, right, bottom, top).
@@ -1032,6 +1059,19 @@ impl Hydraulics {
             })
             .collect()
     }
+}
+
+/// The channels' ends as slices ([`Hydraulics::channels`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ChannelView<'a> {
+    /// First node: a domain slot.
+    pub a: &'a [u32],
+    /// Second node: a domain slot, or ≥ the slot count for a wall reservoir.
+    pub b: &'a [u32],
+    /// First particle of the channel's pair.
+    pub p: &'a [u32],
+    /// Second particle of the channel's pair.
+    pub q: &'a [u32],
 }
 
 /// Row index of a pair list sorted by first particle: the pairs with i = v are

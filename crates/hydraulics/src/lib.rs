@@ -33,7 +33,7 @@ pub mod perm;
 
 pub use domains::{DomainSet, TopologyChange};
 pub use error::HydraulicError;
-pub use flow::{FluidAccount, FluidStepReport, Hydraulics};
+pub use flow::{ChannelView, FluidAccount, FluidStepReport, Hydraulics};
 pub use input::{Borehole, HydraulicInput, PairKind, PairView, WallBox};
 pub use params::{BoreholeDrive, HydraulicParameters, Integrator, WallCondition, WallConditions};
 pub use perm::{hydraulic_conductivity, GRAVITY};

@@ -109,8 +109,19 @@ pub struct HydraulicParameters {
     pub safety_factor: Real,
     /// Most explicit sub-steps one advance may take before it refuses (error). Default 100 000.
     pub max_substeps: u64,
-    /// Fluid density ρ_f, kg/m³ (for heads in Eq. 29). Default 1000 (Table 4).
+    /// Fluid density ρ_f, kg/m³ (for heads in Eq. 29 and the fluid's heat capacity ρ_f c_f).
+    /// Default 1000 (Table 4).
     pub density_kg_m3: Real,
+    /// Specific heat capacity of the fluid c_f, J/(kg·K). Default 4200 (Table 4). Carried for
+    /// the coupler's fluid-heat stage (Eq. 25–27, `hotfrac_heat::fluid`); the hydraulics does
+    /// not read it.
+    pub specific_heat_j_kgk: Real,
+    /// Surface heat transfer coefficient h between the fluid and the particles (Eq. 25–27),
+    /// W/(m²·K). Default 5000 (Table 4). Carried for the coupler, not read here.
+    pub heat_transfer_w_m2k: Real,
+    /// Temperature of the injected fluid T_f, °C. Default 25 (Table 4). Carried for the
+    /// coupler, not read here.
+    pub injection_temperature_c: Real,
 }
 
 impl Default for HydraulicParameters {
@@ -128,6 +139,9 @@ impl Default for HydraulicParameters {
             safety_factor: 0.9,
             max_substeps: 100_000,
             density_kg_m3: 1000.0,
+            specific_heat_j_kgk: 4200.0,
+            heat_transfer_w_m2k: 5000.0,
+            injection_temperature_c: 25.0,
         }
     }
 }

@@ -49,6 +49,13 @@ pub struct Injection {
     /// 1.6 kPa against 1 (10: 5e-4 and 11 kPa; 20: 1.5e-3 and 20 kPa; docs/performance.md,
     /// "Coupled step").
     pub fluid_every_steps: u64,
+    /// Mechanical steps between two heat updates of a scene with `heat` (MODEL §6: during
+    /// injection the thermal clock follows the mechanical one): each runs conduction
+    /// (Eq. 23–24), convection between the domains and their particles (Eq. 25) and applies
+    /// the temperatures to the rock (Eq. 8–11) over the steps since the last. The advection
+    /// through the channels (Eq. 26–27) runs with every fluid update, over the fluid's own
+    /// step, so that the heat moves with exactly the volumes the fluid moved. Default 5.
+    pub heat_every_steps: u64,
 }
 
 impl Default for Injection {
@@ -65,6 +72,7 @@ impl Default for Injection {
             stable_tolerance: 0.01,
             stable_window_s: 5e-4,
             fluid_every_steps: 5,
+            heat_every_steps: 5,
         }
     }
 }
@@ -168,6 +176,13 @@ impl Injection {
             "test.injection.fluid_every_steps",
             self.fluid_every_steps as f64,
             "at least 1",
+        );
+        err(
+            out,
+            (1..=1_000_000).contains(&self.heat_every_steps),
+            "test.injection.heat_every_steps",
+            self.heat_every_steps as f64,
+            "1 ≤ N ≤ 1 000 000 mechanical steps",
         );
         err(
             out,

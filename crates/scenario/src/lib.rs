@@ -19,6 +19,19 @@ use serde::{Deserialize, Serialize};
 mod fluid;
 pub use fluid::{Injection, InjectionSource, Permeability};
 
+/// The fluid's thermal parameters (Table 4) of a scenario's `fluid` section, for the heat
+/// crate's fluid exchange (Eq. 25–27): ρ_f, c_f, h and T_f as given there, and the particle-side
+/// safety factor 0.9 of [`hotfrac_heat::FluidHeatParameters`].
+pub fn fluid_heat(f: &hotfrac_hydraulics::HydraulicParameters) -> hotfrac_heat::FluidHeatParameters {
+    hotfrac_heat::FluidHeatParameters {
+        density_kg_m3: f.density_kg_m3,
+        specific_heat_j_kgk: f.specific_heat_j_kgk,
+        heat_transfer_w_m2k: f.heat_transfer_w_m2k,
+        injection_temperature_c: f.injection_temperature_c,
+        ..Default::default()
+    }
+}
+
 /// A whole scene.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -1018,6 +1031,18 @@ impl Scenario {
             );
         }
         if let Some(f) = &self.fluid {
+            if let Err(hotfrac_heat::HeatError::BadParameter {
+                field,
+                value,
+                allowed,
+            }) = fluid_heat(f).validate()
+            {
+                c.0.push(FieldError {
+                    field: format!("fluid.{field}"),
+                    value: format!("{value:e}"),
+                    allowed: allowed.to_string(),
+                });
+            }
             if let Err(e) = f.validate() {
                 let (field, value, allowed) = match &e {
                     hotfrac_hydraulics::HydraulicError::BadParameter {
