@@ -92,7 +92,15 @@ fn injected_fluid_cools_the_heated_borehole_wall_and_heat_balances() {
     assert!(e < 1e-10, "heat balance error {e:e}");
     let [before, after] = s.borehole_wall_mean_c.unwrap();
     assert!(before > 390.0, "wall at {before} °C before injection");
-    assert!(after < before - 1.0, "wall {before} → {after} °C");
+    // Eq. 25 bounds the cooling: a wall grain of radius r ≥ R_min loses at most h × its whole
+    // circumference 2πr × (T − T_f) per unit time, so in 0.5 ms it cools by less than
+    // 2 h t (T − T_f)/(ρ_g r c_g) = 1.55 °C (h 5000, ρ_g 2630, c_g 920, r 0.5 mm); the borehole
+    // side of its circle is about half of it, so it must cool by a good fraction of that.
+    let bound = 2.0 * 5000.0 * 5e-4 * (before - 25.0) / (2630.0 * 0.5e-3 * 920.0);
+    assert!(
+        after < before - 0.2 * bound && after > before - bound,
+        "wall {before} → {after} °C (bound {bound} °C)"
+    );
     assert!(s.fluid_heat_to_rock_j.unwrap() < 0.0);
     let t = last_temperatures(&r);
     assert!(

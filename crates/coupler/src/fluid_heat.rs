@@ -85,7 +85,7 @@ impl FluidHeat {
         let mut volume = vec![0.0; slots];
         for f in 0..slots as u32 {
             let v = hyd.fluid_volume(f);
-            if !(d.is_domain(f) && v > 0.0) {
+            if !d.is_domain(f) {
                 continue;
             }
             let fu = f as usize;
@@ -176,7 +176,8 @@ impl FluidHeat {
         self.flow.clear();
         self.area.clear();
         for k in 0..ch.a.len() {
-            self.flow.push(hyd.channel_flow(k));
+            // The mean flow of the step: exactly the volumes the fluid moved.
+            self.flow.push(hyd.channel_volume(k) / dt);
             let (p, q) = (ch.p[k] as usize, ch.q[k] as usize);
             // The channel's length as Eq. 16 takes it: the centroid distance capped at r_p + r_q.
             let cap = radius[p] + radius[q];

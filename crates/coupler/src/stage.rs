@@ -153,14 +153,12 @@ impl CouplingStage for HeatStage {
                 // the bonds and contacts as they are now, then convection with the fluid.
                 let dt = scene.world.dt * phase_every(phase, Stage::Heat) as hotfrac_core::Real;
                 crate::thermo::build_links(&scene.world, th.params.conductivity_w_mk, &mut th.links);
-                th.solver.advance_with(
-                    &mut th.state,
-                    &th.links,
-                    dt,
-                    &th.params,
-                    &th.scheme,
-                    &mut th.account,
-                )?;
+                // Explicit whatever the scene's scheme: N mechanical steps (µs) lie far below
+                // the explicit stable step (≈ C/ΣG, tens of ms for mm grains), which the solver
+                // computes and would sub-step under; one forward-Euler pass is then exact to
+                // O(dt²) where a backward-Euler step would cost a CG solve and its tolerance.
+                th.solver
+                    .advance(&mut th.state, &th.links, dt, &th.params, &mut th.account)?;
                 let fluid = scene
                     .fluid
                     .as_mut()

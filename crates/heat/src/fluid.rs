@@ -190,7 +190,8 @@ impl DomainHeat {
     /// (booked volumes × temperatures) is pooled and every new slot of the group gets the
     /// group's temperature E/(ρ_f c_f Σ V_new) with its volume `volume_after[slot]` (the
     /// hydraulics' V_f after the re-walk, which conserves each group's fluid). Slots in no new
-    /// group keep their state. Returns the heat of groups left with no fluid (spilled), J/m.
+    /// group keep their state. Returns the heat of groups left with no fluid (Σ V_new ≤ 0:
+    /// spilled), J/m.
     pub fn remap(&mut self, change: Remap<'_>, volume_after: &[Real], rho_c: Real) -> Real {
         let g = change.groups as usize;
         let (mut heat, mut vol) = std::mem::take(&mut self.scratch);
@@ -215,14 +216,14 @@ impl DomainHeat {
         }
         for (k, &f) in change.new.iter().enumerate() {
             let (fu, gk) = (f as usize, change.new_group[k] as usize);
-            let v = volume_after.get(fu).copied().unwrap_or(0.0);
-            if vol[gk] > 0.0 && v > 0.0 {
-                self.volume[fu] = v;
-                self.temperature[fu] = heat[gk] / vol[gk];
+            // Every new slot is booked with the volume the hydraulics gives it (even a
+            // round-off negative one), so the group's heat is carried over exactly.
+            self.volume[fu] = volume_after.get(fu).copied().unwrap_or(0.0);
+            self.temperature[fu] = if vol[gk] > 0.0 {
+                heat[gk] / vol[gk]
             } else {
-                self.volume[fu] = 0.0;
-                self.temperature[fu] = 0.0;
-            }
+                0.0
+            };
         }
         let mut spilled = 0.0;
         for gk in 0..g {
@@ -289,6 +290,8 @@ pub struct ExchangeReport {
     pub injected_j: Real,
     /// Heat that left through wall reservoirs (net), J/m.
     pub drained_j: Real,
+    /// Round-off heat left in a domain that kept no fluid (booked with the spilled heat), J/m.
+    pub stranded_j: Real,
     /// Sub-steps taken.
     pub substeps: u64,
     /// The particle-side stable step, s (infinite without exchange).
@@ -481,6 +484,9 @@ pub struct Advector {
     gain: Vec<Real>,
     v0: Vec<Real>,
     fill: Vec<u32>,
+    rank: Vec<u32>,
+    lag_volume: Vec<Real>,
+    t_old: Vec<Real>,
 }
 
 impl Advector {
@@ -551,12 +557,13 @@ impl Advector {
         self.order.clear();
         self.order.extend(0..slots as u32);
         let pr = step.pressure;
-        self.order.sort_unstable_by(|&x, &y| {
-            pr[y as usize]
-                .total_cmp(&pr[x as usize])
-                .then(x.cmp(&y))
-        });
-        // Incoming channels per downstream slot (compressed rows), outgoing volume per slot.
+        self.order
+            .sort_unstable_by(|&x, &y| pr[y as usize].total_cmp(&pr[x as usize]).then(x.cmp(&y)));
+        self.rank.clear();
+        self.rank.resize(slots, 0);
+        for (r, &d) in self.order.iter().enumerate() {
+            self.rank[d as usize] = r as u32;
+        }
         let node = |k: usize| {
             let f = ch.flow[k];
             if f > 0.0 {
@@ -567,17 +574,32 @@ impl Advector {
                 None
             }
         };
+        // A channel whose upstream domain comes after its downstream one in the order (possible
+        // only when the step's mean flow runs against the final pressures) is lagged: it carries
+        // the upstream temperature of the sub-step's start, booked alike at both ends.
+        let rank = &self.rank;
+        let lagged = |up: u32, down: u32| {
+            (up as usize) < slots && (down as usize) < slots && rank[up as usize] > rank[down as usize]
+        };
+        // Incoming channels per downstream slot (compressed rows); outgoing volume per slot,
+        // implicit (in the denominator) or lagged.
         self.in_start.clear();
         self.in_start.resize(slots + 1, 0);
         self.out_volume.clear();
         self.out_volume.resize(slots, 0.0);
+        self.lag_volume.clear();
+        self.lag_volume.resize(slots, 0.0);
         for k in 0..m {
             if let Some((up, down, f)) = node(k) {
                 if (down as usize) < slots {
                     self.in_start[down as usize + 1] += 1;
                 }
                 if (up as usize) < slots {
-                    self.out_volume[up as usize] += f * sub;
+                    if lagged(up, down) {
+                        self.lag_volume[up as usize] += f * sub;
+                    } else {
+                        self.out_volume[up as usize] += f * sub;
+                    }
                 }
             }
         }
@@ -604,7 +626,7 @@ impl Advector {
             stable_step_s: stable,
             ..Default::default()
         };
-        let (src_slot, src_vol) = step.source.map_or((u32::MAX, 0.0), |(s, v)| (s, v));
+        let (src_slot, src_vol) = step.source.unwrap_or((u32::MAX, 0.0));
         let t_out = |tu: Real, k: usize, t: &[Real], f: Real| {
             let env = 0.5 * (t[ch.p[k] as usize] + t[ch.q[k] as usize]);
             // Eq. 27 over the residence time in the channel: exp(−h A/(ρ_f c_f |Q|)).
@@ -615,20 +637,24 @@ impl Advector {
             let w1 = (s + 1) as Real / n as Real;
             self.gain.clear();
             self.gain.resize(t.len(), 0.0);
+            self.t_old.clear();
+            self.t_old.extend_from_slice(&domains.temperature);
             for &d in &self.order {
                 let du = d as usize;
                 let va = self.v0[du] + (step.volume_after[du] - self.v0[du]) * w1;
                 let vb = domains.volume[du];
-                let mut e_in = rho_c * vb * domains.temperature[du];
+                let mut e_in = rho_c * (vb - self.lag_volume[du]) * domains.temperature[du];
                 let mut denom = va + self.out_volume[du];
-                for &k in &self.in_list[self.in_start[du] as usize..self.in_start[du + 1] as usize]
-                {
+                let rows = self.in_start[du] as usize..self.in_start[du + 1] as usize;
+                for &k in &self.in_list[rows.clone()] {
                     let k = k as usize;
                     let (up, _, f) = node(k).expect("listed channels carry flow");
-                    let tu = if (up as usize) < slots {
-                        domains.temperature[up as usize]
-                    } else {
+                    let tu = if (up as usize) >= slots {
                         t_f
+                    } else if lagged(up, d) {
+                        self.t_old[up as usize]
+                    } else {
+                        domains.temperature[up as usize]
                     };
                     let to = t_out(tu, k, t, f);
                     let vol = f * sub;
@@ -653,20 +679,17 @@ impl Advector {
                 }
                 let td = if denom > 0.0 {
                     e_in / (rho_c * denom)
-                } else if e_in == 0.0 {
-                    0.0
                 } else {
-                    return Err(HeatError::Inconsistent {
-                        what: format!(
-                            "slot {d}: heat {e_in:e} J/m enters but no fluid stays or leaves"
-                        ),
-                    });
+                    // No fluid stays or leaves: the round-off heat of a domain that lost all
+                    // its fluid (|E| of order ε × the heat that passed) is booked, not kept.
+                    report.stranded_j += e_in;
+                    0.0
                 };
                 if d == src_slot && src_vol < 0.0 {
                     report.injected_j += rho_c * src_vol * (w1 - w0) * td;
                 }
-                domains.temperature[du] = if va > 0.0 { td } else { 0.0 };
-                domains.volume[du] = va.max(0.0);
+                domains.temperature[du] = td;
+                domains.volume[du] = va;
             }
             // Outflow into wall reservoirs leaves through the channel (after Eq. 27).
             for k in 0..m {
@@ -680,8 +703,6 @@ impl Advector {
                         self.gain[ch.q[k] as usize] += 0.5 * to_rock;
                         report.to_rock_j += to_rock;
                         report.drained_j += rho_c * vol * to;
-                    } else if (up as usize) >= slots && (down as usize) >= slots {
-                        // Reservoir to reservoir (no domain between): nothing to book.
                     }
                 }
             }
@@ -709,7 +730,8 @@ pub struct FluidHeatAccount {
     pub injected: Real,
     /// Heat left through wall reservoirs, J/m.
     pub drained: Real,
-    /// Heat of fluid the hydraulics lost in re-walks (groups left without a domain), J/m.
+    /// Heat of fluid the hydraulics lost in re-walks (groups left without a domain), and the
+    /// round-off heat of domains an advection left without fluid, J/m.
     pub spilled: Real,
     /// Heat supplied by prescribed particles since the start, J/m.
     pub boundary: Real,
@@ -733,6 +755,7 @@ impl FluidHeatAccount {
     pub fn book(&mut self, r: &ExchangeReport) {
         self.injected += r.injected_j;
         self.drained += r.drained_j;
+        self.spilled += r.stranded_j;
         self.to_rock += r.to_rock_j;
     }
 

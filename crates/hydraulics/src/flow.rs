@@ -141,6 +141,8 @@ pub struct Hydraulics {
     pair_row: Vec<u32>,
     ch_w: Vec<Real>,
     ch_c: Vec<Real>,
+    /// Volume each channel moved from its first to its second node during the last advance.
+    ch_moved: Vec<Real>,
     channels_revision: u64,
     incidence: Incidence,
     cholesky: CholeskySolver,
@@ -191,6 +193,7 @@ impl Hydraulics {
             pair_row: Vec::new(),
             ch_w: Vec::new(),
             ch_c: Vec::new(),
+            ch_moved: Vec::new(),
             channels_revision: u64::MAX,
             incidence: Incidence::default(),
             cholesky: CholeskySolver::default(),
@@ -731,6 +734,7 @@ impl Hydraulics {
             });
         }
         self.prepare(input)?;
+        self.reset_moved();
         let stable = self.bound();
         let mut report = FluidStepReport {
             stable,
@@ -793,6 +797,7 @@ impl Hydraulics {
         if !(h > 0.0 && h <= stable) {
             return Err(HydraulicError::StepAboveStable { dt: h, stable });
         }
+        self.reset_moved();
         self.explicit_kernel(h);
         self.time += h;
         self.account.steps += 1;
@@ -809,6 +814,10 @@ impl Hydraulics {
             weight: &self.ch_c,
         };
         link_flux(links, &self.x, &mut self.flux, false);
+        // `flux[k]` is channel k's flow into its first node.
+        for (m, f) in self.ch_moved.iter_mut().zip(&self.flux) {
+            *m -= h * f;
+        }
         let slots = self.domains.slots();
         for p in 0..slots + 4 {
             let inflow = self.incidence.net_inflow(p, &self.flux);
@@ -1026,6 +1035,19 @@ impl Hydraulics {
             p: &self.ch_p,
             q: &self.ch_q,
         }
+    }
+
+    /// Volume channel k moved from its first to its second node during the last
+    /// [`advance`](Self::advance) (or explicit sub-step), m³ per metre: the sum over its
+    /// sub-steps of the flow of Eq. 16 × the sub-step, exactly the volumes by which V_f of the
+    /// domains changed (so a domain's V_f after = before + Σ in − Σ out + source).
+    pub fn channel_volume(&self, k: usize) -> Real {
+        self.ch_moved.get(k).copied().unwrap_or(0.0)
+    }
+
+    fn reset_moved(&mut self) {
+        self.ch_moved.clear();
+        self.ch_moved.resize(self.ch_a.len(), 0.0);
     }
 
     /// Flow through channel k from its first to its second node at the current pressures,
