@@ -106,7 +106,9 @@ fn injected_fluid_cools_the_heated_borehole_wall_and_heat_balances() {
     assert!(
         t.iter().all(|&x| (25.0 - 1e-6..=400.0 + 5.0).contains(&x)),
         "{:?}",
-        t.iter().cloned().fold((f64::MAX, f64::MIN), |a, x| (a.0.min(x), a.1.max(x)))
+        t.iter()
+            .cloned()
+            .fold((f64::MAX, f64::MIN), |a, x| (a.0.min(x), a.1.max(x)))
     );
 }
 
@@ -124,7 +126,9 @@ fn hot_rock_fast_thin_fluid_stays_finite_and_balanced() {
     let e = r.summary.heat_balance_error.unwrap();
     assert!(e < 1e-10, "heat balance error {e:e}");
     let t = last_temperatures(&r);
-    assert!(t.iter().all(|x| x.is_finite() && (25.0 - 1e-6..=805.0).contains(x)));
+    assert!(t
+        .iter()
+        .all(|x| x.is_finite() && (25.0 - 1e-6..=805.0).contains(x)));
     let [before, after] = r.summary.borehole_wall_mean_c.unwrap();
     assert!(after < before, "{before} → {after}");
 }

@@ -73,11 +73,7 @@ fn interior_angle(u: Vec2, v: Vec2, w: Vec2) -> Real {
 impl FluidHeat {
     /// The fluid's heat at the start of injection: every rock domain holding fluid at the mean
     /// temperature of its ring, the borehole full of injected fluid at T_f.
-    pub fn new(
-        hyd: &Hydraulics,
-        th: &ThermalRun,
-        params: FluidHeatParameters,
-    ) -> Self {
+    pub fn new(hyd: &Hydraulics, th: &ThermalRun, params: FluidHeatParameters) -> Self {
         let d = hyd.domains();
         let slots = d.slots();
         let t = &th.state.temperature;
@@ -285,10 +281,7 @@ impl FluidHeat {
 
     /// Lowest temperature of the borehole's ring particles in `t`, °C.
     pub fn wall_min(&self, t: &[Real]) -> Option<Real> {
-        self.wall
-            .iter()
-            .map(|&i| t[i as usize])
-            .reduce(Real::min)
+        self.wall.iter().map(|&i| t[i as usize]).reduce(Real::min)
     }
 }
 

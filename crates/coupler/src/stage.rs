@@ -152,7 +152,11 @@ impl CouplingStage for HeatStage {
                 // The thermal clock follows the mechanical one (MODEL §6): conduction over
                 // the bonds and contacts as they are now, then convection with the fluid.
                 let dt = scene.world.dt * phase_every(phase, Stage::Heat) as hotfrac_core::Real;
-                crate::thermo::build_links(&scene.world, th.params.conductivity_w_mk, &mut th.links);
+                crate::thermo::build_links(
+                    &scene.world,
+                    th.params.conductivity_w_mk,
+                    &mut th.links,
+                );
                 // Explicit whatever the scene's scheme: N mechanical steps (µs) lie far below
                 // the explicit stable step (≈ C/ΣG, tens of ms for mm grains), which the solver
                 // computes and would sub-step under; one forward-Euler pass is then exact to

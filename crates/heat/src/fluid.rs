@@ -105,8 +105,7 @@ impl FluidHeatParameters {
                 "finite ≥ 0 W/(m² K)",
             );
         }
-        if !(self.injection_temperature_c.is_finite() && self.injection_temperature_c > -273.15)
-        {
+        if !(self.injection_temperature_c.is_finite() && self.injection_temperature_c > -273.15) {
             return bad(
                 "injection_temperature_c",
                 self.injection_temperature_c,
@@ -153,7 +152,11 @@ impl DomainHeat {
     /// # Panics
     /// If the lengths differ.
     pub fn new(temperature: Vec<Real>, volume: Vec<Real>) -> Self {
-        assert_eq!(temperature.len(), volume.len(), "one volume per temperature");
+        assert_eq!(
+            temperature.len(),
+            volume.len(),
+            "one volume per temperature"
+        );
         Self {
             temperature,
             volume,
@@ -376,7 +379,11 @@ pub fn convect(
             // Eq. 25 on the domain: τ = ρ_f c_f V / (h ΣA); the exact time mean of T_d.
             let x = sub * ga / (rho_c * v);
             // (1 − e^{−x})/x, accurate for small x.
-            let frac = if x > 1e-8 { -(-x).exp_m1() / x } else { 1.0 - 0.5 * x };
+            let frac = if x > 1e-8 {
+                -(-x).exp_m1() / x
+            } else {
+                1.0 - 0.5 * x
+            };
             let mean = env + (td - env) * frac;
             let mut lost = 0.0;
             for (&p, &a) in ps.iter().zip(arc) {
@@ -531,9 +538,15 @@ impl Advector {
     ) -> Result<ExchangeReport, HeatError> {
         let ch = &step.channels;
         let m = ch.a.len();
-        if [ch.b.len(), ch.p.len(), ch.q.len(), ch.flow.len(), ch.area.len()]
-            .iter()
-            .any(|&l| l != m)
+        if [
+            ch.b.len(),
+            ch.p.len(),
+            ch.q.len(),
+            ch.flow.len(),
+            ch.area.len(),
+        ]
+        .iter()
+        .any(|&l| l != m)
         {
             return Err(HeatError::Inconsistent {
                 what: "channel slices of different lengths".into(),
@@ -579,7 +592,9 @@ impl Advector {
         // the upstream temperature of the sub-step's start, booked alike at both ends.
         let rank = &self.rank;
         let lagged = |up: u32, down: u32| {
-            (up as usize) < slots && (down as usize) < slots && rank[up as usize] > rank[down as usize]
+            (up as usize) < slots
+                && (down as usize) < slots
+                && rank[up as usize] > rank[down as usize]
         };
         // Incoming channels per downstream slot (compressed rows); outgoing volume per slot,
         // implicit (in the denominator) or lagged.
@@ -1004,7 +1019,8 @@ mod tests {
         flow.push(q);
         area.push(2e-3);
         let pressure: Vec<Real> = (0..n).map(|k| (n - k) as Real).collect();
-        let mut acc = FluidHeatAccount::new(dom.heat(rho_c) + t.iter().map(|x| 2.0 * x).sum::<Real>());
+        let mut acc =
+            FluidHeatAccount::new(dom.heat(rho_c) + t.iter().map(|x| 2.0 * x).sum::<Real>());
         let mut adv = Advector::new();
         for _ in 0..200 {
             let dt = 1e-4;

@@ -22,7 +22,9 @@ pub use fluid::{Injection, InjectionSource, Permeability};
 /// The fluid's thermal parameters (Table 4) of a scenario's `fluid` section, for the heat
 /// crate's fluid exchange (Eq. 25–27): ρ_f, c_f, h and T_f as given there, and the particle-side
 /// safety factor 0.9 of [`hotfrac_heat::FluidHeatParameters`].
-pub fn fluid_heat(f: &hotfrac_hydraulics::HydraulicParameters) -> hotfrac_heat::FluidHeatParameters {
+pub fn fluid_heat(
+    f: &hotfrac_hydraulics::HydraulicParameters,
+) -> hotfrac_heat::FluidHeatParameters {
     hotfrac_heat::FluidHeatParameters {
         density_kg_m3: f.density_kg_m3,
         specific_heat_j_kgk: f.specific_heat_j_kgk,
