@@ -131,4 +131,43 @@ fn hot_rock_fast_thin_fluid_stays_finite_and_balanced() {
         .all(|x| x.is_finite() && (25.0 - 1e-6..=805.0).contains(x)));
     let [before, after] = r.summary.borehole_wall_mean_c.unwrap();
     assert!(after < before, "{before} → {after}");
+    // Every crack of the run has one cause, counted in the summary.
+    let sm = &r.summary;
+    assert_eq!(
+        sm.thermal_cracks + sm.cooling_cracks + sm.hydraulic_cracks + sm.load_cracks,
+        r.cracks.len()
+    );
+    assert!(
+        sm.hydraulic_cracks > 0,
+        "fluid pressure must break bonds here"
+    );
+}
+
+/// Cracks by cause: with a cooling threshold below any cooling the run has, every crack of
+/// the injection beside a cooled pair and no pressurised domain is a cooling crack, so the
+/// count can only grow against the default threshold; pressure cracks do not change (the
+/// rule gives pressure precedence). The same run with the threshold above any cooling has
+/// none.
+#[test]
+fn cracks_by_cause_follow_the_cooling_threshold() {
+    let base = {
+        let mut s = heated_injection(800.0, 1e-2, 3e-4);
+        s.material.bond_tensile_strength_pa = 2e6;
+        s
+    };
+    let with = |delta: f64| {
+        let mut s = base.clone();
+        if let LabTest::Injection(i) = &mut s.test {
+            i.cooling_crack_delta_c = delta;
+        }
+        run(&s).summary
+    };
+    let (low, high) = (with(1e-9), with(1e3));
+    assert_eq!(high.cooling_cracks, 0);
+    assert!(low.cooling_cracks > 0, "the borehole wall cools and cracks");
+    assert_eq!(low.hydraulic_cracks, high.hydraulic_cracks);
+    assert_eq!(
+        low.cooling_cracks + low.load_cracks,
+        high.cooling_cracks + high.load_cracks
+    );
 }

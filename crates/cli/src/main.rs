@@ -103,6 +103,12 @@ fn real_main() -> Result<()> {
                 "  cracks: {} tensile, {} shear; energy balance error {:.2e}",
                 s.cracks_tensile, s.cracks_shear, s.energy_balance_error
             );
+            if s.hydraulic_cracks + s.cooling_cracks > 0 || s.fluid_balance_error.is_some() {
+                println!(
+                    "  cracks by cause: {} heating (treatment), {} cooling (injected fluid), {} fluid pressure, {} load",
+                    s.thermal_cracks, s.cooling_cracks, s.hydraulic_cracks, s.load_cracks
+                );
+            }
             if let Some(e) = s.heat_balance_error {
                 println!("  heat balance error {e:.2e}");
             }

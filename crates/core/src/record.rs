@@ -87,6 +87,11 @@ pub enum CrackCause {
     Thermal,
     /// Fluid pressure (a pressurised domain beside the bond when it broke).
     Hydraulic,
+    /// Cooling by the injected fluid (the paper's thermal stress cracks during injection): no
+    /// pressurised domain beside the bond when it broke, and its two particles' mean
+    /// temperature had fallen by more than the scene's `injection.cooling_crack_delta_c` since
+    /// injection started.
+    Cooling,
 }
 
 impl CrackCause {
@@ -96,6 +101,7 @@ impl CrackCause {
             CrackCause::Mechanical => "mechanical",
             CrackCause::Thermal => "thermal",
             CrackCause::Hydraulic => "hydraulic",
+            CrackCause::Cooling => "cooling",
         }
     }
 }
@@ -227,6 +233,15 @@ pub struct Summary {
     /// Bonds broken with a pressurised domain beside them (cause `hydraulic`).
     #[serde(default)]
     pub hydraulic_cracks: usize,
+    /// Bonds broken by the cooling of the injected fluid (cause `cooling`: no pressurised domain
+    /// beside them, their pair cooled by more than `injection.cooling_crack_delta_c`).
+    #[serde(default)]
+    pub cooling_cracks: usize,
+    /// Bonds broken by mechanical load (cause `mechanical`: walls, or during injection neither
+    /// pressure nor cooling beside them); counted in fluid scenes (0 in lab tests, whose
+    /// cracks are `cracks_tensile` + `cracks_shear` − `thermal_cracks`).
+    #[serde(default)]
+    pub load_cracks: usize,
     /// Heat the rock received from the fluid during injection (convection, Eq. 25, and the
     /// channel exchange, Eq. 27), J per metre of thickness; negative when the fluid cooled the
     /// rock. None without fluid heat.

@@ -18,7 +18,9 @@
 //! 2. the fluid advances by the step (explicit sub-steps under the computed bound, or backward
 //!    Euler);
 //! 3. the bonds broken since the last fluid step with a pressurised domain beside them are
-//!    tagged [`CrackCause::Hydraulic`] (the coupler owns the crack cause);
+//!    tagged [`CrackCause::Hydraulic`] (the coupler owns the crack cause); in a scene with
+//!    heat, the others whose pair cooled by more than `injection.cooling_crack_delta_c` since
+//!    injection started are tagged [`CrackCause::Cooling`]; the rest stay load cracks;
 //! 4. the particles' `external_force` is zeroed and the pressure and channel-shear forces of
 //!    Eq. 19–20 are added: the only contribution to it in an injection scene.
 //!
@@ -209,9 +211,15 @@ impl FluidRun {
                 .into_iter()
                 .flatten()
                 .any(|f| self.hyd.pressure(f) > 0.0);
-            if wet && w.cracks[k].cause == CrackCause::Mechanical {
-                w.cracks[k].cause = CrackCause::Hydraulic;
-                self.hydraulic_cracks += 1;
+            if w.cracks[k].cause == CrackCause::Mechanical {
+                if wet {
+                    w.cracks[k].cause = CrackCause::Hydraulic;
+                    self.hydraulic_cracks += 1;
+                } else if let (Some(h), Some(t)) = (&self.heat, temperature) {
+                    if h.cooled(t, c.i, c.j) {
+                        w.cracks[k].cause = CrackCause::Cooling;
+                    }
+                }
             }
         }
         gather(

@@ -40,6 +40,9 @@ pub struct FluidHeat {
     pub start_temperature: Vec<Real>,
     /// The borehole's ring particles when injection started.
     pub wall: Vec<u32>,
+    /// A crack with no pressurised domain beside it is a cooling crack when its pair cooled by
+    /// more than this since injection started, °C (`injection.cooling_crack_delta_c`).
+    pub cooling_crack_delta_c: Real,
     /// The last advection's report.
     pub last_advection: ExchangeReport,
     /// The last convection's report.
@@ -110,6 +113,7 @@ impl FluidHeat {
             account: FluidHeatAccount::new(e0),
             start_temperature: t.clone(),
             wall,
+            cooling_crack_delta_c: 10.0,
             last_advection: ExchangeReport::default(),
             last_convection: ExchangeReport::default(),
             substeps: (0, 0),
@@ -269,6 +273,15 @@ impl FluidHeat {
         self.account.boundary = th.account.boundary_in - self.boundary0;
         self.account.current =
             th.state.total_heat() + self.domains.heat(self.params.volumetric_capacity());
+    }
+
+    /// Whether the bond (i, j) broken now, with no pressurised domain beside it, is a cooling
+    /// crack: its two particles' mean temperature in `t` fell by more than
+    /// [`cooling_crack_delta_c`](Self::cooling_crack_delta_c) since injection started.
+    pub fn cooled(&self, t: &[Real], i: u32, j: u32) -> bool {
+        let (i, j) = (i as usize, j as usize);
+        let drop = 0.5 * ((self.start_temperature[i] - t[i]) + (self.start_temperature[j] - t[j]));
+        drop > self.cooling_crack_delta_c
     }
 
     /// Mean temperature of the borehole's ring particles (as at the start of injection) in

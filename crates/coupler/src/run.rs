@@ -198,6 +198,16 @@ fn assemble(
                 .iter()
                 .filter(|c| c.cause == CrackCause::Hydraulic)
                 .count(),
+            cooling_cracks: w
+                .cracks
+                .iter()
+                .filter(|c| c.cause == CrackCause::Cooling)
+                .count(),
+            load_cracks: w
+                .cracks
+                .iter()
+                .filter(|c| c.cause == CrackCause::Mechanical)
+                .count(),
             treatment_temperature_c: s.treatment.as_ref().map(|t| t.target_c),
             treatment_rate_c_per_min: s.treatment.as_ref().map(|t| t.rate_c_per_min),
             fluid_balance_error: Some(a.balance_error()),

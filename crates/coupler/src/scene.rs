@@ -261,6 +261,9 @@ impl<'a> Scene<'a> {
         )?;
         if let (Some(th), Boundary::Injection { .. }) = (&self.heat, &phase.boundary) {
             fluid.start_heat(th, hotfrac_scenario::fluid_heat(&params));
+            if let (Some(h), LabTest::Injection(inj)) = (fluid.heat.as_mut(), &self.scenario.test) {
+                h.cooling_crack_delta_c = inj.cooling_crack_delta_c;
+            }
         }
         self.world.crack_cause = CrackCause::Mechanical;
         let measure = FluidMeasure {

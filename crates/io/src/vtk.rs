@@ -172,6 +172,7 @@ pub fn cracks_polydata(cracks: &[CrackRow], frame: &ParticleFrame) -> Vtk {
                     CrackCause::Mechanical => 0i32,
                     CrackCause::Thermal => 1,
                     CrackCause::Hydraulic => 2,
+                    CrackCause::Cooling => 3,
                 })
                 .collect::<Vec<i32>>(),
         ),

@@ -56,6 +56,12 @@ pub struct Injection {
     /// through the channels (Eq. 26–27) runs with every fluid update, over the fluid's own
     /// step, so that the heat moves with exactly the volumes the fluid moved. Default 5.
     pub heat_every_steps: u64,
+    /// In a scene with heat, a bond that breaks during injection with no pressurised domain
+    /// beside it is a cooling crack (the paper's thermal stress cracks) when its two particles'
+    /// mean temperature has fallen by more than this since injection started, °C; otherwise
+    /// a load crack. Default 10 (the grains' radii then shrink by α ΔT ≈ 3e-5, a tenth of the
+    /// strain σ_c/E ≈ 3e-4 that breaks a bond: below that, cooling alone hardly loads a bond).
+    pub cooling_crack_delta_c: f64,
 }
 
 impl Default for Injection {
@@ -73,6 +79,7 @@ impl Default for Injection {
             stable_window_s: 5e-4,
             fluid_every_steps: 5,
             heat_every_steps: 5,
+            cooling_crack_delta_c: 10.0,
         }
     }
 }
@@ -176,6 +183,13 @@ impl Injection {
             "test.injection.fluid_every_steps",
             self.fluid_every_steps as f64,
             "at least 1",
+        );
+        err(
+            out,
+            self.cooling_crack_delta_c.is_finite() && self.cooling_crack_delta_c > 0.0,
+            "test.injection.cooling_crack_delta_c",
+            self.cooling_crack_delta_c,
+            "a finite ΔT > 0 °C",
         );
         err(
             out,
