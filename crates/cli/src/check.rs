@@ -96,6 +96,33 @@ impl Derived {
                 short_number((n * self.discs).round())
             ));
         }
+        if let (LabTest::Injection(inj), Some(h), Some(f)) = (&s.test, &s.heat, &s.fluid) {
+            // The particle side of the fluid exchange (Eq. 25–27) is explicit: its stable step
+            // is min C_i / Σ h A_i, computed at run time from the arcs and channels; a disc of
+            // the smallest radius with its whole circumference wetted bounds it from below.
+            let r = match &s.specimen.packing {
+                PackingSource::Random(r) => Some(r.r_min_m),
+                PackingSource::Hexagonal(h) => Some(h.radius_m),
+                // A packing file: its smallest disc is not known here.
+                PackingSource::File(_) | PackingSource::Table(_) => None,
+            };
+            let bound = r.map_or(f64::INFINITY, |r| {
+                s.material.density * r * h.specific_heat_j_kgk
+                    / (2.0 * f.heat_transfer_w_m2k.max(f64::MIN_POSITIVE))
+            });
+            let dt_heat = inj.heat_every_steps as f64 * self.dt_s;
+            v.push(format!(
+                "heat every {} steps = {} s; fluid-exchange stable step ≥ {} s (ρ_g r c_g/(2h), smallest disc wetted all round){}",
+                inj.heat_every_steps,
+                short_number(dt_heat),
+                short_number(bound),
+                if dt_heat > 0.9 * bound {
+                    "; the heat steps will be sub-stepped"
+                } else {
+                    ""
+                }
+            ));
+        }
         v.push(format!(
             "memory at most ≈ {} MB with {} snapshots (fit of measured peak RSS: {} MB + {} B \
              per disc + {} B per disc and snapshot)",
