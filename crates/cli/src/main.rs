@@ -116,6 +116,12 @@ fn real_main() -> Result<()> {
                 "  cracks: {} tensile, {} shear; energy balance error {:.2e}",
                 s.cracks_tensile, s.cracks_shear, s.energy_balance_error
             );
+            if s.hydraulic_cracks + s.cooling_cracks > 0 || s.fluid_balance_error.is_some() {
+                println!(
+                    "  cracks by cause: {} heating (treatment), {} cooling (injected fluid), {} fluid pressure, {} load",
+                    s.thermal_cracks, s.cooling_cracks, s.hydraulic_cracks, s.load_cracks
+                );
+            }
             if let Some(e) = s.heat_balance_error {
                 println!("  heat balance error {e:.2e}");
             }
@@ -140,6 +146,14 @@ fn real_main() -> Result<()> {
             }
             if let Some(e) = s.fluid_balance_error {
                 println!("  fluid balance error {e:.2e}");
+            }
+            if let (Some(q), Some(w)) = (s.fluid_heat_to_rock_j, s.borehole_wall_mean_c) {
+                println!(
+                    "  fluid heat: rock received {q:.4e} J/m; borehole wall mean {:.1} → {:.1} °C (lowest {:.1} °C)",
+                    w[0],
+                    w[1],
+                    s.borehole_wall_min_c.unwrap_or(f64::NAN)
+                );
             }
             if let Some(p) = s.breakdown_pressure_mpa {
                 println!("  breakdown pressure {p:.2} MPa");

@@ -141,6 +141,8 @@ pub struct Hydraulics {
     pair_row: Vec<u32>,
     ch_w: Vec<Real>,
     ch_c: Vec<Real>,
+    /// Volume each channel moved from its first to its second node during the last advance.
+    ch_moved: Vec<Real>,
     channels_revision: u64,
     incidence: Incidence,
     cholesky: CholeskySolver,
@@ -191,6 +193,7 @@ impl Hydraulics {
             pair_row: Vec::new(),
             ch_w: Vec::new(),
             ch_c: Vec::new(),
+            ch_moved: Vec::new(),
             channels_revision: u64::MAX,
             incidence: Incidence::default(),
             cholesky: CholeskySolver::default(),
@@ -731,6 +734,7 @@ impl Hydraulics {
             });
         }
         self.prepare(input)?;
+        self.reset_moved();
         let stable = self.bound();
         let mut report = FluidStepReport {
             stable,
@@ -793,6 +797,7 @@ impl Hydraulics {
         if !(h > 0.0 && h <= stable) {
             return Err(HydraulicError::StepAboveStable { dt: h, stable });
         }
+        self.reset_moved();
         self.explicit_kernel(h);
         self.time += h;
         self.account.steps += 1;
@@ -809,6 +814,10 @@ impl Hydraulics {
             weight: &self.ch_c,
         };
         link_flux(links, &self.x, &mut self.flux, false);
+        // `flux[k]` is channel k's flow into its first node.
+        for (m, f) in self.ch_moved.iter_mut().zip(&self.flux) {
+            *m -= h * f;
+        }
         let slots = self.domains.slots();
         for p in 0..slots + 4 {
             let inflow = self.incidence.net_inflow(p, &self.flux);
@@ -1015,6 +1024,46 @@ impl Hydraulics {
         }
     }
 
+    /// The channels of the last step (rebuilt at every topology change), one entry each:
+    /// node ends `a` (a domain slot) and `b` (a domain slot, or ≥ the slot count for a wall
+    /// reservoir: left, right, bottom, top) and the two particles `p`, `q` whose gap the
+    /// channel is.
+    pub fn channels(&self) -> ChannelView<'_> {
+        ChannelView {
+            a: &self.ch_a,
+            b: &self.ch_b,
+            p: &self.ch_p,
+            q: &self.ch_q,
+        }
+    }
+
+    /// Volume channel k moved from its first to its second node during the last
+    /// [`advance`](Self::advance) (or explicit sub-step), m³ per metre: the sum over its
+    /// sub-steps of the flow of Eq. 16 × the sub-step, exactly the volumes by which V_f of the
+    /// domains changed (so a domain's V_f after = before + Σ in − Σ out + source).
+    pub fn channel_volume(&self, k: usize) -> Real {
+        self.ch_moved.get(k).copied().unwrap_or(0.0)
+    }
+
+    fn reset_moved(&mut self) {
+        self.ch_moved.clear();
+        self.ch_moved.resize(self.ch_a.len(), 0.0);
+    }
+
+    /// Flow through channel k from its first to its second node at the current pressures,
+    /// m³/s per metre (Eq. 16); the same value [`channel_flows`](Self::channel_flows) lists,
+    /// without allocating. After a backward-Euler step these are the flows the step moved.
+    pub fn channel_flow(&self, k: usize) -> Real {
+        let slots = self.domains.slots();
+        let (a, b) = (self.ch_a[k] as usize, self.ch_b[k] as usize);
+        let pb = if b >= slots {
+            self.walls.sides()[b - slots].pressure().unwrap_or(0.0)
+        } else {
+            self.pressure[b]
+        };
+        self.ch_c[k] * (self.pressure[a] - pb)
+    }
+
     /// Flow through each channel from its first to its second node at the current pressures,
     /// m³/s per metre (Eq. 16), with the channel's node ends (second end ≥ slot count: a wall
     /// reservoir, left, right, bottom, top).
@@ -1032,6 +1081,19 @@ impl Hydraulics {
             })
             .collect()
     }
+}
+
+/// The channels' ends as slices ([`Hydraulics::channels`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ChannelView<'a> {
+    /// First node: a domain slot.
+    pub a: &'a [u32],
+    /// Second node: a domain slot, or ≥ the slot count for a wall reservoir.
+    pub b: &'a [u32],
+    /// First particle of the channel's pair.
+    pub p: &'a [u32],
+    /// Second particle of the channel's pair.
+    pub q: &'a [u32],
 }
 
 /// Row index of a pair list sorted by first particle: the pairs with i = v are

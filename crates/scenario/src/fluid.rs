@@ -49,6 +49,19 @@ pub struct Injection {
     /// 1.6 kPa against 1 (10: 5e-4 and 11 kPa; 20: 1.5e-3 and 20 kPa; docs/performance.md,
     /// "Coupled step").
     pub fluid_every_steps: u64,
+    /// Mechanical steps between two heat updates of a scene with `heat` (MODEL §6: during
+    /// injection the thermal clock follows the mechanical one): each runs conduction
+    /// (Eq. 23–24), convection between the domains and their particles (Eq. 25) and applies
+    /// the temperatures to the rock (Eq. 8–11) over the steps since the last. The advection
+    /// through the channels (Eq. 26–27) runs with every fluid update, over the fluid's own
+    /// step, so that the heat moves with exactly the volumes the fluid moved. Default 5.
+    pub heat_every_steps: u64,
+    /// In a scene with heat, a bond that breaks during injection with no pressurised domain
+    /// beside it is a cooling crack (the paper's thermal stress cracks) when its two particles'
+    /// mean temperature has fallen by more than this since injection started, °C; otherwise
+    /// a load crack. Default 10 (the grains' radii then shrink by α ΔT ≈ 3e-5, a tenth of the
+    /// strain σ_c/E ≈ 3e-4 that breaks a bond: below that, cooling alone hardly loads a bond).
+    pub cooling_crack_delta_c: f64,
 }
 
 impl Default for Injection {
@@ -65,6 +78,8 @@ impl Default for Injection {
             stable_tolerance: 0.01,
             stable_window_s: 5e-4,
             fluid_every_steps: 5,
+            heat_every_steps: 5,
+            cooling_crack_delta_c: 10.0,
         }
     }
 }
@@ -168,6 +183,20 @@ impl Injection {
             "test.injection.fluid_every_steps",
             self.fluid_every_steps as f64,
             "at least 1",
+        );
+        err(
+            out,
+            self.cooling_crack_delta_c.is_finite() && self.cooling_crack_delta_c > 0.0,
+            "test.injection.cooling_crack_delta_c",
+            self.cooling_crack_delta_c,
+            "a finite ΔT > 0 °C",
+        );
+        err(
+            out,
+            (1..=1_000_000).contains(&self.heat_every_steps),
+            "test.injection.heat_every_steps",
+            self.heat_every_steps as f64,
+            "1 ≤ N ≤ 1 000 000 mechanical steps",
         );
         err(
             out,
