@@ -6,14 +6,21 @@
 //! the pressure has fallen [`BREAKDOWN_DROP`] below it; a run whose pressure never fell has no
 //! breakdown. **Stabilised** (the stop rule): after breakdown, the borehole pressure changed
 //! by less than `stable_tolerance` × the peak over the last `stable_window_s`, a window that
-//! starts after the peak.
+//! starts after the peak, and the pressure is not 0 (a borehole draining into dry rock after
+//! breakdown has not stabilised).
+//!
+//! **The jacket**: with impermeable walls the fluid that reaches the walls stays in the rim
+//! (`hotfrac_hydraulics::Hydraulics::rim_pressure`); each servo wall then pushes on the particles
+//! it touches and on the rim fluid, so its target for the particles is its confining stress less
+//! the rim pressure ([`FluidMeasure::hold_jacket`]) and the reported wall stresses add the rim
+//! pressure back.
 
 use crate::fluid::FluidRun;
 use crate::progress::{Observer, Progress};
 use hotfrac_core::record::{CellFrame, CrackCause, ParticleFrame, ScalarSeries};
 use hotfrac_core::Real;
 use hotfrac_hydraulics::hydraulic_conductivity;
-use hotfrac_mechanics::{MechanicsWorld, Side};
+use hotfrac_mechanics::{MechanicsWorld, Side, WallControl};
 
 /// Name of the fluid's physics record (its domain snapshots; its series is the run's).
 pub const FLUID: &str = "fluid";
@@ -57,6 +64,10 @@ pub const FLUID_COLUMNS: &[(&str, &str)] = &[
         "outflow_top_m3_s",
         "m³/s per metre out of the specimen through the top",
     ),
+    (
+        "rim_pressure_mpa",
+        "MPa (fluid between the outer ring and the walls)",
+    ),
 ];
 
 /// What the fluid stages measure into.
@@ -74,6 +85,10 @@ pub struct FluidMeasure {
     pub cells: Vec<CellFrame>,
     /// Apparent volume of the borehole domain when the fluid started, m³ per metre.
     pub borehole_volume0: Option<Real>,
+    /// The servo walls' confining stresses (bottom, top, left, right), Pa, taken from their
+    /// servo targets at the first [`hold_jacket`](Self::hold_jacket); NaN for a wall that is
+    /// not servo-controlled.
+    pub jacket: Option<[Real; 4]>,
 }
 
 impl Default for FluidMeasure {
@@ -85,6 +100,7 @@ impl Default for FluidMeasure {
             frames: Vec::new(),
             cells: Vec::new(),
             borehole_volume0: None,
+            jacket: None,
         }
     }
 }
@@ -149,6 +165,7 @@ impl FluidMeasure {
             .filter(|c| c.cause == CrackCause::Hydraulic)
             .count();
         let wl = &w.walls;
+        let rim = h.rim_pressure();
         self.series.push(vec![
             t,
             w.step as Real,
@@ -161,10 +178,11 @@ impl FluidMeasure {
             fluid.last.saturated as Real,
             w.cracks.len() as Real,
             hydraulic as Real,
-            0.5 * (wl.stress(Side::Left) + wl.stress(Side::Right)) * 1e-6,
-            0.5 * (wl.stress(Side::Bottom) + wl.stress(Side::Top)) * 1e-6,
+            (0.5 * (wl.stress(Side::Left) + wl.stress(Side::Right)) + rim) * 1e-6,
+            (0.5 * (wl.stress(Side::Bottom) + wl.stress(Side::Top)) + rim) * 1e-6,
             q[Side::Bottom.index()],
             -q[Side::Top.index()],
+            rim * 1e-6,
         ]);
         obs.progress(&Progress {
             phase,
@@ -177,6 +195,25 @@ impl FluidMeasure {
             cracks: w.cracks.len(),
             furnace_c: None,
         });
+    }
+
+    /// Let the servo walls feel the rim (module docs, "the jacket"): each servo wall's target
+    /// contact stress becomes its confining stress less the rim pressure, so that contact and
+    /// fluid together hold the confining stress. A rim pressure above it makes the target
+    /// negative: the wall backs off (the jacket lifts) and the rim grows.
+    pub fn hold_jacket(&mut self, fluid: &FluidRun, w: &mut MechanicsWorld) {
+        let base = *self.jacket.get_or_insert_with(|| {
+            w.walls.walls.map(|wl| match wl.control {
+                WallControl::Servo(t) => t,
+                _ => Real::NAN,
+            })
+        });
+        let p = fluid.hyd.rim_pressure();
+        for (wl, &b) in w.walls.walls.iter_mut().zip(&base) {
+            if b.is_finite() {
+                wl.control = WallControl::Servo(b - p);
+            }
+        }
     }
 
     /// The injection stop rule: the time limit (`elapsed_s` of the phase), or a stabilised
@@ -204,7 +241,7 @@ impl FluidMeasure {
             return None;
         }
         let change = (now[k] - then[k]).abs();
-        (change <= tolerance * self.peak.0 * 1e-6).then(|| {
+        (now[k] > 0.0 && change <= tolerance * self.peak.0 * 1e-6).then(|| {
             format!(
                 "pressure stabilised at {:.3} MPa after breakdown at {:.3} MPa",
                 now[k],

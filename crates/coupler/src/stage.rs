@@ -219,7 +219,12 @@ impl CouplingStage for FluidStage {
                     .find(|e| e.stage == Stage::Fluid)
                     .map_or(1, |e| e.every.max(1));
                 let dt = scene.world.dt * every as hotfrac_core::Real;
-                fluid.step(&mut scene.world, dt, temps)
+                fluid.step(&mut scene.world, dt, temps)?;
+                // The servo walls feel the fluid between them and the outer ring.
+                if let Some(m) = scene.fluid_measure.as_mut() {
+                    m.hold_jacket(fluid, &mut scene.world);
+                }
+                Ok(())
             }
         }
     }

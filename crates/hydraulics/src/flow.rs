@@ -13,6 +13,19 @@
 //! ([`HydraulicParameters::aperture`]). An edge of the outer ring near a permeable wall is a
 //! channel to that wall's reservoir (L_c the centroid's distance to the wall, same cap).
 //!
+//! ## The rim (impermeable walls close the outer face)
+//! When the walls are given and every side is impermeable (MODEL §5: the default), the region
+//! between the specimen's outer ring of particles and the walls is a fluid face like a domain:
+//! the **rim**, the outer face of the largest component, with V_r = the wall box less the area
+//! inside the ring, the rock's φ_T and channels through the ring's pairs. Without it, a crack
+//! that reaches the outer ring merged its domains (and the borehole) into the unbounded outer
+//! face and their fluid was booked as spilled: the borehole pressure fell to 0 and injection
+//! stopped although no fluid can pass an impermeable wall. With it, fluid that reaches the walls
+//! stays in the specimen; a borehole that opened to the outer face is the rim (it is still fed).
+//! Eq. 19 acts on the ring's outer arcs (pushing the ring inwards); the walls' share of the rim
+//! pressure is [`Hydraulics::rim_pressure`] (the coupler lets the servo walls feel it).
+//! Fragments' outer faces inside the rim are not subtracted from its V_r.
+//!
 //! ## Integrators
 //! Both are network steps of the shared solver (`hotfrac-network`) on the nodes = domain slots
 //! + 4 wall reservoirs, capacity c = V_r/K_f:
@@ -132,6 +145,10 @@ pub struct Hydraulics {
     porosity: Vec<Real>,
     pressure: Vec<Real>,
     borehole: Option<u32>,
+    /// Whether the walls close the outer face (walls given, every side impermeable).
+    rim_on: bool,
+    /// The rim: the outer face of the largest component, closed by the walls (module docs).
+    rim: Option<u32>,
     // Channels: node ends, particle ends.
     ch_a: Vec<u32>,
     ch_b: Vec<u32>,
@@ -183,6 +200,8 @@ impl Hydraulics {
             porosity: Vec::new(),
             pressure: Vec::new(),
             borehole: None,
+            rim_on: input.walls.is_some() && walls.sides().iter().all(|c| c.pressure().is_none()),
+            rim: None,
             ch_a: Vec::new(),
             ch_b: Vec::new(),
             ch_p: Vec::new(),
@@ -209,9 +228,8 @@ impl Hydraulics {
             time: 0.0,
             changed: Vec::new(),
         };
-        h.borehole = input
-            .borehole
-            .and_then(|b| h.domains.locate(input.pos, b.centre));
+        h.rim = h.find_rim();
+        h.borehole = h.locate_borehole(input);
         if h.borehole.is_none() && drive != BoreholeDrive::Closed {
             return Err(HydraulicError::Inconsistent {
                 what: format!(
@@ -223,8 +241,8 @@ impl Hydraulics {
         let slots = h.domains.slots();
         h.resize(slots);
         for f in 0..slots as u32 {
-            if h.domains.is_domain(f) {
-                let vr = h.floor(h.domains.area(f));
+            if h.holds(f) {
+                let vr = h.face_volume(input, f);
                 let phi = h.face_porosity(input, f);
                 let fu = f as usize;
                 h.v_r[fu] = vr;
@@ -241,6 +259,56 @@ impl Hydraulics {
         h.account.initial = h.stored();
         h.account.stored = h.account.initial;
         Ok(h)
+    }
+
+    /// Whether slot f holds fluid: a live domain, or the rim.
+    fn holds(&self, f: u32) -> bool {
+        self.domains.is_domain(f) || Some(f) == self.rim
+    }
+
+    /// The rim when the walls close the outer face: the live outer face of the largest
+    /// component (the most negative signed area; ties: the lower slot).
+    fn find_rim(&self) -> Option<u32> {
+        if !self.rim_on {
+            return None;
+        }
+        let mut best: Option<(Real, u32)> = None;
+        for f in 0..self.domains.slots() as u32 {
+            if self.domains.is_alive(f) && !self.domains.is_domain(f) {
+                let a = self.domains.area(f);
+                if best.is_none_or(|(b, _)| a < b) {
+                    best = Some((a, f));
+                }
+            }
+        }
+        best.map(|(_, f)| f)
+    }
+
+    /// The face holding the borehole centre: the smallest domain around it, else (the borehole
+    /// opened to the outer face) the rim.
+    fn locate_borehole(&self, input: &HydraulicInput<'_>) -> Option<u32> {
+        let b = input.borehole?;
+        self.domains.locate(input.pos, b.centre).or(self.rim)
+    }
+
+    /// V_r of a fluid face, m³/m: the polygon area × t for a domain; for the rim the wall box
+    /// less the area inside the outer ring (the outer face's signed area is negative).
+    fn face_volume(&self, input: &HydraulicInput<'_>, f: u32) -> Real {
+        let a = self.domains.area(f);
+        match (Some(f) == self.rim, input.walls) {
+            (true, Some(b)) => self.floor((b.xmax - b.xmin) * (b.ymax - b.ymin) + a),
+            _ => self.floor(a),
+        }
+    }
+
+    /// Pressure of the rim (the fluid between the outer ring and the walls), Pa; 0 without one.
+    pub fn rim_pressure(&self) -> Real {
+        self.rim.map_or(0.0, |f| self.pressure[f as usize])
+    }
+
+    /// Slot of the rim, if the walls close the outer face.
+    pub fn rim(&self) -> Option<u32> {
+        self.rim
     }
 
     fn floor(&self, area: Real) -> Real {
@@ -343,7 +411,7 @@ impl Hydraulics {
     fn stored(&self) -> Real {
         let mut s = 0.0;
         for f in 0..self.domains.slots() as u32 {
-            if self.domains.is_domain(f) {
+            if self.holds(f) {
                 s += self.v_f[f as usize];
             }
         }
@@ -353,7 +421,7 @@ impl Hydraulics {
     fn refresh_pressure(&mut self) {
         let kf = self.params.bulk_modulus_pa;
         for f in 0..self.domains.slots() {
-            self.pressure[f] = if self.domains.is_domain(f as u32) {
+            self.pressure[f] = if self.holds(f as u32) {
                 let excess = self.v_f[f] - self.v_cap[f];
                 if excess > 0.0 {
                     kf * excess / self.v_r[f]
@@ -410,17 +478,16 @@ impl Hydraulics {
             }
         }
         self.resize(self.domains.slots());
+        self.rim = self.find_rim();
         if had_borehole || change.full {
-            self.borehole = input
-                .borehole
-                .and_then(|b| self.domains.locate(input.pos, b.centre));
+            self.borehole = self.locate_borehole(input);
         }
         let (mut wsum, mut vr_new) = (vec![0.0; g], vec![0.0; g]);
         for (k, &f) in change.new.iter().enumerate() {
             let fu = f as usize;
             let gk = change.new_group[k] as usize;
-            if self.domains.is_domain(f) {
-                let vr = self.floor(self.domains.area(f));
+            if self.holds(f) {
+                let vr = self.face_volume(input, f);
                 let phi = self.face_porosity(input, f);
                 self.v_r[fu] = vr;
                 self.porosity[fu] = phi;
@@ -435,7 +502,7 @@ impl Hydraulics {
         for (k, &f) in change.new.iter().enumerate() {
             let fu = f as usize;
             let gk = change.new_group[k] as usize;
-            if !self.domains.is_domain(f) {
+            if !self.holds(f) {
                 self.v_f[fu] = 0.0;
                 self.v_cap[fu] = 0.0;
                 continue;
@@ -492,8 +559,12 @@ impl Hydraulics {
         ch_p.clear();
         ch_q.clear();
         let d = &self.domains;
+        let rim = self.rim;
         d.for_each_edge(|a, b, fa, fb| {
-            let (da, db) = (d.is_domain(fa), d.is_domain(fb));
+            let (da, db) = (
+                d.is_domain(fa) || Some(fa) == rim,
+                d.is_domain(fb) || Some(fb) == rim,
+            );
             if da && db && fa != fb {
                 ch_a.push(fa.min(fb));
                 ch_b.push(fa.max(fb));
@@ -604,9 +675,9 @@ impl Hydraulics {
     fn update_volumes(&mut self, input: &HydraulicInput<'_>) {
         self.domains.update_geometry(input.pos);
         for f in 0..self.domains.slots() as u32 {
-            if self.domains.is_domain(f) {
+            if self.holds(f) {
                 let fu = f as usize;
-                let vr = self.floor(self.domains.area(f));
+                let vr = self.face_volume(input, f);
                 self.v_cap[fu] += vr - self.v_r[fu];
                 self.v_r[fu] = vr;
             }
@@ -639,7 +710,7 @@ impl Hydraulics {
     fn is_fixed_node(&self, p: usize) -> bool {
         let slots = self.domains.slots();
         p >= slots
-            || !self.domains.is_domain(p as u32)
+            || !self.holds(p as u32)
             || (matches!(self.drive, BoreholeDrive::Pressure(_)) && Some(p as u32) == self.borehole)
     }
 
@@ -773,9 +844,7 @@ impl Hydraulics {
         self.account.steps += 1;
         self.account.stored = self.stored();
         report.saturated = (0..self.domains.slots() as u32)
-            .filter(|&f| {
-                self.domains.is_domain(f) && self.v_f[f as usize] >= self.v_cap[f as usize]
-            })
+            .filter(|&f| self.holds(f) && self.v_f[f as usize] >= self.v_cap[f as usize])
             .count();
         self.check_finite()?;
         Ok(report)
@@ -814,7 +883,7 @@ impl Hydraulics {
             let inflow = self.incidence.net_inflow(p, &self.flux);
             if p >= slots {
                 self.account.drained += h * inflow;
-            } else if self.domains.is_domain(p as u32) {
+            } else if self.holds(p as u32) {
                 if self.is_fixed_node(p) {
                     // Held borehole: the pump supplies what flows out.
                     self.account.injected -= h * inflow;
@@ -978,7 +1047,7 @@ impl Hydraulics {
         };
         for f in 0..self.domains.slots() as u32 {
             let p = self.pressure[f as usize];
-            if !(self.domains.is_domain(f) && p > 0.0) {
+            if !(self.holds(f) && p > 0.0) {
                 continue;
             }
             let c = self.domains.cycle(f);

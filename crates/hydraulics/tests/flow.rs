@@ -423,3 +423,87 @@ fn channel_shear_is_w_half_delta_p_on_both_particles() {
         "{total:?} vs {expected:?}"
     );
 }
+
+/// A hexagonal specimen with a central borehole fed at 1e-3 m³/s, a crack then opened from the
+/// borehole to the right wall; `walls` whether the wall box is given (impermeable sides).
+fn crack_to_the_wall(walls: bool) -> (Hydraulics, Real, Real) {
+    let r = 1e-3;
+    let mut s = Scene::hex(0.03, 0.03, r);
+    let b = s.walls.unwrap();
+    let c = Vec2::new(0.5 * (b.xmin + b.xmax), 0.5 * (b.ymin + b.ymax));
+    s.cut_borehole(c, 3.0 * r);
+    if !walls {
+        s.walls = None;
+    }
+    let mut h = Hydraulics::new(
+        HydraulicParameters::default(),
+        WallConditions::default(),
+        BoreholeDrive::Rate(1e-3),
+        &s.input(),
+    )
+    .unwrap();
+    for _ in 0..5 {
+        h.advance(&s.input(), 1e-5).unwrap();
+    }
+    let before = h.account().stored;
+    // Midway between two rows of the lattice, from the borehole centre to past the wall.
+    let row = 3f64.sqrt() * r;
+    let y = r + ((c.y - r) / row).round() * row + 0.5 * row;
+    let opened = s.open_crack(y, c.x, b.xmax + r, 1e-4);
+    assert!(opened > 10, "{opened} pairs opened");
+    h.sync_topology(&s.input()).unwrap();
+    (h, before, y)
+}
+
+#[test]
+fn a_crack_to_an_impermeable_wall_keeps_its_fluid() {
+    let (mut h, before, _) = crack_to_the_wall(true);
+    let a = *h.account();
+    // Nothing leaves through an impermeable wall: the borehole opened into the rim, which
+    // holds the fluid and is still fed.
+    assert_eq!(a.spilled, 0.0);
+    assert!(h.rim().is_some());
+    assert_eq!(h.borehole(), h.rim());
+    assert!(
+        (a.stored - before).abs() <= 1e-12 * before,
+        "{} {before}",
+        a.stored
+    );
+    assert!(a.balance_error() < 1e-12);
+    let s_before = a.stored;
+    let r = 1e-3;
+    let mut s = Scene::hex(0.03, 0.03, r);
+    let b = s.walls.unwrap();
+    let c = Vec2::new(0.5 * (b.xmin + b.xmax), 0.5 * (b.ymin + b.ymax));
+    s.cut_borehole(c, 3.0 * r);
+    let row = 3f64.sqrt() * r;
+    let y = r + ((c.y - r) / row).round() * row + 0.5 * row;
+    s.open_crack(y, c.x, b.xmax + r, 1e-4);
+    for _ in 0..10 {
+        h.advance(&s.input(), 1e-5).unwrap();
+    }
+    let a = *h.account();
+    // Ten more steps of 1e-5 s at 1e-3 m³/s: 1e-7 m³/m injected and stored.
+    assert!(
+        ((a.stored - s_before) - 1e-7).abs() < 1e-15,
+        "{}",
+        a.stored - s_before
+    );
+    assert!(a.balance_error() < 1e-12);
+    // The rim's pressure is the state's: K_f (V_f − V_cap)/V_r once saturated, else 0.
+    let f = h.rim().unwrap();
+    let excess = h.fluid_volume(f) - h.capacity(f);
+    let p = (h.params.bulk_modulus_pa * excess / h.apparent_volume(f)).max(0.0);
+    assert!((h.rim_pressure() - p).abs() <= 1e-9 * p.max(1.0));
+}
+
+#[test]
+fn without_walls_a_crack_to_the_edge_spills() {
+    // The same crack with no wall box: the outer face is unbounded and its fluid is booked as
+    // spilled (the account still balances), and the borehole is gone.
+    let (h, before, _) = crack_to_the_wall(false);
+    let a = h.account();
+    assert!(a.spilled > 0.5 * before, "{} {before}", a.spilled);
+    assert!(h.rim().is_none() && h.borehole().is_none());
+    assert!(a.balance_error() < 1e-12);
+}
