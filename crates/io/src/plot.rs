@@ -447,6 +447,263 @@ fn crack_count_lines(cracks: &[CrackRow]) -> Vec<String> {
     }
 }
 
+/// One panel of an [`injection_grid_png`]: a specimen after injection.
+#[derive(Clone, Copy, Debug)]
+pub struct InjectionPanel<'a> {
+    /// Caption above the panel (e.g. `"25 °C, 5 MPa"`).
+    pub label: &'a str,
+    /// The particles (m).
+    pub frame: &'a ParticleFrame,
+    /// Temperature of each particle of `frame`, °C (`None`: 25 °C everywhere).
+    pub temperature_c: Option<&'a [f64]>,
+    /// The domains with their `pressure_mpa` and `saturation` fields.
+    pub cells: &'a CellFrame,
+    /// The cracks (widths in m).
+    pub cracks: &'a [CrackRow],
+    /// Specimen box `[xmin, ymin, xmax, ymax]`, m.
+    pub specimen_box: [f64; 4],
+}
+
+/// Side of one panel of an injection grid, px.
+const GRID_PANEL_PX: u32 = 380;
+
+/// A grid of injection maps like the paper's Figs 8, 9, 11, 12, 15, 16, 18 (`cols` panels per
+/// row): in each panel the domains filled by their pressure (ColorBrewer Blues over
+/// `pressure_mpa`; dry domains light grey), the particles as discs at 70 % of their radius
+/// filled by their temperature (inferno over `temperature_c`, °C), and the cracks as segments
+/// across their pairs coloured by width (viridis from 0 to `width_max_m`; wider ones drawn
+/// last). One column of colour bars on the right, shared by every panel: temperature (°C),
+/// pressure (MPa), crack width (µm). Fails without writing when a panel's cells are malformed or
+/// a range is not a finite interval.
+pub fn injection_grid_png(
+    path: &Path,
+    title: &str,
+    panels: &[InjectionPanel<'_>],
+    cols: usize,
+    temperature_c: (f64, f64),
+    pressure_mpa: (f64, f64),
+    width_max_m: f64,
+) -> Result<(), IoError> {
+    for (lo, hi) in [temperature_c, pressure_mpa, (0.0, width_max_m)] {
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(IoError::format(
+                path,
+                format!("colour range [{lo}, {hi}] is not a finite interval"),
+            ));
+        }
+    }
+    let mut polys = Vec::new();
+    for p in panels {
+        let poly = cell_polygons(p.cells).map_err(|m| IoError::format(path, m))?;
+        for (name, v) in &p.cells.fields {
+            if v.len() != poly.len() {
+                return Err(IoError::format(
+                    path,
+                    format!("cell field {name:?} has {} values for {} domains", v.len(), poly.len()),
+                ));
+            }
+        }
+        polys.push(poly);
+    }
+    let cols = cols.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(cols).max(1);
+    let cell_h = GRID_PANEL_PX + 30;
+    let size = (
+        cols as u32 * GRID_PANEL_PX + PANEL_PX,
+        rows as u32 * cell_h + CAPTION_PX,
+    );
+    let norm = |v: f64, (lo, hi): (f64, f64)| {
+        if hi > lo {
+            ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
+        } else {
+            0.5
+        }
+    };
+    render(path, size, |root| {
+        let (top, body) = root.split_vertically(CAPTION_PX);
+        top.draw(&Text::new(
+            title.to_string(),
+            (size.0 as i32 / 2, CAPTION_PX as i32 / 2),
+            font(22).pos(Pos::new(HPos::Center, VPos::Center)),
+        ))?;
+        let (grid, bars) = body.split_horizontally(cols as u32 * GRID_PANEL_PX);
+        for (k, p) in panels.iter().enumerate() {
+            let (r, c) = ((k / cols) as i32, (k % cols) as i32);
+            let area = grid.clone().shrink(
+                (c * GRID_PANEL_PX as i32, r * cell_h as i32),
+                (GRID_PANEL_PX, cell_h),
+            );
+            let (cap, plot) = area.split_vertically(30);
+            cap.draw(&Text::new(
+                p.label.to_string(),
+                (GRID_PANEL_PX as i32 / 2, 15),
+                font(16).pos(Pos::new(HPos::Center, VPos::Center)),
+            ))?;
+            let b = p.specimen_box;
+            let (w_mm, h_mm) = ((b[2] - b[0]) * 1e3, (b[3] - b[1]) * 1e3);
+            let side = (GRID_PANEL_PX - 16) as f64;
+            let px_per_mm = side / w_mm.max(h_mm);
+            let mut chart = ChartBuilder::on(&plot.margin(4, 4, 8, 8)).build_cartesian_2d(
+                b[0] * 1e3..b[0] * 1e3 + side / px_per_mm,
+                b[1] * 1e3..b[1] * 1e3 + side / px_per_mm,
+            )?;
+            chart.draw_series(polys[k].iter().enumerate().map(|(d, poly)| {
+                let pts: Vec<(f64, f64)> =
+                    poly.iter().map(|&(x, y)| (x * 1e3, y * 1e3)).collect();
+                Polygon::new(pts, rgb(cell_colour(p.cells, d, Some(pressure_mpa))).filled())
+            }))?;
+            let f = p.frame;
+            let n = f.x.len().min(f.y.len()).min(f.radius.len());
+            chart.draw_series((0..n).map(|q| {
+                let t = p
+                    .temperature_c
+                    .and_then(|t| t.get(q).copied())
+                    .unwrap_or(25.0);
+                let px = (0.7 * f.radius[q] * 1e3 * px_per_mm).round().max(1.0) as i32;
+                Circle::new(
+                    (f.x[q] * 1e3, f.y[q] * 1e3),
+                    px,
+                    rgb(style::inferno(norm(t, temperature_c))).filled(),
+                )
+            }))?;
+            let mut order: Vec<&CrackRow> = p.cracks.iter().collect();
+            order.sort_by(|a, b| a.width_m.total_cmp(&b.width_m));
+            chart.draw_series(order.iter().filter_map(|c| {
+                let [a, e] = style::crack_segment(f, c)?;
+                let colour = style::viridis(norm(c.width_m, (0.0, width_max_m)));
+                Some(PathElement::new(
+                    vec![(a.0 * 1e3, a.1 * 1e3), (e.0 * 1e3, e.1 * 1e3)],
+                    rgb(colour).stroke_width(3),
+                ))
+            }))?;
+            plot.draw(&Rectangle::new(
+                [(8, 4), (GRID_PANEL_PX as i32 - 8, GRID_PANEL_PX as i32 - 12)],
+                RGBColor(120, 120, 120).stroke_width(1),
+            ))?;
+        }
+        let bar_h = ((size.1 as i32 - CAPTION_PX as i32 - 260) / 3).clamp(60, 220);
+        let ticks = |lo: f64, hi: f64| {
+            if hi > lo {
+                field_ticks(lo, hi)
+            } else {
+                vec![(0.5, fmt_tick(lo))]
+            }
+        };
+        let y = colour_bar(
+            &bars,
+            10,
+            "particle temperature (°C)",
+            style::inferno,
+            &ticks(temperature_c.0, temperature_c.1),
+            bar_h,
+        )?;
+        let y = colour_bar(
+            &bars,
+            y + 10,
+            "fluid pressure (MPa)",
+            style::blues,
+            &ticks(pressure_mpa.0, pressure_mpa.1),
+            bar_h,
+        )?;
+        bars.draw(&Rectangle::new([(16, y), (44, y + 18)], rgb(DRY).filled()))?;
+        bars.draw(&Rectangle::new([(16, y), (44, y + 18)], BLACK.stroke_width(1)))?;
+        bars.draw(&Text::new(
+            "dry domain",
+            (53, y + 9),
+            font(14).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))?;
+        colour_bar(
+            &bars,
+            y + 36,
+            "crack width (µm)",
+            style::viridis,
+            &ticks(0.0, width_max_m * 1e6),
+            bar_h,
+        )?;
+        Ok(())
+    })
+}
+
+/// A crack-direction rose: for each of `roses` (label, crack directions in radians, any
+/// angle; a crack's direction is the line it runs along), the share of cracks per 15° sector
+/// of [0°, 180°), drawn as a half rose mirrored to a full one (0° = horizontal, x), one rose per
+/// panel in a row. Fails on an empty list.
+pub fn crack_rose_png(path: &Path, title: &str, roses: &[(String, Vec<f64>)]) -> Result<(), IoError> {
+    if roses.is_empty() {
+        return Err(IoError::format(path, "no rose to draw".to_string()));
+    }
+    const SIDE: u32 = 300;
+    const SECTORS: usize = 12;
+    let cols = roses.len().min(4);
+    let rows = roses.len().div_ceil(cols);
+    let size = (cols as u32 * SIDE, rows as u32 * (SIDE + 30) + CAPTION_PX);
+    render(path, size, |root| {
+        let (top, body) = root.split_vertically(CAPTION_PX);
+        top.draw(&Text::new(
+            title.to_string(),
+            (size.0 as i32 / 2, CAPTION_PX as i32 / 2),
+            font(20).pos(Pos::new(HPos::Center, VPos::Center)),
+        ))?;
+        for (k, (label, dirs)) in roses.iter().enumerate() {
+            let (r, c) = ((k / cols) as i32, (k % cols) as i32);
+            let area = body.clone().shrink(
+                (c * SIDE as i32, r * (SIDE as i32 + 30)),
+                (SIDE, SIDE + 30),
+            );
+            area.draw(&Text::new(
+                format!("{label} ({} cracks)", dirs.len()),
+                (SIDE as i32 / 2, 14),
+                font(14).pos(Pos::new(HPos::Center, VPos::Center)),
+            ))?;
+            let mut hist = [0usize; SECTORS];
+            for d in dirs {
+                let a = d.rem_euclid(std::f64::consts::PI);
+                let s = ((a / std::f64::consts::PI * SECTORS as f64) as usize).min(SECTORS - 1);
+                hist[s] += 1;
+            }
+            let max = hist.iter().copied().max().unwrap_or(0).max(1) as f64;
+            let (cx, cy) = (SIDE as i32 / 2, 30 + SIDE as i32 / 2);
+            let rmax = (SIDE as f64 / 2.0 - 20.0).max(10.0);
+            for ring in [0.5, 1.0] {
+                area.draw(&Circle::new(
+                    (cx, cy),
+                    (ring * rmax) as i32,
+                    RGBColor(190, 190, 190).stroke_width(1),
+                ))?;
+            }
+            area.draw(&PathElement::new(
+                vec![(cx - rmax as i32, cy), (cx + rmax as i32, cy)],
+                RGBColor(190, 190, 190),
+            ))?;
+            area.draw(&PathElement::new(
+                vec![(cx, cy - rmax as i32), (cx, cy + rmax as i32)],
+                RGBColor(190, 190, 190),
+            ))?;
+            for (s, &h) in hist.iter().enumerate() {
+                if h == 0 {
+                    continue;
+                }
+                let len = rmax * h as f64 / max;
+                for half in [0.0, std::f64::consts::PI] {
+                    let a0 = half + s as f64 * std::f64::consts::PI / SECTORS as f64;
+                    let a1 = a0 + std::f64::consts::PI / SECTORS as f64;
+                    let mut pts = vec![(cx, cy)];
+                    for t in 0..=8 {
+                        let a = a0 + (a1 - a0) * f64::from(t) / 8.0;
+                        // Screen y runs down: an angle above the x axis is drawn upwards.
+                        pts.push((
+                            cx + (len * a.cos()).round() as i32,
+                            cy - (len * a.sin()).round() as i32,
+                        ));
+                    }
+                    area.draw(&Polygon::new(pts, rgb(PALETTE[0]).filled()))?;
+                }
+            }
+        }
+        Ok(())
+    })
+}
+
 /// A colour map for per-particle fields.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ColourMap {
@@ -1470,6 +1727,43 @@ mod tests {
         assert_eq!(ColourMap::Viridis.function()(0.0), style::viridis(0.0));
         assert_eq!(ColourMap::Inferno.function()(0.3), style::inferno(0.3));
         assert_ne!(ColourMap::Inferno.function()(0.3), style::viridis(0.3));
+    }
+
+    #[test]
+    fn injection_grid_and_rose_render_and_refuse_bad_input() {
+        let dir = test_dir("plot_injection_grid");
+        let run = crate::test_support::sample_injection_record();
+        let fluid = run.physics("fluid").unwrap();
+        let (frame, cells) = (&run.frames[1], &fluid.cells[1]);
+        let t: Vec<f64> = (0..frame.x.len()).map(|k| 25.0 + k as f64).collect();
+        let panel = InjectionPanel {
+            label: "a",
+            frame,
+            temperature_c: Some(&t),
+            cells,
+            cracks: &run.cracks,
+            specimen_box: run.specimen_box,
+        };
+        let path = dir.join("grid.png");
+        let (pr, tr) = ((0.0, 12.0), (25.0, 600.0));
+        injection_grid_png(&path, "grid", &[panel, panel, panel], 2, tr, pr, 5e-6).unwrap();
+        let (w, h) = check_png(&path, 20_000);
+        assert_eq!((w, h), (2 * GRID_PANEL_PX + PANEL_PX, 2 * (GRID_PANEL_PX + 30) + CAPTION_PX));
+        let bad = dir.join("bad.png");
+        assert!(injection_grid_png(&bad, "g", &[panel], 1, (0.0, f64::NAN), pr, 1e-6).is_err());
+        let mut broken = cells.clone();
+        broken.fields[0].1.push(1.0);
+        let p2 = InjectionPanel {
+            cells: &broken,
+            ..panel
+        };
+        assert!(injection_grid_png(&bad, "g", &[p2], 1, tr, pr, 1e-6).is_err());
+        assert!(!bad.exists());
+        let rose = dir.join("rose.png");
+        let roses = [("h".to_string(), vec![0.0, 0.1, 3.1]), ("v".to_string(), vec![1.57])];
+        crack_rose_png(&rose, "rose", &roses).unwrap();
+        check_png(&rose, 2_000);
+        assert!(crack_rose_png(&bad, "rose", &[]).is_err());
     }
 
     #[test]
