@@ -8,6 +8,7 @@
 
 mod checks;
 mod fluid;
+mod hf;
 mod shard;
 mod suite;
 mod thermal;
@@ -33,7 +34,7 @@ enum Cmd {
         /// CI: under 5 minutes on 2 cores.
         #[arg(long)]
         quick: bool,
-        /// Run only these checks (table2, fig2, fig3, fig6, table3, fig7, fig4, fig5, fig19, speed-error-ucs, perm, pressurise, bd, speed-error-hf, resolution).
+        /// Run only these checks (table2, fig2, fig3, fig6, table3, fig7, fig4, fig5, fig19, speed-error-ucs, perm, pressurise, bd, speed-error-hf, fig8 … fig18, resolution).
         #[arg(long)]
         only: Vec<String>,
         /// Output directory of figures and runs.
@@ -46,6 +47,9 @@ enum Cmd {
         /// Merge every <out>/shard-K-of-N.json into the PASS/FAIL lines (runs nothing).
         #[arg(long)]
         report: bool,
+        /// Scenes run at a time (default: the available cores). Results do not depend on it.
+        #[arg(long)]
+        jobs: Option<usize>,
         /// Print a `::check ID` line before each check and `::end` after the last (used by
         /// --shard to split a child's output).
         #[arg(long, hide = true)]
@@ -63,6 +67,7 @@ fn main() -> Result<()> {
             shard,
             report,
             mark_checks,
+            jobs,
         } => {
             let ok = if report {
                 report_shards(&out)?
@@ -71,7 +76,7 @@ fn main() -> Result<()> {
                 let plan: Vec<String> = plan(quick, &only).iter().map(|s| s.to_string()).collect();
                 shard::run_shard(&plan, sh.index, sh.count, quick, &out)?
             } else {
-                run_suite(quick, &only, &out, mark_checks)?
+                run_suite(quick, &only, &out, mark_checks, jobs)?
             };
             if !ok {
                 std::process::exit(1);
@@ -84,7 +89,7 @@ fn main() -> Result<()> {
 type Check = fn(&mut Suite) -> Result<()>;
 
 /// Every check of the suite, in suite order.
-fn all_checks() -> [(&'static str, Check); 15] {
+fn all_checks() -> [(&'static str, Check); 26] {
     [
         ("table2", checks::table2),
         ("fig2", checks::fig2),
@@ -100,6 +105,17 @@ fn all_checks() -> [(&'static str, Check); 15] {
         ("pressurise", fluid::pressurise),
         ("bd", fluid::bd),
         ("speed-error-hf", fluid::speed_error_hf),
+        ("fig8", hf::fig8),
+        ("fig9", hf::fig9),
+        ("fig10", hf::fig10),
+        ("fig11", hf::fig11),
+        ("fig12", hf::fig12),
+        ("fig13", hf::fig13),
+        ("fig14", hf::fig14),
+        ("fig15", hf::fig15),
+        ("fig16", hf::fig16),
+        ("fig17", hf::fig17),
+        ("fig18", hf::fig18),
         ("resolution", checks::resolution),
     ]
 }
@@ -109,8 +125,9 @@ fn selected(id: &str, quick: bool, only: &[String]) -> bool {
     if !only.is_empty() && !only.iter().any(|o| o == id) {
         return false;
     }
-    // The resolution study is long: it runs in the full suite or when asked for.
-    !(id == "resolution" && quick && only.is_empty())
+    // The resolution study is long: it runs in the full suite or when asked for. The quick
+    // set of injection runs holds no anisotropic run at the low rate (fig15).
+    !(quick && (id == "fig15" || (id == "resolution" && only.is_empty())))
 }
 
 /// The ids the suite runs with these flags, in suite order (what `--shard` splits).
@@ -139,10 +156,19 @@ fn report_shards(out: &Path) -> Result<bool> {
 
 /// Run the suite; returns whether every check passed. With `mark`, each check's output is
 /// preceded by a `::check ID` line and the last one followed by `::end`.
-fn run_suite(quick: bool, only: &[String], out: &Path, mark: bool) -> Result<bool> {
+fn run_suite(
+    quick: bool,
+    only: &[String],
+    out: &Path,
+    mark: bool,
+    jobs: Option<usize>,
+) -> Result<bool> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     std::fs::create_dir_all(out)?;
     let mut suite = Suite::new(quick, root, out.to_path_buf());
+    if let Some(j) = jobs {
+        suite.jobs = j.max(1);
+    }
     let t = Instant::now();
     for (id, f) in all_checks() {
         if !selected(id, quick, only) {

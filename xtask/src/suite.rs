@@ -48,6 +48,9 @@ pub(crate) struct Suite {
     packings: BTreeMap<String, hotfrac_packing::Packing>,
     /// False once any check or run failed.
     pub(crate) all_ok: bool,
+    /// Scenes run at a time by [`Suite::run_many`] (`--jobs`; each scene's step loop shares the
+    /// same pool). Results do not depend on it.
+    pub(crate) jobs: usize,
 }
 
 pub(crate) fn report(suite: &mut Suite, id: &str, ok: bool, measured: &str, target: &str) {
@@ -112,6 +115,7 @@ impl Suite {
             runs: BTreeMap::new(),
             packings: BTreeMap::new(),
             all_ok: true,
+            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
         }
     }
 
@@ -155,6 +159,16 @@ impl Suite {
             "scene {key}: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s, energy balance error {:.2e} ({})",
             m.particles, m.steps, m.wall_seconds, m.particle_steps_per_second, m.energy_balance_error, m.stop_reason
         );
+        let total: f64 = m.stages.iter().map(|s| s.seconds).sum();
+        if total > 0.0 {
+            let shares: Vec<String> = m
+                .stages
+                .iter()
+                .filter(|s| s.runs > 0)
+                .map(|s| format!("{} {:.1} %", s.stage, 100.0 * s.seconds / total))
+                .collect();
+            println!("scene {key}: time per stage: {}", shares.join(", "));
+        }
         // A NaN error fails (`e > tol` would let it through).
         if !within(m.energy_balance_error, ENERGY_TOLERANCE) {
             println!(
@@ -212,14 +226,19 @@ impl Suite {
             }
         }
         use rayon::prelude::*;
-        let done: Vec<(String, Result<RunRecord>)> = todo
-            .par_iter()
-            .map(|(k, s, p)| {
-                let r = hotfrac_coupler::run_lab(s, p, &mut hotfrac_coupler::Silent)
-                    .with_context(|| format!("scene {k}"));
-                (k.clone(), r)
-            })
-            .collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.jobs.max(1))
+            .build()
+            .context("the suite's thread pool")?;
+        let done: Vec<(String, Result<RunRecord>)> = pool.install(|| {
+            todo.par_iter()
+                .map(|(k, s, p)| {
+                    let r = hotfrac_coupler::run_lab(s, p, &mut hotfrac_coupler::Silent)
+                        .with_context(|| format!("scene {k}"));
+                    (k.clone(), r)
+                })
+                .collect()
+        });
         for (k, r) in done {
             self.finish(&k, r?)?;
         }
@@ -304,4 +323,54 @@ pub(crate) fn share<'a>(
         f64::NAN
     };
     (v, n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two small injection scenes run by `run_many` with one job and with two give the same
+    /// records (everything but the wall-clock times).
+    #[test]
+    fn run_many_gives_the_same_results_at_any_job_count() {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+        let out = std::env::temp_dir().join(format!("hotfrac-jobs-{}", std::process::id()));
+        let mut items = Vec::new();
+        for (k, sigma) in [(0, 2.0), (1, 4.0)] {
+            let mut s =
+                hotfrac_io::scenario::load_scenario(&root.join("scenarios/injection.ron")).unwrap();
+            s.specimen.width_m = 0.015;
+            s.specimen.height_m = 0.015;
+            if let hotfrac_scenario::LabTest::Injection(i) = &mut s.test {
+                i.borehole_radius_m = 2e-3;
+                i.max_time_s = 5e-5;
+                i.sigma_x_mpa = sigma;
+                i.sigma_y_mpa = sigma;
+                i.consolidation_steps = 2000;
+            }
+            items.push((format!("jobs_{k}"), s));
+        }
+        let mut runs = Vec::new();
+        for jobs in [1, 2] {
+            let mut suite = Suite::new(true, root.clone(), out.join(format!("j{jobs}")));
+            suite.jobs = jobs;
+            let mut r = suite.run_many(items.clone()).unwrap();
+            for rec in &mut r {
+                rec.summary.wall_seconds = 0.0;
+                rec.summary.particle_steps_per_second = 0.0;
+                rec.summary.threads = 0;
+                for st in &mut rec.summary.stages {
+                    st.seconds = 0.0;
+                }
+            }
+            runs.push(r);
+        }
+        assert!(runs[0][0].summary.steps > 0);
+        assert_ne!(
+            runs[0][0].series, runs[0][1].series,
+            "the two scenes differ"
+        );
+        assert_eq!(runs[0], runs[1]);
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }

@@ -464,6 +464,13 @@ pub struct InjectionPanel<'a> {
     pub specimen_box: [f64; 4],
 }
 
+/// The particle colour of an injection grid at `t` ∈ [0, 1] of the temperature range: the
+/// upper part of inferno (purple → orange → pale yellow), so that cool particles stay light
+/// enough for the cracks drawn over them.
+fn grid_temperature_colour(t: f64) -> Rgb {
+    style::inferno(0.4 + 0.6 * t.clamp(0.0, 1.0))
+}
+
 /// Side of one panel of an injection grid, px.
 const GRID_PANEL_PX: u32 = 380;
 
@@ -499,7 +506,11 @@ pub fn injection_grid_png(
             if v.len() != poly.len() {
                 return Err(IoError::format(
                     path,
-                    format!("cell field {name:?} has {} values for {} domains", v.len(), poly.len()),
+                    format!(
+                        "cell field {name:?} has {} values for {} domains",
+                        v.len(),
+                        poly.len()
+                    ),
                 ));
             }
         }
@@ -548,9 +559,11 @@ pub fn injection_grid_png(
                 b[1] * 1e3..b[1] * 1e3 + side / px_per_mm,
             )?;
             chart.draw_series(polys[k].iter().enumerate().map(|(d, poly)| {
-                let pts: Vec<(f64, f64)> =
-                    poly.iter().map(|&(x, y)| (x * 1e3, y * 1e3)).collect();
-                Polygon::new(pts, rgb(cell_colour(p.cells, d, Some(pressure_mpa))).filled())
+                let pts: Vec<(f64, f64)> = poly.iter().map(|&(x, y)| (x * 1e3, y * 1e3)).collect();
+                Polygon::new(
+                    pts,
+                    rgb(cell_colour(p.cells, d, Some(pressure_mpa))).filled(),
+                )
             }))?;
             let f = p.frame;
             let n = f.x.len().min(f.y.len()).min(f.radius.len());
@@ -563,21 +576,34 @@ pub fn injection_grid_png(
                 Circle::new(
                     (f.x[q] * 1e3, f.y[q] * 1e3),
                     px,
-                    rgb(style::inferno(norm(t, temperature_c))).filled(),
+                    rgb(grid_temperature_colour(norm(t, temperature_c))).filled(),
                 )
             }))?;
             let mut order: Vec<&CrackRow> = p.cracks.iter().collect();
             order.sort_by(|a, b| a.width_m.total_cmp(&b.width_m));
-            chart.draw_series(order.iter().filter_map(|c| {
-                let [a, e] = style::crack_segment(f, c)?;
-                let colour = style::viridis(norm(c.width_m, (0.0, width_max_m)));
-                Some(PathElement::new(
-                    vec![(a.0 * 1e3, a.1 * 1e3), (e.0 * 1e3, e.1 * 1e3)],
-                    rgb(colour).stroke_width(3),
-                ))
-            }))?;
+            let segments: Vec<(Vec<(f64, f64)>, Rgb)> = order
+                .iter()
+                .filter_map(|c| {
+                    let [a, e] = style::crack_segment(f, c)?;
+                    let colour = style::viridis(norm(c.width_m, (0.0, width_max_m)));
+                    Some((vec![(a.0 * 1e3, a.1 * 1e3), (e.0 * 1e3, e.1 * 1e3)], colour))
+                })
+                .collect();
+            chart.draw_series(
+                segments
+                    .iter()
+                    .map(|(pts, _)| PathElement::new(pts.clone(), WHITE.stroke_width(6))),
+            )?;
+            chart.draw_series(
+                segments
+                    .into_iter()
+                    .map(|(pts, colour)| PathElement::new(pts, rgb(colour).stroke_width(4))),
+            )?;
             plot.draw(&Rectangle::new(
-                [(8, 4), (GRID_PANEL_PX as i32 - 8, GRID_PANEL_PX as i32 - 12)],
+                [
+                    (8, 4),
+                    (GRID_PANEL_PX as i32 - 8, GRID_PANEL_PX as i32 - 12),
+                ],
                 RGBColor(120, 120, 120).stroke_width(1),
             ))?;
         }
@@ -593,7 +619,7 @@ pub fn injection_grid_png(
             &bars,
             10,
             "particle temperature (°C)",
-            style::inferno,
+            grid_temperature_colour,
             &ticks(temperature_c.0, temperature_c.1),
             bar_h,
         )?;
@@ -606,7 +632,10 @@ pub fn injection_grid_png(
             bar_h,
         )?;
         bars.draw(&Rectangle::new([(16, y), (44, y + 18)], rgb(DRY).filled()))?;
-        bars.draw(&Rectangle::new([(16, y), (44, y + 18)], BLACK.stroke_width(1)))?;
+        bars.draw(&Rectangle::new(
+            [(16, y), (44, y + 18)],
+            BLACK.stroke_width(1),
+        ))?;
         bars.draw(&Text::new(
             "dry domain",
             (53, y + 9),
@@ -628,7 +657,11 @@ pub fn injection_grid_png(
 /// angle; a crack's direction is the line it runs along), the share of cracks per 15° sector
 /// of [0°, 180°), drawn as a half rose mirrored to a full one (0° = horizontal, x), one rose per
 /// panel in a row. Fails on an empty list.
-pub fn crack_rose_png(path: &Path, title: &str, roses: &[(String, Vec<f64>)]) -> Result<(), IoError> {
+pub fn crack_rose_png(
+    path: &Path,
+    title: &str,
+    roses: &[(String, Vec<f64>)],
+) -> Result<(), IoError> {
     if roses.is_empty() {
         return Err(IoError::format(path, "no rose to draw".to_string()));
     }
@@ -646,10 +679,9 @@ pub fn crack_rose_png(path: &Path, title: &str, roses: &[(String, Vec<f64>)]) ->
         ))?;
         for (k, (label, dirs)) in roses.iter().enumerate() {
             let (r, c) = ((k / cols) as i32, (k % cols) as i32);
-            let area = body.clone().shrink(
-                (c * SIDE as i32, r * (SIDE as i32 + 30)),
-                (SIDE, SIDE + 30),
-            );
+            let area = body
+                .clone()
+                .shrink((c * SIDE as i32, r * (SIDE as i32 + 30)), (SIDE, SIDE + 30));
             area.draw(&Text::new(
                 format!("{label} ({} cracks)", dirs.len()),
                 (SIDE as i32 / 2, 14),
@@ -1748,7 +1780,13 @@ mod tests {
         let (pr, tr) = ((0.0, 12.0), (25.0, 600.0));
         injection_grid_png(&path, "grid", &[panel, panel, panel], 2, tr, pr, 5e-6).unwrap();
         let (w, h) = check_png(&path, 20_000);
-        assert_eq!((w, h), (2 * GRID_PANEL_PX + PANEL_PX, 2 * (GRID_PANEL_PX + 30) + CAPTION_PX));
+        assert_eq!(
+            (w, h),
+            (
+                2 * GRID_PANEL_PX + PANEL_PX,
+                2 * (GRID_PANEL_PX + 30) + CAPTION_PX
+            )
+        );
         let bad = dir.join("bad.png");
         assert!(injection_grid_png(&bad, "g", &[panel], 1, (0.0, f64::NAN), pr, 1e-6).is_err());
         let mut broken = cells.clone();
@@ -1760,7 +1798,10 @@ mod tests {
         assert!(injection_grid_png(&bad, "g", &[p2], 1, tr, pr, 1e-6).is_err());
         assert!(!bad.exists());
         let rose = dir.join("rose.png");
-        let roses = [("h".to_string(), vec![0.0, 0.1, 3.1]), ("v".to_string(), vec![1.57])];
+        let roses = [
+            ("h".to_string(), vec![0.0, 0.1, 3.1]),
+            ("v".to_string(), vec![1.57]),
+        ];
         crack_rose_png(&rose, "rose", &roses).unwrap();
         check_png(&rose, 2_000);
         assert!(crack_rose_png(&bad, "rose", &[]).is_err());
