@@ -496,15 +496,17 @@ pub(crate) fn fig8(suite: &mut Suite) -> Result<()> {
     map_check(suite, "fig8", "Fig. 8", 0.001, 1e-4, Vec::new())
 }
 
-/// Viscous fluid leaves more domains partly filled than the thin one (same σ, T, Q).
+/// Viscous fluid leaves the fracture unsaturated: fewer saturated domains at the end than with
+/// the thin fluid (same σ, T, Q). (A count of partly filled domains does not tell: seepage
+/// partly fills 150–200 rock domains in every run, docs/hydraulic-fracturing.md.)
 fn unsaturated(all: &[(Measured, RunRecord)], q: f64) -> Vec<Pair> {
-    let v = find(all, |p| p.isotropic() && p.q == q && p.mu == 0.1);
+    let v = find(all, |p| p.isotropic() && p.q == q && p.mu == 1e-4);
     pairs(
         &v,
         all,
-        |a, b| same_but(a, b, false, false, false, true) && b.mu == 1e-4,
-        |m| m.partial as f64,
-        "partly filled domains (100 against 0.1 mPa·s)",
+        |a, b| same_but(a, b, false, false, false, true) && b.mu == 0.1,
+        |m| m.saturated as f64,
+        "saturated domains (0.1 against 100 mPa·s)",
         count,
     )
 }
