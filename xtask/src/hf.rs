@@ -1,5 +1,5 @@
 //! The hydraulic fracturing checks of `shared/TARGETS.md` (paper §5): `fig8` … `fig18` on the
-//! 40 runs of `scenarios/hydraulic_fracturing.sweep.ron` (`--quick`: the subset of
+//! 40 runs of `scenarios/sweeps/hydraulic_fracturing.ron` (`--quick`: the subset of
 //! [`in_quick`]). Every check prints the values it compares, pair by pair; a claim the paper
 //! rests on one pair of runs is said to be so; docs/hydraulic-fracturing.md discusses the
 //! failures.
@@ -179,7 +179,7 @@ fn measure(p: Point, r: &RunRecord) -> Measured {
 
 /// The sweep's runs (the quick subset in quick mode), run once and shared by every check.
 pub(crate) fn runs(suite: &mut Suite) -> Result<Vec<(Measured, RunRecord)>> {
-    let path = suite.root.join("scenarios/hydraulic_fracturing.sweep.ron");
+    let path = suite.root.join("scenarios/sweeps/hydraulic_fracturing.ron");
     let sweep = hotfrac_io::sweep::load_sweep(&path)?;
     let mut items = Vec::new();
     let mut points = Vec::new();
