@@ -264,6 +264,10 @@ impl CouplingStage for FluidStage {
                 if let Some(th) = scene.heat.as_mut() {
                     fluid.exchange_heat(&scene.world, th)?;
                 }
+                // The servo walls feel the fluid between them and the outer ring.
+                if let Some(m) = scene.fluid_measure.as_mut() {
+                    m.hold_jacket(fluid, &mut scene.world);
+                }
                 Ok(())
             }
         }
