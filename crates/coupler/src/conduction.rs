@@ -41,7 +41,7 @@ pub const CONDUCTIVITY_COLUMNS: &[(&str, &str)] = &[
 pub const CHUNKS: u32 = 20;
 
 /// The layered region above the hot band: `[band_top, top]` in height, `width` across.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
 struct Region {
     band_top: Real,
     top: Real,
@@ -108,6 +108,7 @@ fn measure(
 }
 
 /// The conductivity test's state: the held band, the layers and the series.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct CondState {
     k: Conductivity,
     y: Vec<Real>,

@@ -18,4 +18,39 @@ pub enum CouplerError {
     /// The fluid failed (bad parameter, inconsistent input, too many sub-steps, blow-up).
     #[error("fluid: {0}")]
     Fluid(hotfrac_hydraulics::HydraulicError),
+    /// A stage produced a non-finite value: the run stops at once.
+    #[error("non-finite value in phase `{phase}`, stage `{stage}`, at mechanical step {step}: {what}")]
+    NonFinite {
+        /// The phase that ran.
+        phase: &'static str,
+        /// The stage that produced the value.
+        stage: &'static str,
+        /// The mechanical step count when it was found.
+        step: u64,
+        /// Which value, of which particle, pair or domain (the first found), and the physics
+        /// crate's own report.
+        what: String,
+    },
+    /// A number of the run's summary came out non-finite (it would be `null` in
+    /// `summary.json`).
+    #[error("the run's result `{field}` is {value}, not a finite number: the run produced no valid value for it")]
+    NonFiniteResult {
+        /// The summary field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A checkpoint could not be stored.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+    /// The run stopped after writing a checkpoint, as its checkpointer asked (Ctrl-C).
+    #[error("interrupted in phase `{phase}` after tick {tick} (mechanical step {step}); a checkpoint was written")]
+    Interrupted {
+        /// The phase that was running.
+        phase: &'static str,
+        /// Ticks of its clock run.
+        tick: u64,
+        /// Mechanical steps run.
+        step: u64,
+    },
 }

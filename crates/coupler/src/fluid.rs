@@ -40,7 +40,7 @@ impl From<hotfrac_hydraulics::HydraulicError> for CouplerError {
 }
 
 /// The pair slices of one fluid step (structure of arrays, reused between steps).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct Pairs {
     i: Vec<u32>,
     j: Vec<u32>,
@@ -52,7 +52,7 @@ struct Pairs {
 
 /// Wall-clock time spent in each part of [`FluidRun::step`] so far, s (for profiling; read by
 /// the `coupled` bench). Each part is timed with one `Instant` pair per step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FluidProfile {
     /// Fluid steps timed.
     pub steps: u64,
@@ -67,6 +67,7 @@ pub struct FluidProfile {
 }
 
 /// The fluid of a scene and its view of the mechanics.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct FluidRun {
     /// The hydraulic state.
     pub hyd: Hydraulics,

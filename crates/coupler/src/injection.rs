@@ -60,7 +60,7 @@ pub const FLUID_COLUMNS: &[(&str, &str)] = &[
 ];
 
 /// What the fluid stages measure into.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct FluidMeasure {
     /// The series.
     pub series: ScalarSeries,

@@ -17,7 +17,7 @@ use hotfrac_scenario::{LabTest, Scenario};
 pub const TENSION_SETTLE_STEPS: u64 = 2000;
 
 /// Sensor particle groups.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Sensors {
     /// Particles of the lower axial band.
     pub bottom: Vec<u32>,
@@ -105,6 +105,7 @@ pub const COLUMNS: &[(&str, &str)] = &[
 ];
 
 /// What the lab stages measure into, and the lab's own boundary state (grips, sizes).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct LabState {
     tension: bool,
     biaxial: bool,

@@ -11,8 +11,9 @@
 //! Modules, leaves first: `progress`, `measure`, `thermo` (Eq. 8–12), `thermal` (the heat
 //! state), `lab`, `treatment`, `conduction` (each scene kind's measurements and stage bodies,
 //! none importing another), `schedule` (the data), `scene` (the shared state, boundaries and
-//! until rules, the coupling contract), `stage` (the trait and its values), `executor` (the
-//! loop), `run` (scenario → scene → record).
+//! until rules, the coupling contract), `stage` (the trait and its values), `finite` (the checks
+//! of non-finite values after each stage), `executor` (the loop, its safe points and
+//! checkpoints), `run` (scenario → scene → record, and resuming from a checkpoint).
 //!
 //! ```
 //! use hotfrac_coupler::{pack, run_lab, Silent};
@@ -36,6 +37,7 @@
 pub mod conduction;
 mod error;
 pub mod executor;
+mod finite;
 pub mod fluid;
 pub mod injection;
 pub mod lab;
@@ -51,10 +53,14 @@ pub mod thermo;
 pub mod treatment;
 
 pub use error::CouplerError;
-pub use executor::{run_schedule, StageCounters};
+pub use executor::{
+    run_schedule, run_schedule_from, CheckpointRequest, Checkpointer, ExecPosition, NoCheckpoints,
+    Restored, StageCounters,
+};
+pub use executor::Checkpoint;
 pub use hotfrac_scenario::Scenario;
 pub use progress::{Observer, Progress, Silent};
-pub use run::{run_lab, run_with_schedule};
+pub use run::{resume, run_checkpointed, run_lab, run_with_schedule, state_hash};
 pub use schedule::{Boundary, Clock, Phase, Schedule, Stage, StageEntry, Until, WallPlan};
 pub use specimen::{pack, world_from_packing};
 pub use stage::CouplingStage;

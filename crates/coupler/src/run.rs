@@ -3,7 +3,9 @@
 
 use crate::conduction::CondState;
 use crate::error::CouplerError;
-use crate::executor::{run_schedule, Outcome};
+use crate::executor::{
+    run_schedule_from, Checkpointer, ExecPosition, NoCheckpoints, Outcome, Restored,
+};
 use crate::injection::FLUID;
 use crate::lab::LabState;
 use crate::progress::Observer;
@@ -19,7 +21,6 @@ use hotfrac_hydraulics::Borehole;
 use hotfrac_mechanics::MechanicsPipeline;
 use hotfrac_packing::Packing;
 use hotfrac_scenario::{LabTest, Scenario};
-use std::time::Instant;
 
 /// Run a scene on a packing with the schedule its scenario needs.
 ///
@@ -42,15 +43,33 @@ pub fn run_with_schedule(
     schedule: &Schedule,
     obs: &mut dyn Observer,
 ) -> Result<RunRecord, CouplerError> {
-    rayon::scope(|_| run_here(s, packing, schedule, obs))
+    rayon::scope(|_| run_here(s, packing, schedule, obs, &mut NoCheckpoints))
 }
 
-fn run_here(
+/// [`run_lab`] with checkpoints: at every safe point `ctl` may take one (and stop the run,
+/// [`CouplerError::Interrupted`]); at the end it receives the final [`state_hash`].
+pub fn run_checkpointed(
     s: &Scenario,
     packing: &Packing,
-    schedule: &Schedule,
     obs: &mut dyn Observer,
+    ctl: &mut dyn Checkpointer,
 ) -> Result<RunRecord, CouplerError> {
+    rayon::scope(|_| run_here(s, packing, &Schedule::for_scenario(s), obs, ctl))
+}
+
+/// Continue a run from a checkpoint read back ([`Restored`]): the schedule is rebuilt from
+/// the checkpoint's scenario (and must give the same lines), the pipeline from its world; the
+/// record is the whole run's (the series, frames and reports so far are in the state), equal
+/// to an uninterrupted run's bit for bit but for wall-clock times. `ctl` may checkpoint again.
+pub fn resume(
+    r: Restored,
+    obs: &mut dyn Observer,
+    ctl: &mut dyn Checkpointer,
+) -> Result<RunRecord, CouplerError> {
+    rayon::scope(|_| resume_here(r, obs, ctl))
+}
+
+fn validate(s: &Scenario) -> Result<(), CouplerError> {
     s.validate().map_err(|e| {
         CouplerError::Setup(
             e.iter()
@@ -58,7 +77,49 @@ fn run_here(
                 .collect::<Vec<_>>()
                 .join("; "),
         )
-    })?;
+    })
+}
+
+fn resume_here(
+    r: Restored,
+    obs: &mut dyn Observer,
+    ctl: &mut dyn Checkpointer,
+) -> Result<RunRecord, CouplerError> {
+    let Restored {
+        scenario,
+        schedule: lines,
+        mut position,
+        scene,
+    } = r;
+    validate(&scenario)?;
+    let schedule = Schedule::for_scenario(&scenario);
+    if schedule.lines() != lines {
+        return Err(CouplerError::Setup(format!(
+            "the checkpoint's schedule is not the one this program builds for its scenario \
+             (written by another version?): checkpoint `{}`, now `{}`",
+            lines.join(" | "),
+            schedule.lines().join(" | ")
+        )));
+    }
+    if scene.world.particles.len() != scene.world.particles.pos.len() {
+        return Err(CouplerError::Setup("the checkpoint's particle set is inconsistent".into()));
+    }
+    let bounds = scene.bounds;
+    let mut scene = Scene::restore(&scenario, scene, obs);
+    let mut stages = all_stages();
+    let outcome = run_schedule_from(&schedule, &mut stages, &mut scene, &mut position, true, ctl)?;
+    ctl.finished(state_hash(&scene));
+    finish(&scenario, &schedule, scene, outcome, position.wall_seconds, bounds)
+}
+
+fn run_here(
+    s: &Scenario,
+    packing: &Packing,
+    schedule: &Schedule,
+    obs: &mut dyn Observer,
+    ctl: &mut dyn Checkpointer,
+) -> Result<RunRecord, CouplerError> {
+    validate(s)?;
     let b = packing.bounds;
     // An injection scene's borehole is cut at the centre of the specimen (MODEL §1).
     let cut;
@@ -83,7 +144,7 @@ fn run_here(
     let pipe = MechanicsPipeline::new(&world);
     let mut scene = Scene::new(s, b, world, pipe, obs);
     scene.borehole = borehole;
-    let t_start = Instant::now();
+    let t_start = std::time::Instant::now();
     if let LabTest::Conductivity(k) = &s.test {
         let h = s
             .heat
@@ -107,9 +168,138 @@ fn run_here(
         }
     }
     let mut stages = all_stages();
-    let outcome = run_schedule(schedule, &mut stages, &mut scene)?;
-    let wall = t_start.elapsed().as_secs_f64();
-    Ok(assemble(s, schedule, scene, outcome, wall, b))
+    // The set-up's time counts in the run's wall time.
+    let mut position = ExecPosition {
+        wall_seconds: t_start.elapsed().as_secs_f64(),
+        ..Default::default()
+    };
+    let outcome = run_schedule_from(schedule, &mut stages, &mut scene, &mut position, false, ctl)?;
+    ctl.finished(state_hash(&scene));
+    finish(s, schedule, scene, outcome, position.wall_seconds, b)
+}
+
+/// FNV-1a over 64-bit words.
+struct Fnv(u64);
+
+impl Fnv {
+    fn word(&mut self, v: u64) {
+        for b in v.to_le_bytes() {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x100_0000_01b3);
+        }
+    }
+    fn real(&mut self, v: Real) {
+        self.word(v.to_bits());
+    }
+    fn reals(&mut self, v: &[Real]) {
+        self.word(v.len() as u64);
+        v.iter().for_each(|&x| self.real(x));
+    }
+    fn vecs(&mut self, v: &[Vec2]) {
+        self.word(v.len() as u64);
+        v.iter().for_each(|x| {
+            self.real(x.x);
+            self.real(x.y);
+        });
+    }
+}
+
+/// A hash of the physical state of a scene (FNV-1a over the bits): the particles' kinematics,
+/// forces, radii, factors and stresses; the live bonds and the contacts that carry a force or
+/// history, by pair; the walls; the clocks and the energy account; the cracks; the
+/// temperatures and the heat account; the domains' pressures and volumes and the fluid
+/// account. Two runs with the same hash are in the same state to the bit (dead bonds and idle
+/// contact candidates, which neighbour rebuilds add and drop, are left out).
+pub fn state_hash(scene: &Scene) -> u64 {
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    let w = &scene.world;
+    let p = &w.particles;
+    h.vecs(&p.pos);
+    h.vecs(&p.vel);
+    h.reals(&p.rot);
+    h.reals(&p.ang_vel);
+    h.vecs(&p.force);
+    h.reals(&p.torque);
+    h.reals(&p.radius);
+    h.reals(&p.stiffness_factor);
+    h.reals(&p.strength_factor);
+    p.stress.iter().flatten().for_each(|&x| h.real(x));
+    let b = &w.bonds;
+    for k in (0..b.len()).filter(|&k| b.state[k].alive) {
+        let st = &b.state[k];
+        h.word((b.i[k] as u64) << 32 | b.j[k] as u64);
+        for v in [st.us, st.theta, st.fn_, st.fs, st.m, st.un_prev, st.energy, st.damage] {
+            h.real(v);
+        }
+    }
+    let c = &w.contacts;
+    for k in 0..c.len() {
+        let st = &c.state[k];
+        if st.overlap > 0.0 || st.fn_ != 0.0 || st.fs != 0.0 {
+            h.word((c.i[k] as u64) << 32 | c.j[k] as u64);
+            for v in [st.fs, st.fn_, st.overlap, st.energy, st.gap] {
+                h.real(v);
+            }
+        }
+    }
+    for wl in &w.walls.walls {
+        for v in [wl.position, wl.velocity, wl.force, wl.displacement] {
+            h.real(v);
+        }
+    }
+    let e = &w.energy;
+    for v in [
+        w.time,
+        w.dt,
+        e.external_work,
+        e.kinetic,
+        e.strain,
+        e.damping,
+        e.friction,
+        e.bond_fracture,
+    ] {
+        h.real(v);
+    }
+    h.word(w.step);
+    h.word(w.cracks.len() as u64);
+    for cr in &w.cracks {
+        h.real(cr.time);
+        h.word((cr.i as u64) << 32 | cr.j as u64);
+    }
+    if let Some(th) = &scene.heat {
+        h.reals(&th.state.temperature);
+        h.real(th.state.time);
+        h.real(th.account.current);
+        h.real(th.account.boundary_in);
+    }
+    if let Some(f) = &scene.fluid {
+        let d = f.hyd.domains();
+        for s in 0..d.slots() as u32 {
+            if d.is_domain(s) {
+                h.word(s as u64);
+                h.real(f.hyd.pressure(s));
+                h.real(f.hyd.fluid_volume(s));
+            }
+        }
+        h.real(f.hyd.time());
+        let a = f.hyd.account();
+        h.real(a.balance_error());
+    }
+    h.0
+}
+
+/// Assemble the record and refuse a summary with a non-finite number in it.
+fn finish(
+    s: &Scenario,
+    schedule: &Schedule,
+    scene: Scene,
+    outcome: Outcome,
+    wall: Real,
+    bounds: [Real; 4],
+) -> Result<RunRecord, CouplerError> {
+    let rec = assemble(s, schedule, scene, outcome, wall, bounds);
+    crate::finite::check_summary(&rec.summary)?;
+    Ok(rec)
 }
 
 fn assemble(

@@ -30,6 +30,7 @@ use hotfrac_core::Real;
 use hotfrac_hydraulics::{Borehole, BoreholeDrive, WallCondition, WallConditions};
 use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Side, WallControl};
 use hotfrac_scenario::{InjectionSource, LabTest, Scenario};
+use serde::{Deserialize, Serialize};
 
 /// Everything the stages of one run share.
 pub struct Scene<'a> {
@@ -67,6 +68,81 @@ pub struct Scene<'a> {
     mechanical_started: bool,
 }
 
+/// The state of a [`Scene`] borrowed for a checkpoint: every field but the scenario, the
+/// pipeline (rebuilt from the world), the observer and the running tick (kept by the
+/// executor's position). [`SceneState`] is the same read back.
+#[derive(Serialize)]
+pub struct SceneView<'s> {
+    /// [`Scene::bounds`].
+    pub bounds: [Real; 4],
+    /// [`Scene::world`].
+    pub world: &'s MechanicsWorld,
+    /// [`Scene::heat`].
+    pub heat: &'s Option<ThermalRun>,
+    /// [`Scene::lab`].
+    pub lab: &'s Option<LabState>,
+    /// [`Scene::treat`].
+    pub treat: &'s Option<TreatState>,
+    /// [`Scene::cond`].
+    pub cond: &'s Option<CondState>,
+    /// [`Scene::fluid`].
+    pub fluid: &'s Option<FluidRun>,
+    /// [`Scene::fluid_measure`].
+    pub fluid_measure: &'s Option<FluidMeasure>,
+    /// [`Scene::borehole`].
+    pub borehole: Option<Borehole>,
+    /// [`Scene::dt_stable`].
+    pub dt_stable: Real,
+    /// Whether a mechanical phase has started.
+    pub mechanical_started: bool,
+}
+
+impl<'s> SceneView<'s> {
+    /// The state of `scene` now.
+    pub fn of(scene: &'s Scene<'_>) -> Self {
+        Self {
+            bounds: scene.bounds,
+            world: &scene.world,
+            heat: &scene.heat,
+            lab: &scene.lab,
+            treat: &scene.treat,
+            cond: &scene.cond,
+            fluid: &scene.fluid,
+            fluid_measure: &scene.fluid_measure,
+            borehole: scene.borehole,
+            dt_stable: scene.dt_stable,
+            mechanical_started: scene.mechanical_started,
+        }
+    }
+}
+
+/// A [`SceneView`] read back (owned).
+#[derive(Deserialize)]
+pub struct SceneState {
+    /// [`Scene::bounds`].
+    pub bounds: [Real; 4],
+    /// [`Scene::world`].
+    pub world: MechanicsWorld,
+    /// [`Scene::heat`].
+    pub heat: Option<ThermalRun>,
+    /// [`Scene::lab`].
+    pub lab: Option<LabState>,
+    /// [`Scene::treat`].
+    pub treat: Option<TreatState>,
+    /// [`Scene::cond`].
+    pub cond: Option<CondState>,
+    /// [`Scene::fluid`].
+    pub fluid: Option<FluidRun>,
+    /// [`Scene::fluid_measure`].
+    pub fluid_measure: Option<FluidMeasure>,
+    /// [`Scene::borehole`].
+    pub borehole: Option<Borehole>,
+    /// [`Scene::dt_stable`].
+    pub dt_stable: Real,
+    /// Whether a mechanical phase has started.
+    pub mechanical_started: bool,
+}
+
 /// The error of a phase that needs a state the scene lacks.
 pub(crate) fn missing(what: &str, phase: &Phase) -> CouplerError {
     CouplerError::Setup(format!(
@@ -101,6 +177,33 @@ impl<'a> Scene<'a> {
             stop: None,
             tick: 0,
             mechanical_started: false,
+        }
+    }
+
+    /// A scene continuing from a checkpoint's state: the pipeline is rebuilt from the world.
+    pub fn restore(
+        scenario: &'a Scenario,
+        st: SceneState,
+        obs: &'a mut dyn Observer,
+    ) -> Self {
+        let pipe = MechanicsPipeline::new(&st.world);
+        Self {
+            scenario,
+            bounds: st.bounds,
+            world: st.world,
+            pipe,
+            heat: st.heat,
+            lab: st.lab,
+            treat: st.treat,
+            cond: st.cond,
+            fluid: st.fluid,
+            fluid_measure: st.fluid_measure,
+            borehole: st.borehole,
+            dt_stable: st.dt_stable,
+            obs,
+            stop: None,
+            tick: 0,
+            mechanical_started: st.mechanical_started,
         }
     }
 

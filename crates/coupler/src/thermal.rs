@@ -10,6 +10,7 @@ use hotfrac_mechanics::MechanicsWorld;
 use hotfrac_scenario::HeatSettings;
 
 /// The heat state of a scene and everything that advances it.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct ThermalRun {
     /// Temperature laws and α_i.
     pub laws: ThermoLaws,
@@ -17,7 +18,8 @@ pub struct ThermalRun {
     pub state: HeatState,
     /// The conduction network.
     pub links: ConductionLinks,
-    /// The explicit solver.
+    /// The explicit solver (workspaces and caches only: rebuilt, not kept in a checkpoint).
+    #[serde(skip)]
     pub solver: HeatSolver,
     /// The heat account.
     pub account: HeatAccount,

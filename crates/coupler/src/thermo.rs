@@ -56,7 +56,7 @@ pub fn sample_expansion(dist: &ExpansionDistribution, n: usize, seed: u64) -> Ve
 }
 
 /// The temperature laws of the rock and the per-particle memory they need.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ThermoLaws {
     /// α_i at room temperature, 1/K.
     pub alpha: Vec<Real>,
@@ -74,6 +74,7 @@ pub struct ThermoLaws {
     pub threshold: Real,
     /// Reused buffers of the new radii, stiffness factors and positions (no allocation per
     /// application once sized).
+    #[serde(skip)]
     scratch: (Vec<Real>, Vec<Real>, Vec<hotfrac_core::Vec2>),
 }
 

@@ -148,7 +148,7 @@ fn stats(t: &[Real]) -> (Real, Real, Real) {
 }
 
 /// The increment of the thermal clock in progress (filled by the stages in turn).
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct Increment {
     to: Real,
     duration: Real,
@@ -159,6 +159,7 @@ struct Increment {
 }
 
 /// The furnace treatment's state: furnace set, thermal series, stage reports.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct TreatState {
     tr: Treatment,
     furnace: Vec<u32>,

@@ -29,7 +29,7 @@ pub(crate) fn fresh_generation() -> u64 {
 /// recomputes the bound). After editing the public vectors directly, call
 /// [`touch`](Self::touch). As a safety net the solver also rebuilds whenever the link count
 /// differs from the cached one.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ConductionLinks {
     /// First particle of each link (the smaller index).
     pub i: Vec<u32>,
@@ -37,7 +37,10 @@ pub struct ConductionLinks {
     pub j: Vec<u32>,
     /// Conductance G of each link, W/K per metre of thickness.
     pub conductance: Vec<Real>,
+    /// (A checkpoint restores a fresh generation: generations are unique within a process only.)
+    #[serde(skip, default = "fresh_generation")]
     topology: u64,
+    #[serde(skip, default = "fresh_generation")]
     values: u64,
 }
 

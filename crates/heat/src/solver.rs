@@ -29,7 +29,7 @@ pub use implicit::HeatScheme;
 
 /// What [`HeatSolver::advance`], [`HeatSolver::advance_with`] or
 /// [`HeatSolver::step_implicit`] did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepReport {
     /// Number of equal sub-steps taken.
     pub steps: u64,

@@ -66,7 +66,7 @@ impl Boundary {
 /// `capacity` and on which particles are prescribed. [`set_boundary`](Self::set_boundary) marks
 /// the state changed; after editing `capacity` or `boundary` directly, call
 /// [`touch`](Self::touch).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct HeatState {
     /// Temperature of each particle, °C.
     pub temperature: Vec<Real>,
@@ -77,6 +77,8 @@ pub struct HeatState {
     pub boundary: Vec<Boundary>,
     /// Thermal clock, s.
     pub time: Real,
+    /// (A checkpoint restores a fresh revision: revisions are unique within a process only.)
+    #[serde(skip, default = "crate::links::fresh_generation")]
     revision: u64,
     /// Per particle, the part of the last conduction increments that rounding left out of
     /// `temperature` (compensated update, |carry| ≤ ½ ulp of T), °C.
@@ -183,7 +185,7 @@ pub(crate) fn chunked_heat(temperature: &[Real], capacity: &[Real]) -> Real {
 /// (tolerance-limited) CG solve the two differ by dt Σ_i r_i (r the solve's residual, W/m), and
 /// that difference is kept in [`solve_defect`](Self::solve_defect) so that the account still
 /// balances to round-off and the solver error stays visible.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeatAccount {
     /// E_0: total heat when the account started, J/m.
     pub initial: Real,

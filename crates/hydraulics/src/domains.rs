@@ -60,7 +60,7 @@ pub struct TopologyChange {
 /// # Performance
 /// A full detection sorts each vertex's edges by angle and walks every half-edge once:
 /// O(E log deg). An update touches only the faces around the changed edges.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct DomainSet {
     start: Vec<u32>,
     deg: Vec<u32>,

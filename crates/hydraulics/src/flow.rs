@@ -40,7 +40,7 @@ use hotfrac_network::{
 };
 
 /// The fluid balance, m³ per metre of thickness.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FluidAccount {
     /// Fluid stored when the account started.
     pub initial: Real,
@@ -76,7 +76,7 @@ impl FluidAccount {
 }
 
 /// What one [`Hydraulics::advance`] did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FluidStepReport {
     /// Sub-steps (explicit) or backward-Euler steps taken.
     pub steps: u64,
@@ -117,7 +117,7 @@ pub struct FluidStepReport {
 /// hyd.advance(&input, 1e-3).unwrap();
 /// assert!(hyd.account().balance_error() < 1e-12);
 /// ```
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct Hydraulics {
     /// Fluid parameters.
     pub params: HydraulicParameters,
@@ -142,8 +142,18 @@ pub struct Hydraulics {
     ch_w: Vec<Real>,
     ch_c: Vec<Real>,
     channels_revision: u64,
+    /// The CSR of the channels (rebuilt from them after a checkpoint is restored).
+    #[serde(skip)]
     incidence: Incidence,
+    /// Set when the state comes from a checkpoint: the next channel build rebuilds the CSR
+    /// from the channels as they were kept (the channel list itself depends on the geometry
+    /// at the topology change that made it, so it is state, not a cache).
+    #[serde(skip, default = "restored")]
+    restored: bool,
+    /// Solver workspaces (no state between solves; the symbolic factorisation is redone).
+    #[serde(skip)]
     cholesky: CholeskySolver,
+    #[serde(skip)]
     cg: CgSolver,
     cg_solves: u64,
     // Scratch, one per node.
@@ -159,6 +169,11 @@ pub struct Hydraulics {
     account: FluidAccount,
     time: Real,
     changed: Vec<(u32, u32)>,
+}
+
+/// The value of [`Hydraulics::restored`] in a deserialized state.
+fn restored() -> bool {
+    true
 }
 
 impl Hydraulics {
@@ -193,6 +208,7 @@ impl Hydraulics {
             ch_c: Vec::new(),
             channels_revision: u64::MAX,
             incidence: Incidence::default(),
+            restored: false,
             cholesky: CholeskySolver::default(),
             cg: CgSolver::default(),
             cg_solves: 0,
@@ -473,6 +489,11 @@ impl Hydraulics {
 
     /// Rebuild the channel list if the topology changed.
     fn build_channels(&mut self, input: &HydraulicInput<'_>) -> Result<(), HydraulicError> {
+        if std::mem::take(&mut self.restored) && self.channels_revision == self.domains.revision()
+        {
+            self.incidence
+                .build(&self.ch_a, &self.ch_b, self.domains.slots() + 4)?;
+        }
         if self.channels_revision == self.domains.revision()
             && self.incidence.nodes() == self.domains.slots() + 4
         {

@@ -39,6 +39,7 @@
 
 pub mod atomic;
 mod base64;
+pub mod checkpoint;
 pub mod csv;
 pub mod error;
 pub mod json;

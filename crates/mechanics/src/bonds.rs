@@ -32,7 +32,7 @@ pub const DAMAGE_REMOVAL: Real = 0.999;
 /// when [`BondState::plastic`] is set) live in arrays of their own ([`BondSet::gap0`],
 /// [`BondSet::plastic`]): the record shrank from 104 to 72 bytes (11.5k bench specimen: 2.4 →
 /// 1.7 MB read and written per step).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BondState {
     /// Accumulated shear displacement u_s, m.
     pub us: Real,
@@ -63,7 +63,7 @@ pub struct BondState {
 }
 
 /// Plastic displacements of a bond (zero until its strength cap is first reached).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BondPlastic {
     /// Plastic normal displacement, m.
     pub un_p: Real,
@@ -74,7 +74,7 @@ pub struct BondPlastic {
 }
 
 /// The bonds: pair indices, creation geometry for crack widths, and hot state.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct BondSet {
     /// First particle (i < j).
     pub i: Vec<u32>,

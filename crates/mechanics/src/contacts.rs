@@ -11,7 +11,7 @@ use crate::pair::{PairInput, PairOut};
 use hotfrac_core::{Real, Vec2, THICKNESS};
 
 /// Hot per-contact state.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactState {
     /// Shear force on j along t, N/m.
     pub fs: Real,
@@ -26,7 +26,7 @@ pub struct ContactState {
 }
 
 /// Candidate contact pairs (from the Verlet list) and their state; sorted by (i, j).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ContactSet {
     /// First particle.
     pub i: Vec<u32>,
@@ -34,8 +34,11 @@ pub struct ContactSet {
     pub j: Vec<u32>,
     /// State.
     pub state: Vec<ContactState>,
+    #[serde(skip)]
     scratch_i: Vec<u32>,
+    #[serde(skip)]
     scratch_j: Vec<u32>,
+    #[serde(skip)]
     scratch_s: Vec<ContactState>,
 }
 

@@ -9,7 +9,7 @@
 use hotfrac_core::Real;
 
 /// Cumulative energies, J per metre of thickness.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnergyAccount {
     /// Work done on the particles by walls, grips and external forces since the start, and by
     /// prescribed changes of radius and contact stiffness (`MechanicsWorld::update_geometry`).

@@ -3,7 +3,7 @@
 use hotfrac_core::{Real, Vec2, THICKNESS};
 
 /// How a particle moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Motion {
     /// Integrated from its forces (Newton).
     #[default]
@@ -14,7 +14,7 @@ pub enum Motion {
 }
 
 /// Structure-of-arrays particle state (one entry per disc, stable indices).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ParticleSet {
     /// Centre position, m.
     pub pos: Vec<Vec2>,

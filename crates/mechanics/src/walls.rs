@@ -66,7 +66,7 @@ pub enum WallControl {
 }
 
 /// One wall's state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wall {
     /// Side.
     pub side: Side,
@@ -87,7 +87,7 @@ pub struct Wall {
 }
 
 /// The four walls and the servo settings.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct WallSet {
     /// Walls indexed by [`Side::index`].
     pub walls: [Wall; 4],

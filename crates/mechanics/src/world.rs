@@ -44,7 +44,7 @@ const ORDER_EVERY: u64 = 256;
 pub const CHUNK: usize = 1024;
 
 /// A removed bond (MODEL §3.6).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Crack {
     /// Time of removal, s.
     pub time: Real,
@@ -71,7 +71,7 @@ pub struct Crack {
 ///
 /// Each consumer (the domain topology, a recorder) keeps its own cursor, so draining never
 /// mutates the world and several consumers see every event once, in order of formation.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct BreakCursor {
     next: usize,
 }
@@ -98,7 +98,7 @@ impl BreakCursor {
 }
 
 /// All mechanical state.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct MechanicsWorld {
     /// Particles.
     pub particles: ParticleSet,

@@ -1,0 +1,309 @@
+//! Checkpoint and resume (issue 11 item 2): a run stopped at a safe point in the middle of a
+//! phase, its checkpoint encoded to bytes and decoded again (what a fresh process reads from
+//! `checkpoint.bin`), and resumed, ends with the same summary (but for wall-clock times), the
+//! same series, cracks, frames and physics records, and the same final state hash as the
+//! uninterrupted run, bit for bit, at 1 and 2 threads; for a lab test (UCS), a furnace
+//! treatment (`scenarios/heat_treated_ucs.ron`, small) and an injection
+//! (`scenarios/injection.ron`, small). Checkpoints taken without stopping leave a run
+//! unchanged; a checkpoint of another format version is refused.
+
+use hotfrac_core::record::RunRecord;
+use hotfrac_coupler::{
+    pack, resume, run_checkpointed, Checkpoint, CheckpointRequest, Checkpointer, Restored,
+    Scenario, Silent,
+};
+use hotfrac_io::checkpoint;
+use hotfrac_packing::Packing;
+use hotfrac_scenario::{HeatSettings, InjectionSource, LabTest, Treatment};
+use hotfrac_tests::{comparable, quick_ucs, summary_bits, with_threads};
+use std::path::Path;
+
+/// Stops the run at its `stop_at`-th safe point (0: never) and, every `save_every` safe points
+/// (0: never), checkpoints without stopping; keeps the last checkpoint's bytes, the number of
+/// safe points seen and the final state hash.
+#[derive(Default)]
+struct Ctl {
+    stop_at: u64,
+    save_every: u64,
+    seen: u64,
+    saves: u64,
+    bytes: Option<Vec<u8>>,
+    hash: Option<u64>,
+}
+
+impl Checkpointer for Ctl {
+    fn request(&mut self) -> CheckpointRequest {
+        self.seen += 1;
+        if self.stop_at > 0 && self.seen == self.stop_at {
+            CheckpointRequest::SaveAndStop
+        } else if self.save_every > 0 && self.seen % self.save_every == 0 {
+            CheckpointRequest::Save
+        } else {
+            CheckpointRequest::None
+        }
+    }
+    fn save(&mut self, ck: &Checkpoint<'_>) -> Result<(), String> {
+        self.saves += 1;
+        self.bytes = Some(checkpoint::encode(ck).map_err(|e| e.to_string())?);
+        Ok(())
+    }
+    fn finished(&mut self, h: u64) {
+        self.hash = Some(h);
+    }
+}
+
+fn assert_same(a: &RunRecord, b: &RunRecord, what: &str) {
+    for ((name, x), (_, y)) in summary_bits(&a.summary)
+        .iter()
+        .zip(summary_bits(&b.summary))
+    {
+        assert_eq!(*x, y, "{what}: summary field `{name}` differs");
+    }
+    assert_eq!(comparable(&a.summary), comparable(&b.summary), "{what}");
+    assert_eq!(a.series.rows.len(), b.series.rows.len(), "{what}: series rows");
+    for (k, (ra, rb)) in a.series.rows.iter().zip(&b.series.rows).enumerate() {
+        let (ba, bb): (Vec<u64>, Vec<u64>) = (
+            ra.iter().map(|v| v.to_bits()).collect(),
+            rb.iter().map(|v| v.to_bits()).collect(),
+        );
+        assert_eq!(ba, bb, "{what}: series row {k}");
+    }
+    assert_eq!(a.cracks, b.cracks, "{what}: cracks");
+    assert_eq!(a.frames, b.frames, "{what}: frames");
+    assert_eq!(a.physics, b.physics, "{what}: physics records");
+    assert_eq!(a.schedule, b.schedule, "{what}: schedule");
+}
+
+struct Case {
+    /// Safe points of the uninterrupted run.
+    safe_points: u64,
+    /// Bytes of the mid-run checkpoint.
+    size: usize,
+}
+
+/// The uninterrupted run, a run stopped at `fraction` of its safe points and resumed from the
+/// bytes, and a run checkpointed without stopping, at `threads`; all compared.
+fn check_resume(s: &Scenario, p: &Packing, threads: usize, fraction: f64) -> Case {
+    with_threads(threads, || {
+        let mut full = Ctl::default();
+        let a = run_checkpointed(s, p, &mut Silent, &mut full).expect("uninterrupted run");
+        let stop_at = ((full.seen as f64 * fraction) as u64).max(2);
+
+        let mut first = Ctl {
+            stop_at,
+            ..Ctl::default()
+        };
+        let e = run_checkpointed(s, p, &mut Silent, &mut first).unwrap_err();
+        assert!(
+            matches!(e, hotfrac_coupler::CouplerError::Interrupted { .. }),
+            "{e}"
+        );
+        assert!(first.hash.is_none(), "a stopped run does not finish");
+        let bytes = first.bytes.expect("a checkpoint");
+        let restored: Restored =
+            checkpoint::decode(&bytes, Path::new("checkpoint.bin")).expect("decode");
+        // Mid-phase: the checkpoint is inside a phase, not at its start.
+        assert!(
+            restored.position.tick > 0,
+            "checkpoint at the start of phase {}",
+            restored.position.phase
+        );
+        let mut second = Ctl::default();
+        let b = resume(restored, &mut Silent, &mut second).expect("resumed run");
+        assert_same(&a, &b, &format!("{} resumed at {threads} threads", s.name));
+        assert_eq!(full.hash, second.hash, "{}: final state hash", s.name);
+        assert!(full.hash.is_some());
+        assert_eq!(
+            first.seen + second.seen,
+            full.seen + 1,
+            "the resumed run continues at the safe point it stopped at"
+        );
+
+        // Checkpoints taken along the way do not perturb the run.
+        let mut along = Ctl {
+            save_every: (full.seen / 3).max(1),
+            ..Ctl::default()
+        };
+        let c = run_checkpointed(s, p, &mut Silent, &mut along).expect("checkpointed run");
+        assert!(along.saves >= 2);
+        assert_same(&a, &c, &format!("{} with checkpoints", s.name));
+        assert_eq!(full.hash, along.hash);
+        Case {
+            safe_points: full.seen,
+            size: bytes.len(),
+        }
+    })
+}
+
+/// A 32 × 64 mm UCS specimen (about 1200 discs: several chunks of the parallel loops).
+fn ucs() -> Scenario {
+    let mut s = quick_ucs(1500);
+    s.specimen.width_m = 32e-3;
+    s.specimen.height_m = 64e-3;
+    s
+}
+
+fn scenario_file(name: &str) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(name);
+    hotfrac_io::scenario::load_scenario(&path).expect("scenario file")
+}
+
+/// `scenarios/heat_treated_ucs.ron` on a 10 × 20 mm specimen, to 225 °C in 100 °C increments
+/// at 20 °C/min, and a short UCS.
+fn treated() -> Scenario {
+    let mut s = scenario_file("heat_treated_ucs.ron");
+    s.specimen.width_m = 10e-3;
+    s.specimen.height_m = 20e-3;
+    s.treatment = Some(Treatment {
+        target_c: 225.0,
+        rate_c_per_min: 20.0,
+        increment_c: 100.0,
+        relax_max_steps: 200,
+        ..s.treatment.clone().expect("a treatment")
+    });
+    s.heat = Some(HeatSettings {
+        scheme: hotfrac_heat::HeatScheme::implicit(2000.0),
+        ..s.heat.clone().expect("heat")
+    });
+    if let LabTest::UniaxialCompression(l) = &mut s.test {
+        l.settle_steps = 300;
+        l.velocity_m_s = 0.5;
+    }
+    s.stop.max_steps = 800;
+    s.record.every_steps = 50;
+    s
+}
+
+/// `scenarios/injection.ron` on a 16 × 16 mm specimen with a 2 mm borehole, 3000
+/// consolidation steps and 0.3 ms of injection.
+fn injection() -> Scenario {
+    let mut s = scenario_file("injection.ron");
+    s.specimen.width_m = 16e-3;
+    s.specimen.height_m = 16e-3;
+    let LabTest::Injection(inj) = &mut s.test else {
+        panic!("an injection scene")
+    };
+    inj.borehole_radius_m = 2e-3;
+    inj.source = InjectionSource::Rate(1e-3);
+    inj.max_time_s = 3e-4;
+    inj.stable_window_s = 6e-5;
+    inj.consolidation_steps = 3000;
+    s.record.every_steps = 50;
+    s
+}
+
+#[test]
+fn a_resumed_ucs_equals_the_uninterrupted_run_at_one_and_two_threads() {
+    let s = ucs();
+    let p = pack(&s).unwrap();
+    assert!(p.len() > hotfrac_mechanics::world::CHUNK);
+    for t in [1, 2] {
+        let c = check_resume(&s, &p, t, 0.6);
+        println!(
+            "ucs: {} discs, {} safe points, checkpoint {} bytes",
+            p.len(),
+            c.safe_points,
+            c.size
+        );
+    }
+}
+
+#[test]
+fn a_resumed_furnace_treatment_equals_the_uninterrupted_run_at_one_and_two_threads() {
+    let s = treated();
+    let p = pack(&s).unwrap();
+    for (t, f) in [(1, 0.3), (2, 0.7)] {
+        let c = check_resume(&s, &p, t, f);
+        println!(
+            "heat_treated_ucs small: {} discs, {} safe points, checkpoint {} bytes",
+            p.len(),
+            c.safe_points,
+            c.size
+        );
+    }
+}
+
+#[test]
+fn a_resumed_injection_equals_the_uninterrupted_run_at_one_and_two_threads() {
+    let s = injection();
+    let p = pack(&s).unwrap();
+    for (t, f) in [(1, 0.9), (2, 0.5)] {
+        let c = check_resume(&s, &p, t, f);
+        println!(
+            "injection small: {} discs, {} safe points, checkpoint {} bytes",
+            p.len(),
+            c.safe_points,
+            c.size
+        );
+    }
+}
+
+#[test]
+fn a_checkpoint_taken_at_one_thread_resumes_at_two() {
+    let s = quick_ucs(800);
+    let p = pack(&s).unwrap();
+    let (a, h) = with_threads(1, || {
+        let mut c = Ctl::default();
+        let a = run_checkpointed(&s, &p, &mut Silent, &mut c).unwrap();
+        (a, c.hash)
+    });
+    let bytes = with_threads(1, || {
+        let mut c = Ctl {
+            stop_at: 900,
+            ..Ctl::default()
+        };
+        run_checkpointed(&s, &p, &mut Silent, &mut c).unwrap_err();
+        c.bytes.unwrap()
+    });
+    let (b, h2) = with_threads(2, || {
+        let r: Restored = checkpoint::decode(&bytes, Path::new("c")).unwrap();
+        let mut c = Ctl::default();
+        let b = resume(r, &mut Silent, &mut c).unwrap();
+        (b, c.hash)
+    });
+    assert_same(&a, &b, "1 → 2 threads");
+    assert_eq!(h, h2);
+}
+
+#[test]
+fn a_checkpoint_of_another_format_version_is_refused() {
+    let s = quick_ucs(100);
+    let p = pack(&s).unwrap();
+    let mut c = Ctl {
+        stop_at: 50,
+        ..Ctl::default()
+    };
+    // The coupler's checkpoint encoded under the next version number.
+    struct Next(Ctl);
+    impl Checkpointer for Next {
+        fn request(&mut self) -> CheckpointRequest {
+            self.0.request()
+        }
+        fn save(&mut self, ck: &Checkpoint<'_>) -> Result<(), String> {
+            self.0.bytes = Some(
+                checkpoint::encode_version(ck, checkpoint::FORMAT_VERSION + 1)
+                    .map_err(|e| e.to_string())?,
+            );
+            Ok(())
+        }
+    }
+    let mut next = Next(std::mem::take(&mut c));
+    next.0.stop_at = 50;
+    run_checkpointed(&s, &p, &mut Silent, &mut next).unwrap_err();
+    let bytes = next.0.bytes.unwrap();
+    let e = match checkpoint::decode::<Restored>(&bytes, Path::new("runs/x/checkpoint.bin")) {
+        Ok(_) => panic!("a checkpoint of another version was read"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("runs/x/checkpoint.bin")
+            && e.contains(&format!(
+                "format version {}, but this hotfrac reads version {} only",
+                checkpoint::FORMAT_VERSION + 1,
+                checkpoint::FORMAT_VERSION
+            )),
+        "{e}"
+    );
+}
