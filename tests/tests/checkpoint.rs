@@ -115,7 +115,7 @@ fn check_resume(s: &Scenario, p: &Packing, threads: usize, fraction: f64) -> Cas
         assert!(full.hash.is_some());
         assert_eq!(
             first.seen + second.seen,
-            full.seen + 1,
+            full.seen,
             "the resumed run continues at the safe point it stopped at"
         );
 

@@ -14,6 +14,7 @@
 //! ```
 
 pub mod check;
+pub mod checkpoint;
 pub mod sweep;
 
 use anyhow::{Context, Result};
@@ -94,12 +95,24 @@ impl Observer for Bar {
 
 /// Run a scenario already loaded (its files relative to `base`), writing outputs into `out`.
 pub fn run_scenario(s: &Scenario, base: &Path, out: &Path, progress: bool) -> Result<RunRecord> {
+    run_scenario_with(s, base, out, progress, &mut hotfrac_coupler::NoCheckpoints)
+}
+
+/// [`run_scenario`] with checkpoints taken when `ctl` asks
+/// ([`checkpoint::DirCheckpoints`]: every so often and on Ctrl-C).
+pub fn run_scenario_with(
+    s: &Scenario,
+    base: &Path,
+    out: &Path,
+    progress: bool,
+    ctl: &mut dyn hotfrac_coupler::Checkpointer,
+) -> Result<RunRecord> {
     let packing = packing_for(s, base).with_context(|| format!("packing of `{}`", s.name))?;
     if let Some(p) = &s.specimen.save_packing {
         hotfrac_io::packing_file::save_packing(&base.join(p), &packing)?;
     }
     let mut bar = Bar::new(&s.name, progress);
-    let rec = hotfrac_coupler::run_lab(s, &packing, &mut bar);
+    let rec = hotfrac_coupler::run_checkpointed(s, &packing, &mut bar, ctl);
     bar.finish();
     let rec = rec.with_context(|| format!("running `{}`", s.name))?;
     hotfrac_io::outputs::write_run_dir_with(

@@ -29,6 +29,19 @@ enum Cmd {
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
+        /// Write a checkpoint into --out this often (wall-clock: `30s`, `5min`, `1h`); Ctrl-C
+        /// always writes one and stops.
+        #[arg(long, value_name = "DURATION", value_parser = hotfrac_cli::checkpoint::parse_duration)]
+        checkpoint_every: Option<std::time::Duration>,
+    },
+    /// Continue an interrupted run from the checkpoint in its directory, and write the
+    /// outputs of the whole run there.
+    Resume {
+        /// The run directory (holding `checkpoint.bin`).
+        dir: PathBuf,
+        /// Write a checkpoint this often (wall-clock: `30s`, `5min`, `1h`).
+        #[arg(long, value_name = "DURATION", value_parser = hotfrac_cli::checkpoint::parse_duration)]
+        checkpoint_every: Option<std::time::Duration>,
     },
     /// Validate a scenario without running it (every limit `run` applies); prints the schedule,
     /// the stable step, the disc count, the loading steps and a memory estimate.
@@ -70,6 +83,19 @@ fn main() {
     }
 }
 
+/// A run's result; an interruption (Ctrl-C) prints how to resume and exits with status 130.
+fn interrupted<T>(
+    r: Result<T>,
+    ctl: &hotfrac_cli::checkpoint::DirCheckpoints,
+) -> Result<T> {
+    r.inspect_err(|e| {
+        if let Some(hint) = hotfrac_cli::checkpoint::resume_hint(e, ctl) {
+            eprintln!("{hint}");
+            std::process::exit(130);
+        }
+    })
+}
+
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
@@ -78,8 +104,22 @@ fn real_main() -> Result<()> {
             .build_global()?;
     }
     match cli.cmd {
-        Cmd::Run { scenario, out } => {
-            let rec = hotfrac_cli::run_file(&scenario, &out, std::io::stderr().is_terminal())?;
+        Cmd::Run {
+            scenario,
+            out,
+            checkpoint_every,
+        } => {
+            let interrupt = hotfrac_cli::checkpoint::install_interrupt();
+            let mut ctl =
+                hotfrac_cli::checkpoint::DirCheckpoints::new(&out, checkpoint_every, interrupt);
+            let rec = hotfrac_io::scenario::load_scenario(&scenario)
+                .map_err(anyhow::Error::from)
+                .and_then(|s| {
+                    let base = hotfrac_cli::base_dir(&scenario);
+                    let tty = std::io::stderr().is_terminal();
+                    hotfrac_cli::run_scenario_with(&s, &base, &out, tty, &mut ctl)
+                });
+            let rec = interrupted(rec, &ctl)?;
             let s = &rec.summary;
             println!(
                 "{}: {} particles, {} bonds, {} steps in {:.1} s ({:.3e} particle-steps/s)",
@@ -131,6 +171,26 @@ fn real_main() -> Result<()> {
             }
             println!("  stopped: {}", s.stop_reason);
             println!("  outputs in {}", out.display());
+        }
+        Cmd::Resume {
+            dir,
+            checkpoint_every,
+        } => {
+            let interrupt = hotfrac_cli::checkpoint::install_interrupt();
+            let mut ctl =
+                hotfrac_cli::checkpoint::DirCheckpoints::new(&dir, checkpoint_every, interrupt);
+            let tty = std::io::stderr().is_terminal();
+            let rec = hotfrac_cli::checkpoint::resume_dir(&dir, tty, &mut ctl);
+            let rec = interrupted(rec, &ctl)?;
+            let s = &rec.summary;
+            println!(
+                "{}: resumed and finished: {} steps, {:.1} s over all sessions; stopped: {}",
+                s.scenario, s.steps, s.wall_seconds, s.stop_reason
+            );
+            if let Some(h) = ctl.state_hash {
+                println!("  final state hash {h:016x}");
+            }
+            println!("  outputs in {}", dir.display());
         }
         Cmd::Check { scenario } => {
             let mut bad = 0;

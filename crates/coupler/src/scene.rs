@@ -28,7 +28,7 @@ use crate::treatment::TreatState;
 use hotfrac_core::record::CrackCause;
 use hotfrac_core::Real;
 use hotfrac_hydraulics::{Borehole, BoreholeDrive, WallCondition, WallConditions};
-use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, Side, WallControl};
+use hotfrac_mechanics::{MechanicsPipeline, MechanicsWorld, NeighborMemo, Side, WallControl};
 use hotfrac_scenario::{InjectionSource, LabTest, Scenario};
 use serde::{Deserialize, Serialize};
 
@@ -69,14 +69,17 @@ pub struct Scene<'a> {
 }
 
 /// The state of a [`Scene`] borrowed for a checkpoint: every field but the scenario, the
-/// pipeline (rebuilt from the world), the observer and the running tick (kept by the
-/// executor's position). [`SceneState`] is the same read back.
+/// pipeline (rebuilt from the world and its [`NeighborMemo`]), the observer and the running
+/// tick (kept by the executor's position). [`SceneState`] is the same read back.
 #[derive(Serialize)]
 pub struct SceneView<'s> {
     /// [`Scene::bounds`].
     pub bounds: [Real; 4],
     /// [`Scene::world`].
     pub world: &'s MechanicsWorld,
+    /// What the pipeline keeps that decides later bits (the Verlet reference and the
+    /// sweep's contact order); the rest of it is rebuilt.
+    pub neighbors: NeighborMemo,
     /// [`Scene::heat`].
     pub heat: &'s Option<ThermalRun>,
     /// [`Scene::lab`].
@@ -103,6 +106,7 @@ impl<'s> SceneView<'s> {
         Self {
             bounds: scene.bounds,
             world: &scene.world,
+            neighbors: scene.pipe.memo(),
             heat: &scene.heat,
             lab: &scene.lab,
             treat: &scene.treat,
@@ -123,6 +127,8 @@ pub struct SceneState {
     pub bounds: [Real; 4],
     /// [`Scene::world`].
     pub world: MechanicsWorld,
+    /// What the pipeline kept that decides later bits.
+    pub neighbors: NeighborMemo,
     /// [`Scene::heat`].
     pub heat: Option<ThermalRun>,
     /// [`Scene::lab`].
@@ -186,7 +192,7 @@ impl<'a> Scene<'a> {
         st: SceneState,
         obs: &'a mut dyn Observer,
     ) -> Self {
-        let pipe = MechanicsPipeline::new(&st.world);
+        let pipe = MechanicsPipeline::restore(&st.world, st.neighbors);
         Self {
             scenario,
             bounds: st.bounds,

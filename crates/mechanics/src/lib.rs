@@ -49,4 +49,6 @@ pub use params::{
 };
 pub use particles::{Motion, ParticleSet};
 pub use walls::{Side, Wall, WallControl, WallSet};
-pub use world::{BreakCursor, Crack, MechanicsError, MechanicsPipeline, MechanicsWorld};
+pub use world::{
+    BreakCursor, Crack, MechanicsError, MechanicsPipeline, MechanicsWorld, NeighborMemo,
+};

@@ -319,6 +319,19 @@ impl SweepLayout {
         }
     }
 
+    /// The contact order of the last [`SweepLayout::order_contacts`], if made after the last
+    /// rebuild.
+    pub fn current_order(&self) -> Option<&[u32]> {
+        self.order_current().then_some(self.c_order.as_slice())
+    }
+
+    /// Take `order` as the contact order made after the last rebuild (a pipeline restored
+    /// from a checkpoint: the order of the per-block sums must be the one the run had).
+    pub fn restore_order(&mut self, order: Vec<u32>) {
+        self.c_order = order;
+        self.order_generation = Some(self.generation);
+    }
+
     /// Mark the particles of `near` (sorted) as [`NEAR_WALL`], and no others.
     pub fn set_wall_flags(&mut self, near: &[u32]) {
         for f in &mut self.flags {

@@ -318,6 +318,23 @@ pub struct Counters {
     pub steps: u64,
 }
 
+/// The two things a [`MechanicsPipeline`] keeps between steps that decide later bits: the
+/// Verlet list's reference positions and radii (when the next neighbour rebuild happens) and
+/// the contact order of the sweep (the order of the per-block energy sums). Everything else
+/// of the pipeline is rebuilt from the world; the candidate pairs are the world's contacts.
+/// A checkpoint stores this so that a resumed run equals an uninterrupted one to the bit.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct NeighborMemo {
+    /// Whether the neighbour lists were built (false: the next step rebuilds them anyway).
+    pub built: bool,
+    /// Positions at the last rebuild, m.
+    pub ref_pos: Vec<Vec2>,
+    /// Radii at the last rebuild, m.
+    pub ref_radius: Vec<Real>,
+    /// The sweep's contact order, if made after the last rebuild.
+    pub contact_order: Option<Vec<u32>>,
+}
+
 /// Scratch buffers, neighbour search and counters for stepping a [`MechanicsWorld`].
 pub struct MechanicsPipeline {
     broad: Box<dyn BroadPhase>,
@@ -386,6 +403,41 @@ impl MechanicsPipeline {
             initialised: false,
             counters: Counters::default(),
         }
+    }
+
+    /// What this pipeline keeps between steps that decides later bits ([`NeighborMemo`]).
+    pub fn memo(&self) -> NeighborMemo {
+        if !self.initialised {
+            return NeighborMemo::default();
+        }
+        NeighborMemo {
+            built: true,
+            ref_pos: self.verlet.ref_pos.clone(),
+            ref_radius: self.verlet.ref_radius.clone(),
+            contact_order: self.layout.current_order().map(<[u32]>::to_vec),
+        }
+    }
+
+    /// A pipeline for `world` in the state a pipeline with [`memo`](Self::memo) `memo` had:
+    /// the candidate pairs are the world's contacts, the layout is rebuilt from its bonds
+    /// and contacts, the caches (bond constants, wall list) are recomputed at the next step.
+    pub fn restore(world: &MechanicsWorld, memo: NeighborMemo) -> Self {
+        let mut p = Self::new(world);
+        let n = world.particles.len();
+        if !memo.built || memo.ref_pos.len() != n || memo.ref_radius.len() != n {
+            return p;
+        }
+        let c = &world.contacts;
+        let pairs = c.i.iter().zip(&c.j).map(|(&i, &j)| (i, j)).collect();
+        p.verlet = VerletList::restore(p.verlet.skin, pairs, memo.ref_pos, memo.ref_radius);
+        p.rebuild_csr(n, &world.bonds, &world.contacts);
+        if let Some(order) = memo.contact_order {
+            if order.len() == c.len() {
+                p.layout.restore_order(order);
+            }
+        }
+        p.initialised = true;
+        p
     }
 
     /// Name of the broad phase in use.

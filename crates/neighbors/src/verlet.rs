@@ -41,6 +41,20 @@ impl VerletList {
         }
     }
 
+    /// A list as a rebuild left it: the candidate `pairs` (sorted, i < j) found at the
+    /// reference positions and radii `ref_pos`, `ref_radius` (a run continued from a
+    /// checkpoint rebuilds at the same later steps as the run it continues).
+    pub fn restore(skin: f64, pairs: Vec<(u32, u32)>, ref_pos: Vec<Vec2>, ref_radius: Vec<f64>) -> Self {
+        Self {
+            skin,
+            pairs,
+            ref_pos,
+            ref_radius,
+            rebuilds: 0,
+            built: true,
+        }
+    }
+
     /// The largest `|x_i − x_i^ref| + max(0, r_i − r_i^ref)` since the last rebuild
     /// (infinite before the first build or when the particle count changed).
     pub fn max_drift(&self, pos: &[Vec2], radius: &[f64]) -> f64 {
