@@ -81,13 +81,24 @@ struct Case {
     size: usize,
 }
 
-/// The uninterrupted run, a run stopped at `fraction` of its safe points and resumed from the
-/// bytes, and a run checkpointed without stopping, at `threads`; all compared.
-fn check_resume(s: &Scenario, p: &Packing, threads: usize, fraction: f64) -> Case {
+/// Where to stop: at a fraction of the safe points, or at the n-th.
+#[derive(Clone, Copy)]
+enum Stop {
+    Fraction(f64),
+    At(u64),
+}
+
+/// The uninterrupted run, a run stopped at `stop` and resumed from the bytes, and a run
+/// checkpointed without stopping, at `threads`; all compared. `phase` names the phase the
+/// checkpoint must fall in.
+fn check_resume(s: &Scenario, p: &Packing, threads: usize, stop: Stop, phase: &str) -> Case {
     with_threads(threads, || {
         let mut full = Ctl::default();
         let a = run_checkpointed(s, p, &mut Silent, &mut full).expect("uninterrupted run");
-        let stop_at = ((full.seen as f64 * fraction) as u64).max(2);
+        let stop_at = match stop {
+            Stop::Fraction(f) => ((full.seen as f64 * f) as u64).max(2),
+            Stop::At(n) => n,
+        };
 
         let mut first = Ctl {
             stop_at,
@@ -107,6 +118,15 @@ fn check_resume(s: &Scenario, p: &Packing, threads: usize, fraction: f64) -> Cas
             restored.position.tick > 0,
             "checkpoint at the start of phase {}",
             restored.position.phase
+        );
+        let line = restored
+            .schedule
+            .iter()
+            .find(|l| l.starts_with(&format!("phase {}:", restored.position.phase + 1)))
+            .expect("the phase's line");
+        assert!(
+            line.contains(phase),
+            "checkpoint in `{line}`, not in phase `{phase}`"
         );
         let mut second = Ctl::default();
         let b = resume(restored, &mut Silent, &mut second).expect("resumed run");
@@ -200,7 +220,7 @@ fn a_resumed_ucs_equals_the_uninterrupted_run_at_one_and_two_threads() {
     let p = pack(&s).unwrap();
     assert!(p.len() > hotfrac_mechanics::world::CHUNK);
     for t in [1, 2] {
-        let c = check_resume(&s, &p, t, 0.6);
+        let c = check_resume(&s, &p, t, Stop::Fraction(0.6), "load ");
         println!(
             "ucs: {} discs, {} safe points, checkpoint {} bytes",
             p.len(),
@@ -214,8 +234,14 @@ fn a_resumed_ucs_equals_the_uninterrupted_run_at_one_and_two_threads() {
 fn a_resumed_furnace_treatment_equals_the_uninterrupted_run_at_one_and_two_threads() {
     let s = treated();
     let p = pack(&s).unwrap();
-    for (t, f) in [(1, 0.3), (2, 0.7)] {
-        let c = check_resume(&s, &p, t, f);
+    // In the furnace's heating phase (its 2nd increment of 3), and in the loading phase.
+    for (t, stop, phase) in [
+        (1, Stop::At(2), "heat "),
+        (2, Stop::At(2), "heat "),
+        (1, Stop::Fraction(0.8), "load "),
+        (2, Stop::Fraction(0.8), "load "),
+    ] {
+        let c = check_resume(&s, &p, t, stop, phase);
         println!(
             "heat_treated_ucs small: {} discs, {} safe points, checkpoint {} bytes",
             p.len(),
@@ -229,8 +255,13 @@ fn a_resumed_furnace_treatment_equals_the_uninterrupted_run_at_one_and_two_threa
 fn a_resumed_injection_equals_the_uninterrupted_run_at_one_and_two_threads() {
     let s = injection();
     let p = pack(&s).unwrap();
-    for (t, f) in [(1, 0.9), (2, 0.5)] {
-        let c = check_resume(&s, &p, t, f);
+    // In the consolidation and in the injection.
+    for (t, stop, phase) in [
+        (1, Stop::Fraction(0.9), "inject "),
+        (2, Stop::Fraction(0.9), "inject "),
+        (2, Stop::At(100), "consolidate "),
+    ] {
+        let c = check_resume(&s, &p, t, stop, phase);
         println!(
             "injection small: {} discs, {} safe points, checkpoint {} bytes",
             p.len(),
