@@ -509,3 +509,155 @@ fn record_vtk_writes_a_paraview_series_that_reads_back() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// ---- Non-finite values during a run (issue 11 item 3, the runtime half) --------------------
+//
+// A value forced to NaN in the middle of a run (by a stage wrapped around the real one) stops
+// it with an error naming the phase, the stage, the step and the particle (or the account).
+
+/// Runs the real stage `inner`; at its `at`-th run, first (or, with `after`, then) lets
+/// `poke` spoil the scene.
+struct Poke<F: FnMut(&mut hotfrac_coupler::scene::Scene) + Send> {
+    inner: Box<dyn hotfrac_coupler::CouplingStage>,
+    at: u64,
+    runs: u64,
+    after: bool,
+    poke: F,
+}
+
+impl<F: FnMut(&mut hotfrac_coupler::scene::Scene) + Send> hotfrac_coupler::CouplingStage
+    for Poke<F>
+{
+    fn stage(&self) -> hotfrac_coupler::Stage {
+        self.inner.stage()
+    }
+    fn run(
+        &mut self,
+        scene: &mut hotfrac_coupler::scene::Scene,
+        phase: &hotfrac_coupler::Phase,
+    ) -> Result<(), hotfrac_coupler::CouplerError> {
+        self.runs += 1;
+        let now = self.runs == self.at;
+        if now && !self.after {
+            (self.poke)(scene);
+        }
+        let r = self.inner.run(scene, phase);
+        if now && self.after {
+            (self.poke)(scene);
+        }
+        r
+    }
+}
+
+/// Run `s` with the stage `stage` wrapped in a [`Poke`]; the error.
+fn poked(
+    s: &hotfrac_scenario::Scenario,
+    stage: hotfrac_coupler::Stage,
+    at: u64,
+    after: bool,
+    poke: impl FnMut(&mut hotfrac_coupler::scene::Scene) + Send + 'static,
+) -> hotfrac_coupler::CouplerError {
+    let p = hotfrac_coupler::pack(s).unwrap();
+    let mut stages = hotfrac_coupler::stage::all_stages();
+    let inner = stages.remove(stage.index());
+    stages.insert(
+        stage.index(),
+        Box::new(Poke {
+            inner,
+            at,
+            runs: 0,
+            after,
+            poke,
+        }),
+    );
+    match hotfrac_coupler::run_with_stages(s, &p, stages, &mut hotfrac_coupler::Silent) {
+        Ok(_) => panic!("a run with a NaN forced into it finished"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn a_nan_force_mid_run_stops_it_naming_the_stage_the_step_and_the_particle() {
+    let s = hotfrac_tests::quick_ucs(800);
+    let e = poked(&s, hotfrac_coupler::Stage::Mechanics, 700, false, |sc| {
+        sc.world.particles.external_force[37] = hotfrac_core::Vec2::new(f64::NAN, 0.0);
+    });
+    let m = e.to_string();
+    println!("{m}");
+    assert!(
+        matches!(
+            e,
+            hotfrac_coupler::CouplerError::NonFinite {
+                phase: "load",
+                stage: "mechanics",
+                step: 700,
+                ..
+            }
+        ),
+        "{m}"
+    );
+    assert!(
+        m.contains("stage `mechanics`") && m.contains("step 700") && m.contains("particle 37 "),
+        "{m}"
+    );
+    assert!(m.contains("velocity") && m.contains("external force"), "{m}");
+}
+
+#[test]
+fn a_nan_in_the_energy_account_stops_the_run_instead_of_writing_null() {
+    // The stiffness ratio 1e-320 of the issue made the energy account NaN and wrote
+    // `energy_balance_error: null`; `check` refuses that value now (above), and a NaN that
+    // reaches the account anyway stops the run at the step it appeared.
+    let s = hotfrac_tests::quick_ucs(800);
+    let e = poked(&s, hotfrac_coupler::Stage::Mechanics, 300, true, |sc| {
+        sc.world.energy.friction = f64::NAN;
+    });
+    let m = e.to_string();
+    println!("{m}");
+    assert!(
+        m.contains("phase `settle`, stage `mechanics`, at mechanical step 300")
+            && m.contains("energy account is non-finite"),
+        "{m}"
+    );
+}
+
+#[test]
+fn a_nan_temperature_mid_treatment_stops_it_naming_the_heat_stage_and_the_particle() {
+    let mut s = hotfrac_tests::quick_ucs(400);
+    s.heat = Some(hotfrac_scenario::HeatSettings {
+        scheme: hotfrac_heat::HeatScheme::Explicit,
+        ..Default::default()
+    });
+    s.treatment = Some(hotfrac_scenario::Treatment {
+        target_c: 225.0,
+        rate_c_per_min: 20.0,
+        increment_c: 100.0,
+        relax_max_steps: 100,
+        ..Default::default()
+    });
+    let e = poked(&s, hotfrac_coupler::Stage::Heat, 2, false, |sc| {
+        // A conducting particle: the one nearest the centre (the furnace holds the outer ones).
+        let p = &sc.world.particles.pos;
+        let c = p.iter().fold(hotfrac_core::Vec2::ZERO, |a, &b| a + b) / p.len() as f64;
+        let k = (0..p.len())
+            .min_by(|&a, &b| p[a].distance(c).total_cmp(&p[b].distance(c)))
+            .unwrap();
+        sc.heat.as_mut().unwrap().state.temperature[k] = f64::NAN;
+    });
+    let m = e.to_string();
+    println!("{m}");
+    assert!(
+        matches!(
+            e,
+            hotfrac_coupler::CouplerError::NonFinite {
+                stage: "heat",
+                ..
+            }
+        ),
+        "{m}"
+    );
+    assert!(
+        m.contains("phase `heat`") && m.contains("non-finite temperature") && m.contains("particle "),
+        "{m}"
+    );
+}

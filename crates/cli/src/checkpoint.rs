@@ -132,6 +132,15 @@ pub fn resume_hint(e: &anyhow::Error, ctl: &DirCheckpoints) -> Option<String> {
 /// complete record: the series, frames and reports before the checkpoint are in it). The
 /// checkpoint is removed once the outputs are written (the run is complete).
 pub fn resume_dir(dir: &Path, progress: bool, ctl: &mut DirCheckpoints) -> Result<RunRecord> {
+    let path = hotfrac_io::checkpoint::path_in(dir);
+    if !path.is_file() {
+        anyhow::bail!(
+            "{} holds no checkpoint to resume ({}): a run writes one on Ctrl-C or with \
+             --checkpoint-every, and removes it once its outputs are complete",
+            dir.display(),
+            path.display()
+        );
+    }
     let r: Restored = hotfrac_io::checkpoint::read(dir)
         .with_context(|| format!("reading the checkpoint of {}", dir.display()))?;
     let s = r.scenario.clone();

@@ -43,7 +43,20 @@ pub fn run_with_schedule(
     schedule: &Schedule,
     obs: &mut dyn Observer,
 ) -> Result<RunRecord, CouplerError> {
-    rayon::scope(|_| run_here(s, packing, schedule, obs, &mut NoCheckpoints))
+    rayon::scope(|_| run_here(s, packing, schedule, obs, &mut NoCheckpoints, all_stages()))
+}
+
+/// [`run_lab`] with the stage values `stages` (one per [`Stage`](crate::Stage), in
+/// [`Stage::ALL`](crate::Stage::ALL) order) instead of [`all_stages`]: a stage wrapped to
+/// observe or to inject a fault (the tests of the non-finite checks force a NaN this way).
+pub fn run_with_stages(
+    s: &Scenario,
+    packing: &Packing,
+    stages: Vec<Box<dyn crate::CouplingStage>>,
+    obs: &mut dyn Observer,
+) -> Result<RunRecord, CouplerError> {
+    let schedule = Schedule::for_scenario(s);
+    rayon::scope(|_| run_here(s, packing, &schedule, obs, &mut NoCheckpoints, stages))
 }
 
 /// [`run_lab`] with checkpoints: at every safe point `ctl` may take one (and stop the run,
@@ -54,7 +67,9 @@ pub fn run_checkpointed(
     obs: &mut dyn Observer,
     ctl: &mut dyn Checkpointer,
 ) -> Result<RunRecord, CouplerError> {
-    rayon::scope(|_| run_here(s, packing, &Schedule::for_scenario(s), obs, ctl))
+    rayon::scope(|_| {
+        run_here(s, packing, &Schedule::for_scenario(s), obs, ctl, all_stages())
+    })
 }
 
 /// Continue a run from a checkpoint read back ([`Restored`]): the schedule is rebuilt from
@@ -118,6 +133,7 @@ fn run_here(
     schedule: &Schedule,
     obs: &mut dyn Observer,
     ctl: &mut dyn Checkpointer,
+    mut stages: Vec<Box<dyn crate::CouplingStage>>,
 ) -> Result<RunRecord, CouplerError> {
     validate(s)?;
     let b = packing.bounds;
@@ -167,7 +183,6 @@ fn run_here(
             scene.heat = Some(th);
         }
     }
-    let mut stages = all_stages();
     // The set-up's time counts in the run's wall time.
     let mut position = ExecPosition {
         wall_seconds: t_start.elapsed().as_secs_f64(),
