@@ -600,7 +600,10 @@ fn a_nan_force_mid_run_stops_it_naming_the_stage_the_step_and_the_particle() {
         m.contains("stage `mechanics`") && m.contains("step 700") && m.contains("particle 37 "),
         "{m}"
     );
-    assert!(m.contains("velocity") && m.contains("external force"), "{m}");
+    assert!(
+        m.contains("velocity") && m.contains("external force"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -649,15 +652,14 @@ fn a_nan_temperature_mid_treatment_stops_it_naming_the_heat_stage_and_the_partic
     assert!(
         matches!(
             e,
-            hotfrac_coupler::CouplerError::NonFinite {
-                stage: "heat",
-                ..
-            }
+            hotfrac_coupler::CouplerError::NonFinite { stage: "heat", .. }
         ),
         "{m}"
     );
     assert!(
-        m.contains("phase `heat`") && m.contains("non-finite temperature") && m.contains("particle "),
+        m.contains("phase `heat`")
+            && m.contains("non-finite temperature")
+            && m.contains("particle "),
         "{m}"
     );
 }

@@ -36,7 +36,7 @@ impl Checkpointer for Ctl {
         self.seen += 1;
         if self.stop_at > 0 && self.seen == self.stop_at {
             CheckpointRequest::SaveAndStop
-        } else if self.save_every > 0 && self.seen % self.save_every == 0 {
+        } else if self.save_every > 0 && self.seen.is_multiple_of(self.save_every) {
             CheckpointRequest::Save
         } else {
             CheckpointRequest::None
@@ -60,7 +60,11 @@ fn assert_same(a: &RunRecord, b: &RunRecord, what: &str) {
         assert_eq!(*x, y, "{what}: summary field `{name}` differs");
     }
     assert_eq!(comparable(&a.summary), comparable(&b.summary), "{what}");
-    assert_eq!(a.series.rows.len(), b.series.rows.len(), "{what}: series rows");
+    assert_eq!(
+        a.series.rows.len(),
+        b.series.rows.len(),
+        "{what}: series rows"
+    );
     for (k, (ra, rb)) in a.series.rows.iter().zip(&b.series.rows).enumerate() {
         let (ba, bb): (Vec<u64>, Vec<u64>) = (
             ra.iter().map(|v| v.to_bits()).collect(),

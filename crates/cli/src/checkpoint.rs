@@ -173,10 +173,21 @@ mod tests {
 
     #[test]
     fn bad_durations_say_what_is_allowed() {
-        for t in ["30", "5 minutes", "h", "-1s", "1e3s", "0s", "s30", "1.2.3s", ""] {
+        for t in [
+            "30",
+            "5 minutes",
+            "h",
+            "-1s",
+            "1e3s",
+            "0s",
+            "s30",
+            "1.2.3s",
+            "",
+        ] {
             let e = parse_duration(t).unwrap_err();
             assert!(
-                e.contains(&format!("`{t}`")) && (e.contains("s, min or h") || e.contains("more than 0 s")),
+                e.contains(&format!("`{t}`"))
+                    && (e.contains("s, min or h") || e.contains("more than 0 s")),
                 "{t}: {e}"
             );
         }

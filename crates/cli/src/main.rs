@@ -84,10 +84,7 @@ fn main() {
 }
 
 /// A run's result; an interruption (Ctrl-C) prints how to resume and exits with status 130.
-fn interrupted<T>(
-    r: Result<T>,
-    ctl: &hotfrac_cli::checkpoint::DirCheckpoints,
-) -> Result<T> {
+fn interrupted<T>(r: Result<T>, ctl: &hotfrac_cli::checkpoint::DirCheckpoints) -> Result<T> {
     r.inspect_err(|e| {
         if let Some(hint) = hotfrac_cli::checkpoint::resume_hint(e, ctl) {
             eprintln!("{hint}");

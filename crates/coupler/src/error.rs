@@ -19,7 +19,9 @@ pub enum CouplerError {
     #[error("fluid: {0}")]
     Fluid(hotfrac_hydraulics::HydraulicError),
     /// A stage produced a non-finite value: the run stops at once.
-    #[error("non-finite value in phase `{phase}`, stage `{stage}`, at mechanical step {step}: {what}")]
+    #[error(
+        "non-finite value in phase `{phase}`, stage `{stage}`, at mechanical step {step}: {what}"
+    )]
     NonFinite {
         /// The phase that ran.
         phase: &'static str,

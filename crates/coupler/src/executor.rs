@@ -30,11 +30,11 @@
 
 use crate::error::CouplerError;
 use crate::scene::Scene;
+use crate::scene::{SceneState, SceneView};
 use crate::schedule::{Schedule, Stage, StageEntry};
 use crate::stage::CouplingStage;
-use crate::scene::{SceneState, SceneView};
-use hotfrac_scenario::Scenario;
 use hotfrac_core::record::StageCount;
+use hotfrac_scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 

@@ -86,7 +86,10 @@ fn locate_mechanics(w: &MechanicsWorld) -> String {
         return s;
     }
     for wl in &w.walls.walls {
-        if ![wl.position, wl.velocity, wl.force].iter().all(|v| v.is_finite()) {
+        if ![wl.position, wl.velocity, wl.force]
+            .iter()
+            .all(|v| v.is_finite())
+        {
             return format!(
                 "the {:?} wall has a non-finite position, velocity or force ({:e} m, {:e} m/s, {:e} N)",
                 wl.side, wl.position, wl.velocity, wl.force
@@ -228,17 +231,26 @@ pub(crate) fn check_summary(s: &hotfrac_core::record::Summary) -> Result<(), Cou
         ("confining_stress_mpa", some(s.confining_stress_mpa)),
         ("tensile_strength_mpa", some(s.tensile_strength_mpa)),
         ("peak_strain", some(s.peak_strain)),
-        ("mean_dn_over_omega_at_peak", some(s.mean_dn_over_omega_at_peak)),
+        (
+            "mean_dn_over_omega_at_peak",
+            some(s.mean_dn_over_omega_at_peak),
+        ),
         ("conductivity_w_mk", some(s.conductivity_w_mk)),
         ("heat_balance_error", some(s.heat_balance_error)),
         ("treatment_temperature_c", some(s.treatment_temperature_c)),
         ("treatment_rate_c_per_min", some(s.treatment_rate_c_per_min)),
         ("breakdown_pressure_mpa", some(s.breakdown_pressure_mpa)),
-        ("peak_borehole_pressure_mpa", some(s.peak_borehole_pressure_mpa)),
+        (
+            "peak_borehole_pressure_mpa",
+            some(s.peak_borehole_pressure_mpa),
+        ),
         ("borehole_volume_m3", some(s.borehole_volume_m3)),
         ("injected_volume_m3", some(s.injected_volume_m3)),
         ("fluid_balance_error", some(s.fluid_balance_error)),
-        ("hydraulic_conductivity_m_s", some(s.hydraulic_conductivity_m_s)),
+        (
+            "hydraulic_conductivity_m_s",
+            some(s.hydraulic_conductivity_m_s),
+        ),
         ("steady_flow_in_out_m3_s[0]", flow[0]),
         ("steady_flow_in_out_m3_s[1]", flow[1]),
     ];

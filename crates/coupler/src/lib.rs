@@ -53,16 +53,14 @@ pub mod thermo;
 pub mod treatment;
 
 pub use error::CouplerError;
+pub use executor::Checkpoint;
 pub use executor::{
     run_schedule, run_schedule_from, CheckpointRequest, Checkpointer, ExecPosition, NoCheckpoints,
     Restored, StageCounters,
 };
-pub use executor::Checkpoint;
 pub use hotfrac_scenario::Scenario;
 pub use progress::{Observer, Progress, Silent};
-pub use run::{
-    resume, run_checkpointed, run_lab, run_with_schedule, run_with_stages, state_hash,
-};
+pub use run::{resume, run_checkpointed, run_lab, run_with_schedule, run_with_stages, state_hash};
 pub use schedule::{Boundary, Clock, Phase, Schedule, Stage, StageEntry, Until, WallPlan};
 pub use specimen::{pack, world_from_packing};
 pub use stage::CouplingStage;

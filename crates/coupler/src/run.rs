@@ -68,7 +68,14 @@ pub fn run_checkpointed(
     ctl: &mut dyn Checkpointer,
 ) -> Result<RunRecord, CouplerError> {
     rayon::scope(|_| {
-        run_here(s, packing, &Schedule::for_scenario(s), obs, ctl, all_stages())
+        run_here(
+            s,
+            packing,
+            &Schedule::for_scenario(s),
+            obs,
+            ctl,
+            all_stages(),
+        )
     })
 }
 
@@ -117,14 +124,23 @@ fn resume_here(
         )));
     }
     if scene.world.particles.len() != scene.world.particles.pos.len() {
-        return Err(CouplerError::Setup("the checkpoint's particle set is inconsistent".into()));
+        return Err(CouplerError::Setup(
+            "the checkpoint's particle set is inconsistent".into(),
+        ));
     }
     let bounds = scene.bounds;
     let mut scene = Scene::restore(&scenario, scene, obs);
     let mut stages = all_stages();
     let outcome = run_schedule_from(&schedule, &mut stages, &mut scene, &mut position, true, ctl)?;
     ctl.finished(state_hash(&scene));
-    finish(&scenario, &schedule, scene, outcome, position.wall_seconds, bounds)
+    finish(
+        &scenario,
+        &schedule,
+        scene,
+        outcome,
+        position.wall_seconds,
+        bounds,
+    )
 }
 
 fn run_here(
@@ -243,7 +259,9 @@ pub fn state_hash(scene: &Scene) -> u64 {
     for k in (0..b.len()).filter(|&k| b.state[k].alive) {
         let st = &b.state[k];
         h.word((b.i[k] as u64) << 32 | b.j[k] as u64);
-        for v in [st.us, st.theta, st.fn_, st.fs, st.m, st.un_prev, st.energy, st.damage] {
+        for v in [
+            st.us, st.theta, st.fn_, st.fs, st.m, st.un_prev, st.energy, st.damage,
+        ] {
             h.real(v);
         }
     }

@@ -187,11 +187,7 @@ impl<'a> Scene<'a> {
     }
 
     /// A scene continuing from a checkpoint's state: the pipeline is rebuilt from the world.
-    pub fn restore(
-        scenario: &'a Scenario,
-        st: SceneState,
-        obs: &'a mut dyn Observer,
-    ) -> Self {
+    pub fn restore(scenario: &'a Scenario, st: SceneState, obs: &'a mut dyn Observer) -> Self {
         let pipe = MechanicsPipeline::restore(&st.world, st.neighbors);
         Self {
             scenario,

@@ -489,8 +489,7 @@ impl Hydraulics {
 
     /// Rebuild the channel list if the topology changed.
     fn build_channels(&mut self, input: &HydraulicInput<'_>) -> Result<(), HydraulicError> {
-        if std::mem::take(&mut self.restored) && self.channels_revision == self.domains.revision()
-        {
+        if std::mem::take(&mut self.restored) && self.channels_revision == self.domains.revision() {
             self.incidence
                 .build(&self.ch_a, &self.ch_b, self.domains.slots() + 4)?;
         }

@@ -61,8 +61,12 @@ pub fn encode_version<T: Serialize>(state: &T, version: u32) -> Result<Vec<u8>, 
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&version.to_le_bytes());
     out.extend_from_slice(&0u64.to_le_bytes());
-    let out = postcard::to_extend(state, out)
-        .map_err(|e| format_err(Path::new(FILE_NAME), format!("cannot encode the state: {e}")))?;
+    let out = postcard::to_extend(state, out).map_err(|e| {
+        format_err(
+            Path::new(FILE_NAME),
+            format!("cannot encode the state: {e}"),
+        )
+    })?;
     let mut out = out;
     let n = (out.len() - HEADER) as u64;
     out[12..HEADER].copy_from_slice(&n.to_le_bytes());
@@ -110,7 +114,9 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8], path: &Path) -> Result<T, IoErr
     postcard::from_bytes(payload).map_err(|e| {
         format_err(
             path,
-            format!("the checkpoint's state does not decode ({e}); was it written by another build?"),
+            format!(
+                "the checkpoint's state does not decode ({e}); was it written by another build?"
+            ),
         )
     })
 }

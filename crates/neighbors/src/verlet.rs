@@ -44,7 +44,12 @@ impl VerletList {
     /// A list as a rebuild left it: the candidate `pairs` (sorted, i < j) found at the
     /// reference positions and radii `ref_pos`, `ref_radius` (a run continued from a
     /// checkpoint rebuilds at the same later steps as the run it continues).
-    pub fn restore(skin: f64, pairs: Vec<(u32, u32)>, ref_pos: Vec<Vec2>, ref_radius: Vec<f64>) -> Self {
+    pub fn restore(
+        skin: f64,
+        pairs: Vec<(u32, u32)>,
+        ref_pos: Vec<Vec2>,
+        ref_radius: Vec<f64>,
+    ) -> Self {
         Self {
             skin,
             pairs,
