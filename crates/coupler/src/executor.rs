@@ -17,7 +17,9 @@
 //! asks its [`Checkpointer`] whether it wants a checkpoint; if so it hands it a
 //! [`Checkpoint`] of the whole state: its [`ExecPosition`] (phase, tick, counters, the reason
 //! the last phase ended) and the scene's state. The pipelines (neighbour search, caches, solver
-//! workspaces) are not part of it: they are rebuilt from the state, and give the same bits.
+//! workspaces) are not part of it: they are rebuilt from the state, and give the same bits
+//! (the mechanics pipeline from the world and its `NeighborMemo`: the Verlet reference and
+//! the contact order, which decide when the next rebuild happens and the order of the sums).
 //! [`run_schedule_from`] continues from a position: the phase's boundary was applied before
 //! the checkpoint (its effects are in the state), so it is not applied again.
 //!
