@@ -115,7 +115,7 @@ pub trait Checkpointer: Send {
     /// Store `ck` (serialize it now: it borrows the running scene). An error stops the run.
     fn save(&mut self, ck: &Checkpoint<'_>) -> Result<(), String>;
     /// Called once when the run's schedule is done, with the final state's
-    /// [`state_hash`](crate::run::state_hash) (equal for a resumed and an uninterrupted run).
+    /// [`state_hash`](crate::state_hash) (equal for a resumed and an uninterrupted run).
     fn finished(&mut self, _state_hash: u64) {}
 }
 
