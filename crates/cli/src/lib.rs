@@ -14,6 +14,7 @@
 //! ```
 
 pub mod check;
+pub mod checkpoint;
 pub mod sweep;
 
 use anyhow::{Context, Result};
@@ -159,7 +160,7 @@ pub fn run_scenario(s: &Scenario, base: &Path, out: &Path, progress: bool) -> Re
         progress,
         overwrite: false,
     };
-    run_scenario_with(s, base, out, &options)
+    run_scenario_with(s, base, out, &options, &mut hotfrac_coupler::NoCheckpoints)
 }
 
 /// [`run_scenario`] with `options`. The series rows and `run.mcap` messages are written as they
@@ -167,11 +168,15 @@ pub fn run_scenario(s: &Scenario, base: &Path, out: &Path, progress: bool) -> Re
 /// The summary's `stages` gain `packing` (making or loading the packing) and `outputs` (the
 /// writes of the records streamed while the run went, runs = records), around the coupler's
 /// `setup` and the schedule's stages.
+///
+/// Checkpoints are taken when `ctl` asks ([`checkpoint::DirCheckpoints`]: every so often and
+/// on Ctrl-C).
 pub fn run_scenario_with(
     s: &Scenario,
     base: &Path,
     out: &Path,
     options: &RunOptions,
+    ctl: &mut dyn hotfrac_coupler::Checkpointer,
 ) -> Result<RunRecord> {
     let t_packing = Instant::now();
     let packing = packing_for(s, base).with_context(|| format!("packing of `{}`", s.name))?;
@@ -199,7 +204,7 @@ pub fn run_scenario_with(
         records: 0,
         seconds: t_start.elapsed().as_secs_f64(),
     };
-    let rec = hotfrac_coupler::run_lab(s, &packing, &mut obs);
+    let rec = hotfrac_coupler::run_checkpointed(s, &packing, &mut obs, ctl);
     obs.bar.finish();
     let mut rec = rec.with_context(|| format!("running `{}`", s.name))?;
     if let Some(e) = obs.error.take() {
@@ -242,7 +247,13 @@ pub fn run_file(path: &Path, out: &Path, progress: bool) -> Result<RunRecord> {
 /// Load a scenario file and run it with `options`.
 pub fn run_file_with(path: &Path, out: &Path, options: &RunOptions) -> Result<RunRecord> {
     let s = load_scenario(path)?;
-    run_scenario_with(&s, &base_dir(path), out, options)
+    run_scenario_with(
+        &s,
+        &base_dir(path),
+        out,
+        options,
+        &mut hotfrac_coupler::NoCheckpoints,
+    )
 }
 
 /// The directory scenario-relative paths are resolved against.

@@ -18,6 +18,7 @@ pub const THERMAL_PART: RecordPart<'static> = RecordPart::Physics {
 };
 
 /// The heat state of a scene and everything that advances it.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct ThermalRun {
     /// Temperature laws and α_i.
     pub laws: ThermoLaws,
@@ -25,7 +26,8 @@ pub struct ThermalRun {
     pub state: HeatState,
     /// The conduction network.
     pub links: ConductionLinks,
-    /// The explicit solver.
+    /// The explicit solver (workspaces and caches only: rebuilt, not kept in a checkpoint).
+    #[serde(skip)]
     pub solver: HeatSolver,
     /// The heat account.
     pub account: HeatAccount,

@@ -42,6 +42,7 @@
 //! ```
 
 pub mod atomic;
+pub mod checkpoint;
 pub mod csv;
 pub mod error;
 pub mod json;
