@@ -28,7 +28,7 @@ use hotfrac_heat::{
 use hotfrac_hydraulics::{Hydraulics, TopologyChange};
 
 /// The fluid's heat in a scene with heat and fluid.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct FluidHeat {
     /// ρ_f, c_f, h, T_f (Table 4).
     pub params: FluidHeatParameters,

@@ -120,7 +120,7 @@ impl FluidHeatParameters {
 }
 
 /// Fluid temperature and booked volume per domain slot (indexed like the hydraulics' slots).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct DomainHeat {
     /// Fluid temperature of each slot, °C (0 for slots without fluid).
     pub temperature: Vec<Real>,
@@ -241,7 +241,7 @@ impl DomainHeat {
 
 /// The particles of each domain's ring and their arc length inside it (compressed rows):
 /// slot `f` holds `particle[offsets[f]..offsets[f + 1]]` with `arc_m[..]` (m).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct DomainArcs {
     /// Row starts, one per slot plus one.
     pub offsets: Vec<u32>,
@@ -285,7 +285,7 @@ impl DomainArcs {
 }
 
 /// What one exchange did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ExchangeReport {
     /// Heat the particles received from the fluid, J/m (negative: the fluid was heated).
     pub to_rock_j: Real,
@@ -482,7 +482,7 @@ pub struct FluidStep<'a> {
 }
 
 /// Advection through the channels (Eq. 26–27) with reused buffers (no allocation once sized).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Advector {
     order: Vec<u32>,
     in_start: Vec<u32>,
@@ -737,7 +737,7 @@ impl Advector {
 /// spilled + boundary, where `boundary` is what prescribed particles (furnace, held bands)
 /// supplied (the particle [`HeatAccount`](crate::HeatAccount)'s `boundary_in` since this
 /// account started).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FluidHeatAccount {
     /// E_0, J/m.
     pub initial: Real,
