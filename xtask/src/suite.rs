@@ -344,6 +344,7 @@ mod tests {
             if let hotfrac_scenario::LabTest::Injection(i) = &mut s.test {
                 i.borehole_radius_m = 2e-3;
                 i.max_time_s = 5e-5;
+                i.stable_window_s = 2e-5;
                 i.sigma_x_mpa = sigma;
                 i.sigma_y_mpa = sigma;
                 i.consolidation_steps = 2000;
