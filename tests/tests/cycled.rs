@@ -212,7 +212,7 @@ fn heat_and_cool(mechanics: TreatmentMechanics, rate: Real, to_c: Real) -> (Real
                 max_fn = max_fn.max(f);
             }
         }
-        ts.end_phase(&w, &th, report, false);
+        ts.end_phase(&w, &th, report, false, &mut hotfrac_coupler::Silent);
     }
     let broken = w.bonds.state.iter().filter(|b| !b.alive).count();
     (max_fn, broken)
