@@ -252,20 +252,56 @@ impl MechanicsWorld {
     /// pair is in contact), D_s = the tangential offset of the two material points that met at
     /// the bond when it was created.
     pub fn crack_opening(&self, c: &Crack) -> (Real, Real) {
+        self.pair_opening(c.i, c.j, c.gap0, c.angle_i, c.angle_j)
+    }
+
+    /// The same opening (Eq. 28) for the bond `k` of [`MechanicsWorld::bonds`], alive or not:
+    /// D_n = max(0, u_n) with u_n = d − (r_i + r_j + g0) the bond's normal displacement, D_s
+    /// the tangential offset of its two material points.
+    pub fn bond_opening(&self, k: usize) -> (Real, Real) {
+        let b = &self.bonds;
+        self.pair_opening(b.i[k], b.j[k], b.gap0[k], b.angle_i[k], b.angle_j[k])
+    }
+
+    /// The opening (D_n, D_s) of Eq. 28 of the pair (i, j) bonded with gap `gap0` and body-frame
+    /// angles `angle_i`, `angle_j` at creation.
+    fn pair_opening(&self, i: u32, j: u32, gap0: Real, angle_i: Real, angle_j: Real) -> (Real, Real) {
         let p = &self.particles;
-        let (i, j) = (c.i as usize, c.j as usize);
+        let (i, j) = (i as usize, j as usize);
         let d = p.pos[j] - p.pos[i];
         let dist = d.length();
         let n = d / dist;
         let t = Vec2::new(-n.y, n.x);
         let (ri, rj) = (p.radius[i], p.radius[j]);
-        let ai = c.angle_i + p.rot[i];
-        let aj = c.angle_j + p.rot[j];
-        let pi = p.pos[i] + (ri + 0.5 * c.gap0) * Vec2::new(ai.cos(), ai.sin());
-        let pj = p.pos[j] + (rj + 0.5 * c.gap0) * Vec2::new(aj.cos(), aj.sin());
+        let ai = angle_i + p.rot[i];
+        let aj = angle_j + p.rot[j];
+        let pi = p.pos[i] + (ri + 0.5 * gap0) * Vec2::new(ai.cos(), ai.sin());
+        let pj = p.pos[j] + (rj + 0.5 * gap0) * Vec2::new(aj.cos(), aj.sin());
         let delta = pj - pi;
-        let dn = (dist - (ri + rj + c.gap0)).max(0.0);
+        let dn = (dist - (ri + rj + gap0)).max(0.0);
         (dn, delta.dot(t).abs())
+    }
+
+    /// The compressive normal force of the contact of the pair (i, j) now (N/m, compression
+    /// positive), 0 when the pair does not touch.
+    pub fn contact_compression(&self, i: u32, j: u32) -> Real {
+        let c = &self.contacts;
+        let k = crate::pair::pair_key(i.min(j), i.max(j));
+        // The candidates are sorted by pair key (ContactSet).
+        let (mut lo, mut hi) = (0, c.i.len());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if crate::pair::pair_key(c.i[mid], c.j[mid]) < k {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        if lo < c.i.len() && crate::pair::pair_key(c.i[lo], c.j[lo]) == k {
+            c.state[lo].fn_.max(0.0)
+        } else {
+            0.0
+        }
     }
 
     /// Total number of particles × steps so far.
