@@ -9,6 +9,10 @@
 //!   UCS, biaxial and treated scenes, whose bonds are confined (37 → 51, 21 → 114 and 16 → 36
 //!   cracks); they were re-recorded then. Tension and conductivity, which it cannot move, still
 //!   carry the old loops' values.
+//! - the mean D_n/ω of Table 3 now runs over every crack of Eq. 28's text (removed and damaged
+//!   bonds, D_n = 0 under a compressive normal force; issue 9, docs/model.md): the summary
+//!   hashes of the UCS, biaxial, tension and treated scenes were re-recorded; their series
+//!   hashes and crack counts, the physics, are unchanged.
 
 use hotfrac_core::record::RunRecord;
 use hotfrac_scenario::{Conductivity, HeatSettings, LabTest, Scenario, Treatment};
@@ -91,7 +95,7 @@ fn uniaxial_compression_is_unchanged() {
     check(
         quick_ucs(1500),
         (
-            0xb0b568be7b76a3ae,
+            0x5f54255922a7d464,
             0xe1631f432071c9a3,
             0xcbf29ce484222325,
             51,
@@ -106,7 +110,7 @@ fn biaxial_compression_is_unchanged() {
     check(
         s,
         (
-            0x64698eae0710aca9,
+            0x76358b6a2cc9c35a,
             0x8331815469ad700d,
             0xcbf29ce484222325,
             114,
@@ -119,7 +123,7 @@ fn direct_tension_is_unchanged() {
     check(
         quick_tension(5000),
         (
-            0xe4200e4df686cb31,
+            0xde60cd72be93a6a4,
             0xf7e0144071e343c5,
             0xcbf29ce484222325,
             0,
@@ -132,7 +136,7 @@ fn a_furnace_treatment_then_ucs_is_unchanged() {
     check(
         treated(),
         (
-            0x287d093c589f568a,
+            0xcee782ed8b84dab6,
             0x691457e15030c684,
             0x239f0cad75a20848,
             36,
