@@ -290,17 +290,6 @@ pub(crate) fn fig7(suite: &mut Suite) -> Result<()> {
         })
         .collect();
     let tf: Vec<f64> = window.iter().map(|w| w.0).collect();
-    if std::env::var_os("HOTFRAC_DIAG").is_some() {
-        for (r, &u) in runs.iter().zip(&until) {
-            let win: Vec<&hotfrac_core::record::CrackRow> = r.cracks.iter().filter(|c| c.time_s <= u).collect();
-            let nw = win.len() as f64;
-            let mode = win.iter().filter(|c| c.mode == hotfrac_core::record::CrackMode::Tensile).count() as f64 / nw;
-            let closed = win.iter().filter(|c| c.dn_m == 0.0).count() as f64 / nw;
-            let all = r.cracks.iter().filter(|c| c.width_m > 0.0 && c.dn_m >= c.ds_m).count() as f64 / r.cracks.len() as f64;
-            let mean: f64 = win.iter().filter(|c| c.width_m > 0.0).map(|c| c.dn_m / c.width_m).sum::<f64>() / nw;
-            println!("DIAG fig7 s3 {:?}: window {} mode-tensile {mode:.3} closed {closed:.3} mean dn/w {mean:.3}; at stop {} open-share {all:.3}", r.summary.confining_stress_mpa, win.len(), r.cracks.len());
-        }
-    }
     let ax: Vec<f64> = runs
         .iter()
         .zip(&until)
