@@ -277,16 +277,16 @@ pub(crate) fn fig7(suite: &mut Suite) -> Result<()> {
     // The paper measures the proportion of tensile failure by D_n/ω (§4, Table 3): a crack is
     // shear-dominated when its tangential offset exceeds its opening, D_s > D_n. Both measures
     // use the cracks formed up to 0.3 % strain past the peak, the same window as fig6, so that
-    // runs of different post-peak length compare.
+    // runs of different post-peak length compare; the lab reads their openings at that moment
+    // too (`Summary::opening_share_past_peak`; until issue 9 they were read at the stop, up to
+    // 0.5 % strain later in some runs than in others).
     let until: Vec<f64> = runs.iter().map(|r| time_past_peak(r, 0.3)).collect();
     let window: Vec<(f64, usize)> = runs
         .iter()
-        .zip(&until)
-        .map(|(r, &u)| {
-            share(
-                r.cracks.iter().filter(|c| c.time_s <= u && c.width_m > 0.0),
-                |c| c.dn_m >= c.ds_m,
-            )
+        .map(|r| match r.summary.opening_share_past_peak {
+            Some((v, n)) if n >= MIN_CRACKS_FOR_SHARE => (v, n),
+            Some((_, n)) => (f64::NAN, n),
+            None => (f64::NAN, 0),
         })
         .collect();
     let tf: Vec<f64> = window.iter().map(|w| w.0).collect();
@@ -327,7 +327,7 @@ pub(crate) fn fig7(suite: &mut Suite) -> Result<()> {
         "fig7",
         ok,
         &format!(
-            "opening-dominated share (D_n ≥ D_s) up to 0.3 % past the peak {:?} over {:?} cracks (ρ {rt:.2}); at stop, 0 MPa {n0} cracks; {}; lateral alignment of crack bonds {:?} (ρ {ra:.2})",
+            "opening-dominated share (D_n ≥ D_s) of the cracks 0.3 % past the peak, read then, {:?} over {:?} cracks (ρ {rt:.2}); at stop, 0 MPa {n0} cracks; {}; lateral alignment of crack bonds {:?} (ρ {ra:.2})",
             tf.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
             window.iter().map(|w| w.1).collect::<Vec<_>>(),
             high.join("; "),

@@ -180,6 +180,12 @@ pub struct Summary {
     pub cracks_shear: usize,
     /// Mean D_n/ω over cracks existing at peak stress (Table 3).
     pub mean_dn_over_omega_at_peak: Option<f64>,
+    /// The removed bonds that exist 0.3 % axial strain past the peak (compression tests) and
+    /// the share of them, among those with ω > 0, that opened at least as much as they slipped
+    /// (D_n ≥ D_s, Eq. 28), their openings read at that moment: `(share, cracks with ω > 0)`;
+    /// `None` if the run stopped before 0.3 % past its peak or has no such crack. Fig. 7.
+    #[serde(default)]
+    pub opening_share_past_peak: Option<(f64, usize)>,
     /// Relative energy balance error |W_ext − (E_k + E_s + E_damp + E_fric + E_frac)| / W_ext.
     pub energy_balance_error: f64,
     /// Why the run stopped.

@@ -104,6 +104,24 @@ pub const COLUMNS: &[(&str, &str)] = &[
     ("loading", "1 during the loading phase, 0 before"),
 ];
 
+/// How far past the peak, in % axial strain, the lab reads the cracks' openings for Fig. 7 (the
+/// window of the suite's fig6 residual and fig7 share).
+pub const PAST_PEAK_PCT: Real = 0.3;
+
+/// The share of the removed bonds with ω > 0 whose opening is at least their slip
+/// (D_n ≥ D_s, Eq. 28, the openings now), and how many have ω > 0; `None` for none.
+fn opening_share(w: &MechanicsWorld) -> Option<(Real, usize)> {
+    let (mut n, mut k) = (0usize, 0usize);
+    for c in &w.cracks {
+        let (dn, ds) = w.crack_opening(c);
+        if (dn * dn + ds * ds).sqrt() > 0.0 {
+            n += 1;
+            k += (dn >= ds) as usize;
+        }
+    }
+    (n > 0).then(|| (k as Real / n as Real, n))
+}
+
 /// What the lab stages measure into, and the lab's own boundary state (grips, sizes).
 pub struct LabState {
     tension: bool,
@@ -130,6 +148,7 @@ pub struct LabState {
     peak_strain: Real,
     peak_frame: Option<ParticleFrame>,
     dn_over_omega_at_peak: Option<Real>,
+    opening_share_past_peak: Option<(Real, usize)>,
     /// Temperatures of a treated specimen (after the treatment), for the frames.
     pub temperature: Option<Vec<Real>>,
 }
@@ -154,6 +173,7 @@ impl LabState {
             peak_strain: 0.0,
             peak_frame: None,
             dn_over_omega_at_peak: None,
+            opening_share_past_peak: None,
             temperature: None,
         }
     }
@@ -277,6 +297,13 @@ impl LabState {
                 self.peak_strain = strain.abs();
                 self.dn_over_omega_at_peak = mean_dn_over_omega(w);
                 self.peak_frame = Some(frame_of(w, self.temperature.as_deref()));
+                // A new peak: the reading 0.3 % past it is still to come.
+                self.opening_share_past_peak = None;
+            } else if !self.tension
+                && self.opening_share_past_peak.is_none()
+                && strain.abs() * 100.0 >= self.peak_strain * 100.0 + PAST_PEAK_PCT
+            {
+                self.opening_share_past_peak = opening_share(w);
             }
         }
         obs.progress(&Progress {
@@ -376,6 +403,7 @@ impl LabState {
             cracks_tensile: nt,
             cracks_shear: cracks.len() - nt,
             mean_dn_over_omega_at_peak: self.dn_over_omega_at_peak,
+            opening_share_past_peak: self.opening_share_past_peak,
             thermal_cracks: cracks.iter().filter(|c| c.is_thermal()).count(),
             ..Default::default()
         };
@@ -403,4 +431,51 @@ pub fn crack_rows(w: &MechanicsWorld) -> Vec<CrackRow> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hotfrac_core::record::CrackCause;
+    use hotfrac_mechanics::{BondSet, Crack, ParticleSet, WallControl, WallSet};
+
+    #[test]
+    fn the_opening_share_counts_removed_bonds_with_a_width() {
+        const R: Real = 1e-3;
+        // Three touching pairs 1 m apart, bonded along x, all removed.
+        let mut pos = Vec::new();
+        for k in 0..3 {
+            pos.push(Vec2::new(k as Real, 0.0));
+            pos.push(Vec2::new(k as Real + 2.0 * R, 0.0));
+        }
+        let p = ParticleSet::new(pos, vec![R; 6], 2630.0, 0.0);
+        let pairs = [(0, 1), (2, 3), (4, 5)];
+        let b = BondSet::new(&pairs, &[0.0; 3], &p.pos, &p.rot);
+        let walls = WallSet::new([-10.0, -10.0, 10.0, 10.0], [WallControl::Absent; 4]);
+        let mut w =
+            MechanicsWorld::new(p, b, walls, Default::default(), Default::default()).unwrap();
+        assert_eq!(opening_share(&w), None);
+        for k in 0..3 {
+            w.bonds.state[k].alive = false;
+            w.cracks.push(Crack {
+                time: 0.0,
+                i: w.bonds.i[k],
+                j: w.bonds.j[k],
+                mode: CrackMode::Tensile,
+                midpoint: Vec2::ZERO,
+                gap0: 0.0,
+                angle_i: w.bonds.angle_i[k],
+                angle_j: w.bonds.angle_j[k],
+                cause: CrackCause::Mechanical,
+            });
+        }
+        // Pair 0 opened 3 µm and slipped 1 µm (opening-dominated); pair 1 opened 1 µm and
+        // slipped 3 µm; pair 2 did not move (ω = 0, no ratio).
+        w.particles.pos[1] += Vec2::new(3e-6, 1e-6);
+        w.particles.pos[3] += Vec2::new(1e-6, 3e-6);
+        assert_eq!(opening_share(&w), Some((0.5, 2)));
+        // Pair 1 slips back to just under its opening: now opening-dominated too.
+        w.particles.pos[3] += Vec2::new(0.0, -2.0 * 1e-6 - 1e-9);
+        assert_eq!(opening_share(&w), Some((1.0, 2)));
+    }
 }
