@@ -265,7 +265,14 @@ impl MechanicsWorld {
 
     /// The opening (D_n, D_s) of Eq. 28 of the pair (i, j) bonded with gap `gap0` and body-frame
     /// angles `angle_i`, `angle_j` at creation.
-    fn pair_opening(&self, i: u32, j: u32, gap0: Real, angle_i: Real, angle_j: Real) -> (Real, Real) {
+    fn pair_opening(
+        &self,
+        i: u32,
+        j: u32,
+        gap0: Real,
+        angle_i: Real,
+        angle_j: Real,
+    ) -> (Real, Real) {
         let p = &self.particles;
         let (i, j) = (i as usize, j as usize);
         let d = p.pos[j] - p.pos[i];
