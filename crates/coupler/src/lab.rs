@@ -108,13 +108,14 @@ pub const COLUMNS: &[(&str, &str)] = &[
 /// window of the suite's fig6 residual and fig7 share).
 pub const PAST_PEAK_PCT: Real = 0.3;
 
-/// The share of the removed bonds with ω > 0 whose opening is at least their slip
+/// The share of the removed bonds with ω > 10⁻¹⁵ m whose opening is at least their slip
 /// (D_n ≥ D_s, Eq. 28, the openings now), and how many have ω > 0; `None` for none.
 fn opening_share(w: &MechanicsWorld) -> Option<(Real, usize)> {
     let (mut n, mut k) = (0usize, 0usize);
     for c in &w.cracks {
         let (dn, ds) = w.crack_opening(c);
-        if (dn * dn + ds * ds).sqrt() > 0.0 {
+        // ω below 10⁻¹⁵ m is rounding (as in `mean_dn_over_omega`).
+        if (dn * dn + ds * ds).sqrt() > 1e-15 {
             n += 1;
             k += (dn >= ds) as usize;
         }
@@ -470,9 +471,10 @@ mod tests {
             });
         }
         // Pair 0 opened 3 µm and slipped 1 µm (opening-dominated); pair 1 opened 1 µm and
-        // slipped 3 µm; pair 2 did not move (ω = 0, no ratio).
+        // slipped 3 µm; pair 2 was pressed 1 µm together without slip (ω = 0, no ratio).
         w.particles.pos[1] += Vec2::new(3e-6, 1e-6);
         w.particles.pos[3] += Vec2::new(1e-6, 3e-6);
+        w.particles.pos[5] += Vec2::new(-1e-6, 0.0);
         assert_eq!(opening_share(&w), Some((0.5, 2)));
         // Pair 1 slips back to just under its opening: now opening-dominated too.
         w.particles.pos[3] += Vec2::new(0.0, -2.0 * 1e-6 - 1e-9);
