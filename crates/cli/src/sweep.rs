@@ -148,7 +148,13 @@ fn run_point(sweep: &Sweep, i: usize, base_dir: &Path, dir: &Path) -> Result<()>
         progress: false,
         overwrite: true,
     };
-    crate::run_scenario_with(&s, base_dir, dir, &options, &mut hotfrac_coupler::NoCheckpoints)?;
+    crate::run_scenario_with(
+        &s,
+        base_dir,
+        dir,
+        &options,
+        &mut hotfrac_coupler::NoCheckpoints,
+    )?;
     Ok(())
 }
 

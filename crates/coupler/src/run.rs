@@ -19,11 +19,11 @@ use hotfrac_core::record::{
     CrackCause, PhysicsRecord, RecordClock, RunRecord, StageCount, Summary,
 };
 use hotfrac_core::{Real, Vec2, ROOM_TEMPERATURE_C};
-use std::time::Instant;
 use hotfrac_hydraulics::Borehole;
 use hotfrac_mechanics::MechanicsPipeline;
 use hotfrac_packing::Packing;
 use hotfrac_scenario::{LabTest, Scenario};
+use std::time::Instant;
 
 /// Run a scene on a packing with the schedule its scenario needs.
 ///
@@ -217,7 +217,14 @@ fn run_here(
     let mut position = ExecPosition::default();
     let outcome = run_schedule_from(schedule, &mut stages, &mut scene, &mut position, false, ctl)?;
     ctl.finished(state_hash(&scene));
-    finish(s, schedule, scene, outcome, (setup, position.wall_seconds), b)
+    finish(
+        s,
+        schedule,
+        scene,
+        outcome,
+        (setup, position.wall_seconds),
+        b,
+    )
 }
 
 /// FNV-1a over 64-bit words.
