@@ -1518,7 +1518,7 @@ fn cracks_schema() -> Value {
                         "dn_m": num("m, normal opening"),
                         "ds_m": num("m, tangential offset"),
                         "width_m": num("m, crack width"),
-                        "cause": {"type": "string", "enum": ["mechanical", "thermal", "hydraulic"], "description": "what made the crack (the coupler's running stage)"}
+                        "cause": {"type": "string", "enum": ["mechanical", "thermal", "hydraulic", "cooling"], "description": "what made the crack (the coupler's running stage)"}
                     }
                 }
             }
