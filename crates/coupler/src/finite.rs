@@ -102,20 +102,12 @@ fn locate_mechanics(w: &MechanicsWorld) -> String {
 /// Whether the mechanics' reductions of the last step are finite: the energy account (sums
 /// over every pair and particle) and the wall forces (sums over every wall contact).
 fn mechanics_finite(w: &MechanicsWorld) -> bool {
-    let e = &w.energy;
-    [
-        e.external_work,
-        e.kinetic,
-        e.strain,
-        e.damping,
-        e.friction,
-        e.bond_fracture,
-        w.time,
-        w.dt,
-    ]
-    .iter()
-    .chain(w.walls.walls.iter().map(|wl| &wl.force))
-    .all(|v| v.is_finite())
+    w.energy
+        .terms()
+        .iter()
+        .chain(&[w.time, w.dt])
+        .chain(w.walls.walls.iter().map(|wl| &wl.force))
+        .all(|v| v.is_finite())
 }
 
 fn non_finite(scene: &Scene, phase: &Phase, stage: Stage, what: String) -> CouplerError {

@@ -298,19 +298,9 @@ pub fn state_hash(scene: &Scene) -> u64 {
             h.real(v);
         }
     }
-    let e = &w.energy;
-    for v in [
-        w.time,
-        w.dt,
-        e.external_work,
-        e.kinetic,
-        e.strain,
-        e.damping,
-        e.friction,
-        e.bond_fracture,
-    ] {
-        h.real(v);
-    }
+    h.real(w.time);
+    h.real(w.dt);
+    w.energy.terms().iter().for_each(|&v| h.real(v));
     h.word(w.step);
     h.word(w.cracks.len() as u64);
     for cr in &w.cracks {

@@ -337,16 +337,7 @@ pub fn fluid_map_png(
         let bar_h = fluid_panel_bar_height(panel.dim_in_pixel().1, cracks);
         let y = text_lines(&panel, 20, &["fluid pressure (MPa)"], 18)?;
         let y = colour_bar(&panel, y + 8, "", style::blues, &ticks, bar_h)?;
-        panel.draw(&Rectangle::new([(16, y), (44, y + 18)], rgb(DRY).filled()))?;
-        panel.draw(&Rectangle::new(
-            [(16, y), (44, y + 18)],
-            BLACK.stroke_width(1),
-        ))?;
-        panel.draw(&Text::new(
-            "dry",
-            (53, y + 9),
-            font(14).pos(Pos::new(HPos::Left, VPos::Center)),
-        ))?;
+        dry_swatch(&panel, y, "dry")?;
         let domains = format!("domains: {wet} wet, {} dry", polygons.len() - wet);
         let y = text_lines(&panel, y + 28, &[&domains], 14)?;
         crack_panel(&panel, y + 14, cracks, bar_h)?;
@@ -631,16 +622,7 @@ pub fn injection_grid_png(
             &ticks(pressure_mpa.0, pressure_mpa.1),
             bar_h,
         )?;
-        bars.draw(&Rectangle::new([(16, y), (44, y + 18)], rgb(DRY).filled()))?;
-        bars.draw(&Rectangle::new(
-            [(16, y), (44, y + 18)],
-            BLACK.stroke_width(1),
-        ))?;
-        bars.draw(&Text::new(
-            "dry domain",
-            (53, y + 9),
-            font(14).pos(Pos::new(HPos::Left, VPos::Center)),
-        ))?;
+        dry_swatch(&bars, y, "dry domain")?;
         colour_bar(
             &bars,
             y + 36,
@@ -1019,6 +1001,21 @@ const SHORT_BAR_H: i32 = 160;
 
 /// A vertical colour bar (value 1 at the top, `bar_h` px high) with tick labels at normalised positions and an
 /// optional title above; returns the pixel row below it.
+/// The legend entry of a dry domain at height `y`: a swatch of [`DRY`] and its label.
+fn dry_swatch(panel: &Area<'_>, y: i32, label: &str) -> DrawResult<()> {
+    panel.draw(&Rectangle::new([(16, y), (44, y + 18)], rgb(DRY).filled()))?;
+    panel.draw(&Rectangle::new(
+        [(16, y), (44, y + 18)],
+        BLACK.stroke_width(1),
+    ))?;
+    panel.draw(&Text::new(
+        label,
+        (53, y + 9),
+        font(14).pos(Pos::new(HPos::Left, VPos::Center)),
+    ))?;
+    Ok(())
+}
+
 fn colour_bar(
     panel: &Area<'_>,
     top: i32,

@@ -30,6 +30,20 @@ pub struct EnergyAccount {
 }
 
 impl EnergyAccount {
+    /// Every term of the account, in declaration order: external work, initial, kinetic,
+    /// strain, damping, friction, bond fracture (J per metre of thickness).
+    pub fn terms(&self) -> [Real; 7] {
+        [
+            self.external_work,
+            self.initial,
+            self.kinetic,
+            self.strain,
+            self.damping,
+            self.friction,
+            self.bond_fracture,
+        ]
+    }
+
     /// Add one step: the step's work and dissipations, and the kinetic and stored energy now.
     pub fn add_step(
         &mut self,
