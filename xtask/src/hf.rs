@@ -10,6 +10,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Whether the run table was printed (once per suite).
 static TABLE_PRINTED: AtomicBool = AtomicBool::new(false);
+/// Records read back under `HOTFRAC_HF_RUNS` (read once per suite).
+static RECORDED: std::sync::Mutex<std::collections::BTreeMap<String, RunRecord>> =
+    std::sync::Mutex::new(std::collections::BTreeMap::new());
 use hotfrac_core::record::{CrackCause, RunRecord};
 use hotfrac_io::{Curve, InjectionPanel, LinePlot};
 use hotfrac_scenario::{InjectionSource, LabTest, Scenario};
@@ -105,6 +108,17 @@ pub(crate) struct Measured {
     pub partial: usize,
     /// Domains saturated at the end.
     pub saturated: usize,
+    /// Cracks of the hydraulic fracture at the end ([`fracture`]).
+    pub frac_cracks: usize,
+    /// Mean width of the hydraulic fracture's cracks at the end (the stabilised moment), m.
+    pub frac_width: f64,
+    /// Domains along the hydraulic fracture at the end (both particles of one of its cracks
+    /// on the domain's cycle), and of these the ones not saturated.
+    pub frac_domains: usize,
+    /// Of [`Self::frac_domains`], those with V_f / V_cap < 1.
+    pub frac_unsaturated: usize,
+    /// Main direction of the hydraulic fracture's cracks, degrees from horizontal.
+    pub frac_direction: f64,
     /// Main direction of the injection cracks, degrees from horizontal in (−90, 90].
     pub direction: f64,
     /// Directions of the injection cracks, radians.
@@ -145,13 +159,17 @@ fn measure(p: Point, r: &RunRecord) -> Measured {
             }
         }
     }
-    let (s2, c2) = dirs.iter().fold((0.0, 0.0), |(s, c), a| {
-        (s + (2.0 * a).sin(), c + (2.0 * a).cos())
-    });
-    let direction = if dirs.is_empty() {
-        f64::NAN
+    let direction = main_direction(&dirs);
+    let fr = fracture(r);
+    let frac_dirs: Vec<f64> = fr
+        .cracks
+        .iter()
+        .filter_map(|&k| crack_angle(r, k))
+        .collect();
+    let frac_width = if fr.cracks.is_empty() {
+        0.0
     } else {
-        0.5 * s2.atan2(c2).to_degrees()
+        fr.cracks.iter().map(|&k| r.cracks[k].width_m).sum::<f64>() / fr.cracks.len() as f64
     };
     let (mut partial, mut saturated) = (0, 0);
     if let Some(cells) = fluid.and_then(|f| f.cells.last()) {
@@ -171,10 +189,184 @@ fn measure(p: Point, r: &RunRecord) -> Measured {
         width,
         partial,
         saturated,
+        frac_cracks: fr.cracks.len(),
+        frac_width,
+        frac_domains: fr.domains,
+        frac_unsaturated: fr.unsaturated,
+        frac_direction: main_direction(&frac_dirs),
         direction,
         dirs,
         stop: r.summary.stop_reason.clone(),
     }
+}
+
+/// The main direction of cracks at angles `dirs` (radians): the doubled-angle mean, degrees
+/// from horizontal in (−90, 90]; NaN without cracks.
+fn main_direction(dirs: &[f64]) -> f64 {
+    let (s2, c2) = dirs.iter().fold((0.0, 0.0), |(s, c), a| {
+        (s + (2.0 * a).sin(), c + (2.0 * a).cos())
+    });
+    if dirs.is_empty() {
+        f64::NAN
+    } else {
+        0.5 * s2.atan2(c2).to_degrees()
+    }
+}
+
+/// The direction of crack `k` of `r` in the last frame (across its bond: perpendicular to the
+/// centre line), radians.
+fn crack_angle(r: &RunRecord, k: usize) -> Option<f64> {
+    let f = r.frames.last()?;
+    let c = &r.cracks[k];
+    let (i, j) = (c.i as usize, c.j as usize);
+    (i < f.x.len() && j < f.x.len())
+        .then(|| (f.y[j] - f.y[i]).atan2(f.x[j] - f.x[i]) + std::f64::consts::FRAC_PI_2)
+}
+
+/// The hydraulic fracture of a run at its end (the stabilised moment of the stop rule).
+#[derive(Debug, Default)]
+pub(crate) struct Fracture {
+    /// Indices into `cracks` of its cracks.
+    pub cracks: Vec<usize>,
+    /// Domains along it.
+    pub domains: usize,
+    /// Of these, the ones not saturated (V_f / V_cap < 1).
+    pub unsaturated: usize,
+}
+
+/// Width of the boundary band, in mean particle diameters, whose cracks are not part of the
+/// hydraulic fracture: the cracks the rim pressure opens along the walls when the jacket lifts
+/// (docs/hydraulic-fracturing.md, "The pressure that fell to 0").
+const WALL_BAND_DIAMETERS: f64 = 2.0;
+
+/// The hydraulic fracture: the injection cracks (not the furnace's) connected to the borehole
+/// through a chain of linked cracks (sharing a disc, or midpoints within 1.5 mean diameters),
+/// starting from the cracks at the borehole (midpoint within 1.5
+/// mean diameters of the hole's edge), not passing through the band of
+/// [`WALL_BAND_DIAMETERS`] along the specimen edge. Its domains: the fluid domains (the last
+/// cell frame, matched to the particle frame of the same step) whose cycle holds both particles
+/// of one of its cracks, the outer face (area above a quarter of the specimen's) left out.
+pub(crate) fn fracture(r: &RunRecord) -> Fracture {
+    let mut out = Fracture::default();
+    let Some(f) = r.frames.last() else {
+        return out;
+    };
+    let n = f.x.len();
+    if n == 0 {
+        return out;
+    }
+    let b = r.specimen_box;
+    let (cx, cy) = (0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]));
+    let rb = borehole_radius(f, cx, cy);
+    let mean_d = 2.0 * f.radius.iter().sum::<f64>() / n as f64;
+    let band = WALL_BAND_DIAMETERS * mean_d;
+    let in_band =
+        |x: f64, y: f64| x - b[0] < band || b[2] - x < band || y - b[1] < band || b[3] - y < band;
+    // A crack at the borehole: its midpoint within 1.5 mean diameters of the hole's edge (the
+    // first bonds to break lie between the lining discs and the next ring, 4–5 mm from the
+    // centre of a 3 mm hole).
+    let at_hole = |k: usize| {
+        let c = &r.cracks[k];
+        let (i, j) = (c.i as usize, c.j as usize);
+        (0.5 * (f.x[i] + f.x[j]) - cx).hypot(0.5 * (f.y[i] + f.y[j]) - cy) < rb + 1.5 * mean_d
+    };
+    // The injection cracks inside the band-free interior, by particle.
+    let cand: Vec<usize> = (0..r.cracks.len())
+        .filter(|&k| {
+            let c = &r.cracks[k];
+            let (i, j) = (c.i as usize, c.j as usize);
+            c.cause != CrackCause::Thermal
+                && i < n
+                && j < n
+                && !in_band(0.5 * (f.x[i] + f.x[j]), 0.5 * (f.y[i] + f.y[j]))
+        })
+        .collect();
+    let mid = |k: usize| {
+        let c = &r.cracks[k];
+        let (i, j) = (c.i as usize, c.j as usize);
+        (0.5 * (f.x[i] + f.x[j]), 0.5 * (f.y[i] + f.y[j]))
+    };
+    // Two cracks are linked when they share a disc or their midpoints lie within 1.5 mean
+    // diameters (a crack path crossing a pore of more than three discs breaks bonds that share
+    // none).
+    let linked = |k: usize, m: usize| {
+        let (a, b) = (&r.cracks[k], &r.cracks[m]);
+        let ((xa, ya), (xb, yb)) = (mid(k), mid(m));
+        a.i == b.i
+            || a.i == b.j
+            || a.j == b.i
+            || a.j == b.j
+            || (xa - xb).hypot(ya - yb) < 1.5 * mean_d
+    };
+    let mut seen = std::collections::BTreeSet::new();
+    let mut stack: Vec<usize> = cand.iter().copied().filter(|&k| at_hole(k)).collect();
+    while let Some(k) = stack.pop() {
+        if !seen.insert(k) {
+            continue;
+        }
+        for &m in &cand {
+            if !seen.contains(&m) && linked(k, m) {
+                stack.push(m);
+            }
+        }
+    }
+    out.cracks = seen.into_iter().collect();
+    // Its domains.
+    let Some(cells) = r.physics("fluid").and_then(|p| p.cells.last()) else {
+        return out;
+    };
+    let Some(pf) = r.frames.iter().rev().find(|g| g.step == cells.step) else {
+        return out;
+    };
+    let index: std::collections::HashMap<(u64, u64), u32> = (0..pf.x.len())
+        .map(|i| ((pf.x[i].to_bits(), pf.y[i].to_bits()), i as u32))
+        .collect();
+    let sat = cells
+        .fields
+        .iter()
+        .find(|(n, _)| n == "saturation")
+        .map(|(_, v)| v.as_slice())
+        .unwrap_or(&[]);
+    let box_area = (b[2] - b[0]) * (b[3] - b[1]);
+    for d in 0..cells.len() {
+        let (a, e) = (cells.offsets[d] as usize, cells.offsets[d + 1] as usize);
+        let (xs, ys) = (&cells.x[a..e], &cells.y[a..e]);
+        let area = 0.5
+            * (0..xs.len())
+                .map(|v| {
+                    let w = (v + 1) % xs.len();
+                    xs[v] * ys[w] - xs[w] * ys[v]
+                })
+                .sum::<f64>()
+                .abs();
+        if area > 0.25 * box_area {
+            continue;
+        }
+        let verts: std::collections::BTreeSet<u32> = xs
+            .iter()
+            .zip(ys)
+            .filter_map(|(x, y)| index.get(&(x.to_bits(), y.to_bits())).copied())
+            .collect();
+        if out
+            .cracks
+            .iter()
+            .any(|&k| verts.contains(&r.cracks[k].i) && verts.contains(&r.cracks[k].j))
+        {
+            out.domains += 1;
+            if sat.get(d).is_some_and(|&s| s < 1.0) {
+                out.unsaturated += 1;
+            }
+        }
+    }
+    out
+}
+
+/// The borehole radius: the distance from the centre to the nearest particle centre (the cut
+/// keeps the discs whose centres lie at or beyond it).
+fn borehole_radius(f: &hotfrac_core::record::ParticleFrame, cx: f64, cy: f64) -> f64 {
+    (0..f.x.len())
+        .map(|i| (f.x[i] - cx).hypot(f.y[i] - cy))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The sweep's runs (the quick subset in quick mode), run once and shared by every check.
@@ -194,7 +386,44 @@ pub(crate) fn runs(suite: &mut Suite) -> Result<Vec<(Measured, RunRecord)>> {
         items.push((p.key(), s));
         points.push(p);
     }
-    let recs = suite.run_many(items)?;
+    // `HOTFRAC_HF_RUNS=DIR`: read the records of an earlier run instead of running the scenes
+    // again (to re-evaluate the checks and redraw the figures of a full run): the suite's
+    // `DIR/runs/<key>/run.mcap` (written by `Suite::finish`) or the point directories of
+    // `hotfrac sweep scenarios/sweeps/hydraulic_fracturing.ron --out DIR` (`DIR/<NNN>_…/run.mcap`,
+    // NNN the point's index). The MCAP round-trips the record exactly. A point without a
+    // finished record is left out with a FAIL line.
+    let (points, recs) = match std::env::var_os("HOTFRAC_HF_RUNS") {
+        Some(dir) => {
+            let dir = std::path::PathBuf::from(dir);
+            let mut cache = RECORDED.lock().unwrap_or_else(|e| e.into_inner());
+            let (mut kept, mut recs) = (Vec::new(), Vec::new());
+            for ((k, _), p) in items.iter().zip(points) {
+                if let Some(r) = cache.get(k) {
+                    kept.push(p);
+                    recs.push(r.clone());
+                    continue;
+                }
+                let Some(f) = recorded_file(&dir, k, p.index) else {
+                    if !TABLE_PRINTED.load(Ordering::Relaxed) {
+                        println!(
+                            "FAIL hf-missing-{k}: no finished record under {}",
+                            dir.display()
+                        );
+                    }
+                    suite.all_ok = false;
+                    continue;
+                };
+                let r = hotfrac_io::read_run_mcap(&f)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+                suite.all_ok &= recorded_lines(k, &r, &f);
+                cache.insert(k.clone(), r.clone());
+                kept.push(p);
+                recs.push(r);
+            }
+            (kept, recs)
+        }
+        None => (points, suite.run_many(items)?),
+    };
     let mut out = Vec::new();
     for (p, r) in points.into_iter().zip(recs) {
         let e = r.summary.fluid_balance_error.unwrap_or(f64::NAN);
@@ -213,15 +442,84 @@ pub(crate) fn runs(suite: &mut Suite) -> Result<Vec<(Measured, RunRecord)>> {
     Ok(out)
 }
 
+/// The finished record of point `index` (suite key `key`) under `dir`: the suite's layout or a
+/// `hotfrac sweep` output (a point is finished once its `summary.json` exists).
+fn recorded_file(dir: &std::path::Path, key: &str, index: usize) -> Option<std::path::PathBuf> {
+    let suite = dir.join("runs").join(key).join("run.mcap");
+    if suite.exists() {
+        return Some(suite);
+    }
+    let prefix = format!("{index:03}_");
+    std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(&prefix))
+                && p.join("summary.json").exists()
+        })
+        .map(|p| p.join("run.mcap"))
+}
+
+/// The lines the suite prints for a finished scene (`Suite::finish`), for a record read back
+/// from `file` (its numbers are the recorded run's).
+/// Returns whether its balances hold.
+fn recorded_lines(key: &str, r: &RunRecord, file: &std::path::Path) -> bool {
+    let m = &r.summary;
+    println!(
+        "scene {key}: read from {}: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s, energy balance error {:.2e} ({})",
+        file.display(),
+        m.particles,
+        m.steps,
+        m.wall_seconds,
+        m.particle_steps_per_second,
+        m.energy_balance_error,
+        m.stop_reason
+    );
+    let total: f64 = m.stages.iter().map(|s| s.seconds).sum();
+    if total > 0.0 {
+        let shares: Vec<String> = m
+            .stages
+            .iter()
+            .filter(|s| s.runs > 0)
+            .map(|s| format!("{} {:.1} %", s.stage, 100.0 * s.seconds / total))
+            .collect();
+        println!("scene {key}: time per stage: {}", shares.join(", "));
+    }
+    let mut ok = true;
+    if !crate::suite::within(m.energy_balance_error, crate::suite::ENERGY_TOLERANCE) {
+        println!(
+            "FAIL balance-{key}: energy balance error {:.3e}, tolerance {}",
+            m.energy_balance_error,
+            crate::suite::ENERGY_TOLERANCE
+        );
+        ok = false;
+    }
+    if r.thermal().is_some() {
+        let hb = m.heat_balance_error.unwrap_or(f64::NAN);
+        println!("scene {key}: heat balance error {hb:.2e}");
+        if !crate::suite::within(hb, crate::suite::HEAT_TOLERANCE) {
+            println!(
+                "FAIL heat-balance-{key}: heat balance error {hb:.3e}, tolerance {}",
+                crate::suite::HEAT_TOLERANCE
+            );
+            ok = false;
+        }
+    }
+    ok
+}
+
 /// The table of every run: breakdown pressure, end pressure, cracks, widths.
 fn table(runs: &[(Measured, RunRecord)]) {
     println!(
-        "  hf table: σx σy (MPa) | T (°C) | Q (m³/s) | μ (mPa·s) | P_b (MPa) | t_b (ms) | P_end (MPa) | cracks (hydraulic) | thermal | mean width (µm) | partly filled / saturated domains | direction (°) | stop"
+        "  hf table: σx σy (MPa) | T (°C) | Q (m³/s) | μ (mPa·s) | P_b (MPa) | t_b (ms) | P_end (MPa) | cracks (hydraulic) | thermal | mean width (µm) | fracture cracks, mean width (µm) | fracture domains unsaturated / all | partly filled / saturated domains | direction (°), of the fracture | stop"
     );
     for (m, _) in runs {
         let p = &m.p;
         println!(
-            "  hf table: {} {} | {} | {} | {} | {:.2} | {:.3} | {:.2} | {} ({}) | {} | {:.2} | {} / {} | {:.0} | {}",
+            "  hf table: {} {} | {} | {} | {} | {:.2} | {:.3} | {:.2} | {} ({}) | {} | {:.2} | {}, {:.2} | {} / {} | {} / {} | {:.0}, {:.0} | {}",
             p.sx,
             p.sy,
             p.t,
@@ -234,9 +532,14 @@ fn table(runs: &[(Measured, RunRecord)]) {
             m.hydraulic,
             m.thermal,
             m.width * 1e6,
+            m.frac_cracks,
+            m.frac_width * 1e6,
+            m.frac_unsaturated,
+            m.frac_domains,
             m.partial,
             m.saturated,
             m.direction,
+            m.frac_direction,
             m.stop
         );
     }
@@ -413,33 +716,59 @@ fn count(v: f64) -> String {
 }
 
 /// Shared part of the map checks (Figs 8, 9, 11, 12): in the group of rate `q` and viscosity
-/// `mu`, hydraulic cracks fewer and narrower at 30 MPa; more cracks at 600 °C than at 25 °C.
+/// `mu`, cracks fewer and narrower at 30 MPa; more cracks at 600 °C than at 25 °C.
+///
+/// The count is of every crack made during the injection (not the furnace's): the paper's
+/// "hydraulic cracks" are the cracks its maps show after injection ("hydraulic cracks and
+/// crack width decrease with increasing confining pressure"); it has no rule that tells a
+/// crack broken by the pressure beside it from one broken ahead of the fluid by the loaded
+/// borehole, which our cause count does (printed beside it). The width is the mean over the
+/// hydraulic fracture's cracks at the stabilised moment ([`fracture`]), the Fig. 14 measure.
 fn map_pairs(all: &[(Measured, RunRecord)], q: f64, mu: f64) -> (Vec<Pair>, Vec<Pair>) {
     let g = find(all, |p| p.isotropic() && p.q == q && p.mu == mu);
     let low: Vec<_> = g.iter().copied().filter(|(m, _)| m.p.sx == 5.0).collect();
+    let to30 = |a: &Point, b: &Point| {
+        same_but(a, b, true, false, false, false) && b.isotropic() && b.sx == 30.0
+    };
     let mut confinement = pairs(
         &low,
         all,
-        |a, b| same_but(a, b, true, false, false, false) && b.isotropic() && b.sx == 30.0,
-        |m| m.hydraulic as f64,
-        "hydraulic cracks",
+        to30,
+        |m| m.cracks as f64,
+        "injection cracks (5 against 30 MPa)",
         count,
     );
     confinement.extend(pairs(
         &low,
         all,
-        |a, b| same_but(a, b, true, false, false, false) && b.isotropic() && b.sx == 30.0,
-        |m| m.width,
-        "mean width",
+        to30,
+        |m| m.frac_width,
+        "fracture mean width (5 against 30 MPa)",
         um,
     ));
+    for (a, _) in &low {
+        if let Some((b, _)) = all.iter().find(|(b, _)| to30(&a.p, &b.p)) {
+            println!(
+                "  info: cracks by cause, 5 → 30 MPa, {}: hydraulic {} → {}, all injection {} → {}, of the fracture {} → {}; mean width of all injection cracks {} → {}",
+                a.p.label(),
+                a.hydraulic,
+                b.hydraulic,
+                a.cracks,
+                b.cracks,
+                a.frac_cracks,
+                b.frac_cracks,
+                um(a.width),
+                um(b.width)
+            );
+        }
+    }
     let hot: Vec<_> = g.iter().copied().filter(|(m, _)| m.p.t == 600.0).collect();
     let temperature = pairs(
         &hot,
         all,
         |a, b| same_but(a, b, false, true, false, false) && b.t == 25.0,
         |m| m.cracks as f64,
-        "cracks",
+        "injection cracks (600 against 25 °C)",
         count,
     );
     (confinement, temperature)
@@ -482,11 +811,11 @@ fn map_check(
         id,
         ok,
         &format!(
-            "{} runs; 5 MPa more hydraulic cracks and wider than 30 MPa: {tc}; more cracks at 600 than 25 °C: {tt}{}",
+            "{} runs; more injection cracks and a wider fracture at 5 than 30 MPa: {tc}; more cracks at 600 than 25 °C: {tt}{}",
             g.len(),
             if extra.is_empty() { String::new() } else { format!("; {te}") }
         ),
-        "hydraulic cracks fewer and narrower at 30 MPa; more cracks at 600 °C than at 25 °C (each pair of runs; every claim rests on one run per condition)",
+        "hydraulic cracks fewer and narrower at 30 MPa; more cracks at 600 °C than at 25 °C (each pair of runs; every claim rests on one pair of runs, one run per condition)",
     );
     Ok(())
 }
@@ -496,19 +825,43 @@ pub(crate) fn fig8(suite: &mut Suite) -> Result<()> {
     map_check(suite, "fig8", "Fig. 8", 0.001, 1e-4, Vec::new())
 }
 
-/// Viscous fluid leaves the fracture unsaturated: fewer saturated domains at the end than with
-/// the thin fluid (same σ, T, Q). (A count of partly filled domains does not tell: seepage
-/// partly fills 150–200 rock domains in every run, docs/hydraulic-fracturing.md.)
+/// Viscous fluid leaves the fracture unsaturated (paper: "some of the domains connected to the
+/// central borehole are not saturated", Fig. 9; "many branches of hydraulic cracks are not
+/// saturated", Fig. 12): a larger share of the hydraulic fracture's domains not saturated at
+/// the end with 100 than with 0.1 mPa·s (same σ, T, Q). (A count of all partly filled domains
+/// does not tell: seepage partly fills 150–200 rock domains in every run.)
 fn unsaturated(all: &[(Measured, RunRecord)], q: f64) -> Vec<Pair> {
-    let v = find(all, |p| p.isotropic() && p.q == q && p.mu == 1e-4);
-    pairs(
-        &v,
-        all,
-        |a, b| same_but(a, b, false, false, false, true) && b.mu == 0.1,
-        |m| m.saturated as f64,
-        "saturated domains (0.1 against 100 mPa·s)",
-        count,
-    )
+    let v = find(all, |p| p.isotropic() && p.q == q && p.mu == 0.1);
+    let share = |m: &Measured| {
+        if m.frac_domains == 0 {
+            f64::NAN
+        } else {
+            m.frac_unsaturated as f64 / m.frac_domains as f64
+        }
+    };
+    let mut out = Vec::new();
+    for (a, _) in &v {
+        for (b, _) in all {
+            if same_but(&a.p, &b.p, false, false, false, true) && b.p.mu == 1e-4 {
+                let (sa, sb) = (share(a), share(b));
+                out.push(Pair {
+                    text: format!(
+                        "unsaturated share of the fracture's domains {}/{} = {:.2} > {}/{} = {:.2} ({} against {})",
+                        a.frac_unsaturated,
+                        a.frac_domains,
+                        sa,
+                        b.frac_unsaturated,
+                        b.frac_domains,
+                        sb,
+                        a.p.label(),
+                        b.p.label()
+                    ),
+                    ok: sa > sb,
+                });
+            }
+        }
+    }
+    out
 }
 
 /// `fig9`: Q 0.001 m³/s, μ 100 mPa·s; also "high viscosity leaves cracks unsaturated".
@@ -543,8 +896,8 @@ pub(crate) fn fig11(suite: &mut Suite) -> Result<()> {
         &fast,
         &all,
         |a, b| same_but(a, b, false, false, true, false) && b.q == 0.001,
-        |m| m.width,
-        "mean width (Q 0.01 against 0.001)",
+        |m| m.frac_width,
+        "fracture mean width (Q 0.01 against 0.001)",
         um,
     ));
     map_check(suite, "fig11", "Fig. 11", 0.01, 1e-4, extra)
@@ -612,7 +965,10 @@ fn curve_check(
             });
         }
     }
-    let (hc, nc, tc) = tally(id, &close);
+    let (hc, nc, mut tc) = tally(id, &close);
+    if nc == 0 && suite.quick {
+        tc = "no 400 °C run in the quick set (checked in the full suite, tolerance 15 %)".into();
+    }
     let qk = suite.quick;
     let mut ok = nv > 0 && all_hold(qk, hv, nv) && all_hold(qk, hh, nh) && all_hold(qk, hc, nc);
     let mut text = format!(
@@ -694,7 +1050,7 @@ pub(crate) fn fig14(suite: &mut Suite) -> Result<()> {
         let mut pts: Vec<(f64, f64)> = iso
             .iter()
             .filter(|(n, _)| (n.p.q, n.p.mu, n.p.t) == g)
-            .map(|(n, _)| (n.p.sx, n.width * 1e6))
+            .map(|(n, _)| (n.p.sx, n.frac_width * 1e6))
             .collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         curves_v.push(Curve {
@@ -706,7 +1062,8 @@ pub(crate) fn fig14(suite: &mut Suite) -> Result<()> {
     let _ = hotfrac_io::line_plot_png(
         &suite.out.join("fig14.png"),
         &LinePlot {
-            title: "Fig. 14: mean crack width at stabilised pressure".into(),
+            title: "Fig. 14: mean width of the hydraulic fracture's cracks at stabilised pressure"
+                .into(),
             x_label: "confining pressure (MPa)".into(),
             y_label: "mean crack width (µm)".into(),
             curves: curves_v,
@@ -721,8 +1078,8 @@ pub(crate) fn fig14(suite: &mut Suite) -> Result<()> {
             &low,
             &all,
             |a, b| same_but(a, b, true, false, false, false) && b.isotropic() && b.sx == 30.0,
-            |m| m.width,
-            "mean width (5 against 30 MPa)",
+            |m| m.frac_width,
+            "fracture mean width (5 against 30 MPa)",
             um,
         ),
     );
@@ -733,8 +1090,8 @@ pub(crate) fn fig14(suite: &mut Suite) -> Result<()> {
             &fast,
             &all,
             |a, b| same_but(a, b, false, false, true, false) && b.q == 0.001,
-            |m| m.width,
-            "mean width (Q 0.01 against 0.001)",
+            |m| m.frac_width,
+            "fracture mean width (Q 0.01 against 0.001)",
             um,
         ),
     );
@@ -745,8 +1102,8 @@ pub(crate) fn fig14(suite: &mut Suite) -> Result<()> {
             &visc,
             &all,
             |a, b| same_but(a, b, false, false, false, true) && b.mu == 1e-4,
-            |m| m.width,
-            "mean width (100 against 0.1 mPa·s)",
+            |m| m.frac_width,
+            "fracture mean width (100 against 0.1 mPa·s)",
             um,
         ),
     );
@@ -761,8 +1118,8 @@ pub(crate) fn fig14(suite: &mut Suite) -> Result<()> {
             &hot,
             &all,
             |a, b| same_but(a, b, false, true, false, false) && b.t != 600.0,
-            |m| m.width,
-            "mean width (600 °C against a cooler run)",
+            |m| m.frac_width,
+            "fracture mean width (600 °C against a cooler run)",
             um,
         ),
     );
@@ -816,12 +1173,14 @@ fn direction_check(suite: &mut Suite, id: &str, fig: &str, q: f64) -> Result<()>
     for (m, _) in &g {
         ps.push(Pair {
             text: format!(
-                "main direction {:.0}° from horizontal over {} cracks ({})",
-                m.direction,
+                "main direction of the hydraulic fracture {:.0}° from horizontal over its {} cracks (all {} injection cracks: {:.0}°) ({})",
+                m.frac_direction,
+                m.frac_cracks,
                 m.dirs.len(),
+                m.direction,
                 m.p.label()
             ),
-            ok: m.direction.abs() <= 30.0,
+            ok: m.frac_direction.abs() <= 30.0,
         });
     }
     let (h, n, t) = tally(id, &ps);
@@ -829,8 +1188,8 @@ fn direction_check(suite: &mut Suite, id: &str, fig: &str, q: f64) -> Result<()>
         suite,
         id,
         n > 0 && h == n,
-        &format!("{} runs; within 30° of horizontal: {t}", g.len()),
-        "main crack direction within 30° of horizontal (the maximum stress) in every run",
+        &format!("{} runs; hydraulic fracture within 30° of horizontal: {t}", g.len()),
+        "main crack direction within 30° of horizontal (the maximum stress) in every run (one run per condition)",
     );
     Ok(())
 }
@@ -889,6 +1248,15 @@ pub(crate) fn fig18(suite: &mut Suite) -> Result<()> {
             });
         }
     }
+    for (m, _) in &g {
+        println!(
+            "  info: fig18 direction of the hydraulic fracture {:.0}° from horizontal (SH) over {} cracks, all injection cracks {:.0}° ({})",
+            m.frac_direction,
+            m.frac_cracks,
+            m.direction,
+            m.p.label()
+        );
+    }
     let (hs, ns, ts) = tally("fig18", &sup);
     let fast: Vec<_> = g.iter().copied().filter(|(m, _)| m.p.q == 0.01).collect();
     let mut more = pairs(
@@ -899,6 +1267,14 @@ pub(crate) fn fig18(suite: &mut Suite) -> Result<()> {
         "cracks (Q 0.01 against 0.001)",
         count,
     );
+    more.extend(pairs(
+        &fast,
+        &all,
+        |a, b| same_but(a, b, false, false, true, false) && b.basel(),
+        |m| m.frac_width,
+        "fracture mean width (Q 0.01 against 0.001)",
+        um,
+    ));
     let visc: Vec<_> = g.iter().copied().filter(|(m, _)| m.p.mu == 0.1).collect();
     more.extend(pairs(
         &visc,
@@ -912,8 +1288,8 @@ pub(crate) fn fig18(suite: &mut Suite) -> Result<()> {
         &visc,
         &all,
         |a, b| same_but(a, b, false, false, false, true) && b.basel(),
-        |m| m.width,
-        "mean width (100 against 0.1 mPa·s)",
+        |m| m.frac_width,
+        "fracture mean width (100 against 0.1 mPa·s)",
         um,
     ));
     let (hm, nm, tm) = tally("fig18", &more);
@@ -925,7 +1301,94 @@ pub(crate) fn fig18(suite: &mut Suite) -> Result<()> {
             "{} Basel runs; fewer cracks than at 5/10 MPa: {ts}; more and wider with rate and viscosity: {tm}",
             g.len()
         ),
-        "cracks suppressed against the 5/10 MPa case; more and wider with rate and viscosity (one run per condition)",
+        "cracks suppressed against the 5/10 MPa case (the paper shows one pair: Fig. 18a against the 5/10 MPa run); more and wider with rate and viscosity (Fig. 18b–d: one run per condition, each claim on one or two pairs)",
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hotfrac_core::record::{CrackMode, CrackRow, ParticleFrame};
+
+    fn crack(i: u32, j: u32, w: f64, cause: CrackCause) -> CrackRow {
+        CrackRow {
+            time_s: 0.0,
+            x: 0.0,
+            y: 0.0,
+            mode: CrackMode::Tensile,
+            i,
+            j,
+            dn_m: w,
+            ds_m: 0.0,
+            width_m: w,
+            cause,
+        }
+    }
+
+    /// Two rows of discs (radius 0.5) along x from a borehole at the centre of a 40 × 40 box
+    /// to its right edge, broken between the rows: a fracture from the borehole to the wall
+    /// band. A wall crack in the band, a crack away from the chain and a furnace crack on it
+    /// are not the fracture's.
+    #[test]
+    fn the_fracture_is_the_chain_of_cracks_from_the_borehole_short_of_the_wall_band() {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for k in 0..17 {
+            // row a at y = 20.5, row b at y = 19.5, from x = 23 (3 from the centre) on.
+            x.push(23.0 + k as f64);
+            y.push(20.5);
+            x.push(23.0 + k as f64 + 0.5);
+            y.push(19.5);
+        }
+        // A disc on the far side of the borehole, and one at the left wall.
+        x.extend([17.0, 0.5, 1.5]);
+        y.extend([20.0, 5.0, 5.0]);
+        let n = x.len();
+        let frame = ParticleFrame {
+            x,
+            y,
+            radius: vec![0.5; n],
+            ..Default::default()
+        };
+        let mut cracks = Vec::new();
+        // The chain: a_k–b_k and b_k–a_{k+1}, widths 2.
+        for k in 0..16u32 {
+            cracks.push(crack(2 * k, 2 * k + 1, 2.0, CrackCause::Mechanical));
+            cracks.push(crack(2 * k + 1, 2 * k + 2, 2.0, CrackCause::Hydraulic));
+        }
+        let chain = cracks.len();
+        // A furnace crack on the chain, a crack at the left wall (in the band), wide.
+        cracks.push(crack(0, 1, 50.0, CrackCause::Thermal));
+        cracks.push(crack(
+            n as u32 - 2,
+            n as u32 - 1,
+            90.0,
+            CrackCause::Hydraulic,
+        ));
+        let r = RunRecord {
+            frames: vec![frame],
+            cracks,
+            specimen_box: [0.0, 0.0, 40.0, 40.0],
+            ..Default::default()
+        };
+        let f = fracture(&r);
+        // Band: 2 diameters = 2 units; the chain's cracks with a midpoint beyond x = 38 are out.
+        let inside: Vec<usize> = (0..chain)
+            .filter(|&k| {
+                let c = &r.cracks[k];
+                0.5 * (r.frames[0].x[c.i as usize] + r.frames[0].x[c.j as usize]) <= 38.0
+            })
+            .collect();
+        assert!(inside.len() < chain && !inside.is_empty());
+        assert_eq!(f.cracks, inside);
+        // Its mean width is the chain's, not pulled up by the wall crack.
+        let w: f64 =
+            f.cracks.iter().map(|&k| r.cracks[k].width_m).sum::<f64>() / f.cracks.len() as f64;
+        assert_eq!(w, 2.0);
+        // Without a crack at the borehole (midpoints within 3 + 1.5 of the centre: the chain's
+        // first three) there is no fracture.
+        let mut cut = r.clone();
+        cut.cracks.retain(|c| c.i >= 3);
+        assert!(fracture(&cut).cracks.is_empty());
+    }
 }
