@@ -803,9 +803,12 @@ fn map_check(
     let (conf, temp) = map_pairs(&all, q, mu);
     let (hc, nc, tc) = tally(id, &conf);
     let (ht, nt, tt) = tally(id, &temp);
+    let had_extra = !extra.is_empty() || id != "fig8";
     let (he, ne, te) = tally(id, &extra);
     let q = suite.quick;
-    let ok = nc > 0 && all_hold(q, hc, nc) && all_hold(q, ht, nt) && all_hold(q, he, ne);
+    // fig8 has no extra criterion (an empty list is not a missing pair there).
+    let extra_ok = !had_extra || all_hold(q, he, ne);
+    let ok = nc > 0 && all_hold(q, hc, nc) && all_hold(q, ht, nt) && extra_ok;
     report(
         suite,
         id,
