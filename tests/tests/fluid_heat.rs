@@ -171,3 +171,26 @@ fn cracks_by_cause_follow_the_cooling_threshold() {
         high.cooling_cracks + high.load_cracks
     );
 }
+
+/// The mechanical energy account of a heated, viscous injection closes (TARGETS.md: a run
+/// whose balance error exceeds its tolerance fails; the suite's tolerance is 5 %): rock heated
+/// to 600 °C (Eq. 10 takes 90 % of the contact stiffness), confined at 30 MPa, 100 mPa·s fluid.
+/// The account books the work of the walls, of the fluid's pressure and channel-shear forces
+/// (Eq. 19–20) and of every change of radius and stiffness of the temperature laws; before
+/// the contacts' memory followed the stiffness change (`MechanicsWorld::update_geometry`), the
+/// loss of stiffness was booked twice and this scene missed its balance.
+#[test]
+fn heated_viscous_injection_closes_its_energy_balance() {
+    let mut s = heated_injection(600.0, 1e-3, 5e-4);
+    s.fluid.as_mut().unwrap().viscosity_pa_s = 0.1;
+    if let LabTest::Injection(inj) = &mut s.test {
+        inj.sigma_x_mpa = 30.0;
+        inj.sigma_y_mpa = 30.0;
+    }
+    let r = run(&s);
+    assert_series_finite(&r);
+    let e = r.summary.energy_balance_error;
+    assert!(e < 0.01, "energy balance error {e:e}");
+    let f = r.summary.fluid_balance_error.unwrap();
+    assert!(f < 1e-12, "fluid balance error {f:e}");
+}

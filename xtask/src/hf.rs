@@ -164,7 +164,13 @@ fn measure(p: Point, r: &RunRecord) -> Measured {
         p,
         pb: r.summary.breakdown_pressure_mpa.unwrap_or(f64::NAN),
         tb,
-        p_end: bp.last().copied().unwrap_or(f64::NAN),
+        // The stop rule's stabilised pressure (the mean over its window); the last pressure
+        // of a run that ended on its time limit.
+        p_end: r
+            .summary
+            .stabilised_pressure_mpa
+            .or(bp.last().copied())
+            .unwrap_or(f64::NAN),
         cracks: injection.len(),
         hydraulic: r.summary.hydraulic_cracks,
         thermal: r.cracks.len() - injection.len(),

@@ -221,6 +221,11 @@ pub struct Summary {
     /// Highest borehole pressure of an injection, MPa.
     #[serde(default)]
     pub peak_borehole_pressure_mpa: Option<f64>,
+    /// Stabilised borehole pressure of an injection that met the stop rule: the mean borehole
+    /// pressure over the rule's window, MPa (every pressure of the window lies within the
+    /// rule's band); none when the run ended on its time limit.
+    #[serde(default)]
+    pub stabilised_pressure_mpa: Option<f64>,
     /// Apparent volume V_b of the borehole domain when injection started, m³ per metre.
     #[serde(default)]
     pub borehole_volume_m3: Option<f64>,

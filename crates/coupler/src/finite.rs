@@ -209,7 +209,7 @@ pub(crate) fn name_failure(
 pub(crate) fn check_summary(s: &hotfrac_core::record::Summary) -> Result<(), CouplerError> {
     let some = |v: Option<Real>| v.unwrap_or(0.0);
     let flow = s.steady_flow_in_out_m3_s.unwrap_or([0.0; 2]);
-    let fields: [(&'static str, Real); 26] = [
+    let fields: [(&'static str, Real); 27] = [
         ("dt_s", s.dt_s),
         ("dt_stable_s", s.dt_stable_s),
         ("simulated_time_s", s.simulated_time_s),
@@ -236,6 +236,7 @@ pub(crate) fn check_summary(s: &hotfrac_core::record::Summary) -> Result<(), Cou
             "peak_borehole_pressure_mpa",
             some(s.peak_borehole_pressure_mpa),
         ),
+        ("stabilised_pressure_mpa", some(s.stabilised_pressure_mpa)),
         ("borehole_volume_m3", some(s.borehole_volume_m3)),
         ("injected_volume_m3", some(s.injected_volume_m3)),
         ("fluid_balance_error", some(s.fluid_balance_error)),

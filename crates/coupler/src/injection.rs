@@ -4,10 +4,12 @@
 //! **Breakdown** (paper §5): the borehole pressure rises while the rock holds, then falls as
 //! fluid enters the cracks it opened. The breakdown pressure is the peak borehole pressure once
 //! the pressure has fallen [`BREAKDOWN_DROP`] below it; a run whose pressure never fell has no
-//! breakdown. **Stabilised** (the stop rule): after breakdown, the borehole pressure changed
-//! by less than `stable_tolerance` × the peak over the last `stable_window_s`, a window that
-//! starts after the peak, and the pressure is not 0 (a borehole draining into dry rock after
-//! breakdown has not stabilised).
+//! breakdown. **Stabilised** (the stop rule): after breakdown, every borehole pressure of the
+//! series over the last `stable_window_s` (a window that starts after the peak) lies within a
+//! band of `stable_tolerance` × the peak (max − min ≤ tolerance × peak: a saw-tooth whose
+//! amplitude is larger has not stabilised, whatever its end points), and the lowest of them
+//! is above 0 (a borehole draining into dry rock after breakdown has not stabilised). The
+//! stabilised pressure reported is the mean of the window's pressures.
 //!
 //! **The jacket**: with impermeable walls the fluid that reaches the walls stays in the rim
 //! (`hotfrac_hydraulics::Hydraulics::rim_pressure`); each servo wall then pushes on the particles
@@ -97,6 +99,10 @@ pub struct FluidMeasure {
     /// servo targets at the first [`hold_jacket`](Self::hold_jacket); NaN for a wall that is
     /// not servo-controlled.
     pub jacket: Option<[Real; 4]>,
+    /// The stabilised borehole pressure (the mean over the stop rule's window), Pa, once the
+    /// rule held.
+    #[serde(default)]
+    pub stabilised: Option<Real>,
 }
 
 impl Default for FluidMeasure {
@@ -109,6 +115,7 @@ impl Default for FluidMeasure {
             cells: Vec::new(),
             borehole_volume0: None,
             jacket: None,
+            stabilised: None,
         }
     }
 }
@@ -136,9 +143,12 @@ pub fn domain_cells(fluid: &FluidRun, w: &MechanicsWorld) -> CellFrame {
         }
         c.offsets.push(c.x.len() as u32);
         p.push(h.pressure(f) * 1e-6);
-        let cap = h.capacity(f);
+        // A domain squeezed shut (no pore volume left) is saturated by any fluid it holds.
+        let (cap, vf) = (h.capacity(f), h.fluid_volume(f));
         sat.push(if cap > 0.0 {
-            h.fluid_volume(f) / cap
+            vf / cap
+        } else if vf > 0.0 {
+            1.0
         } else {
             0.0
         });
@@ -226,9 +236,11 @@ impl FluidMeasure {
     }
 
     /// The injection stop rule: the time limit (`elapsed_s` of the phase), or a stabilised
-    /// pressure after breakdown.
+    /// pressure after breakdown (module docs: every pressure of the last `window_s` within
+    /// `tolerance` × the peak of each other, all above 0); the mean of the window is then
+    /// kept as [`stabilised`](Self::stabilised).
     pub fn injection_done(
-        &self,
+        &mut self,
         elapsed_s: Real,
         max_time_s: Real,
         window_s: Real,
@@ -245,18 +257,26 @@ impl FluidMeasure {
         let now = rows.last()?;
         // The window lies wholly after the peak: a pressure still rising towards it, or
         // falling from it, is not stabilised.
-        let then = rows.iter().rev().find(|r| now[0] - r[0] >= window_s)?;
-        if then[0] < self.peak.1 {
+        let first = rows.iter().rposition(|r| now[0] - r[0] >= window_s)?;
+        if rows[first][0] < self.peak.1 {
             return None;
         }
-        let change = (now[k] - then[k]).abs();
-        (now[k] > 0.0 && change <= tolerance * self.peak.0 * 1e-6).then(|| {
-            format!(
-                "pressure stabilised at {:.3} MPa after breakdown at {:.3} MPa",
-                now[k],
-                self.peak.0 * 1e-6
-            )
-        })
+        let (mut lo, mut hi, mut sum) = (Real::INFINITY, Real::NEG_INFINITY, 0.0);
+        for r in &rows[first..] {
+            lo = lo.min(r[k]);
+            hi = hi.max(r[k]);
+            sum += r[k];
+        }
+        // (NaN fails both tests.)
+        if !(lo > 0.0 && hi - lo <= tolerance * self.peak.0 * 1e-6) {
+            return None;
+        }
+        let mean = sum / (rows.len() - first) as Real;
+        self.stabilised = Some(mean * 1e6);
+        Some(format!(
+            "pressure stabilised at {mean:.3} MPa ({lo:.3}–{hi:.3} MPa over the last {window_s} s) after breakdown at {:.3} MPa",
+            self.peak.0 * 1e-6
+        ))
     }
 
     /// The permeability stop rule: flow in and flow out within `tolerance` of each other

@@ -462,6 +462,7 @@ fn assemble(
         match &s.test {
             LabTest::Injection(_) => {
                 summary.peak_borehole_pressure_mpa = Some(m.peak.0 * 1e-6);
+                summary.stabilised_pressure_mpa = m.stabilised.map(|p| p * 1e-6);
                 summary.breakdown_pressure_mpa = m.broke_down.then_some(m.peak.0 * 1e-6);
                 summary.injected_volume_m3 = Some(a.injected);
                 summary.borehole_volume_m3 = m.borehole_volume0;

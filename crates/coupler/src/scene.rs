@@ -392,7 +392,7 @@ impl<'a> Scene<'a> {
     }
 
     /// Whether the phase's rule is met at tick `tick` (ticks run so far), and why.
-    pub fn until_met(&self, phase: &Phase, tick: u64) -> Result<Option<String>, CouplerError> {
+    pub fn until_met(&mut self, phase: &Phase, tick: u64) -> Result<Option<String>, CouplerError> {
         Ok(match &phase.until {
             Until::Ticks(n) => (tick >= *n).then(|| format!("{n} steps")),
             Until::Consolidated {
@@ -415,8 +415,11 @@ impl<'a> Scene<'a> {
             } => {
                 // The phase's own clock: a tick is one mechanical step of dt, whether or not
                 // the mechanics or the fluid stage runs in it, so the time limit always ends it.
-                let (_, m) = self.fluid_parts(phase)?;
                 let elapsed = tick as Real * self.world.dt;
+                let m = self
+                    .fluid_measure
+                    .as_mut()
+                    .ok_or_else(|| missing("the fluid", phase))?;
                 m.injection_done(elapsed, *max_time_s, *window_s, *tolerance)
             }
             Until::SteadyFlow {

@@ -7,6 +7,13 @@
 //! has φ = 1) and changes by every dV_r (Eq. 18 integrated). The pressure is a function of
 //! state: P = 0 while V_f < V_cap, else P = K_f (V_f − V_cap)/V_r.
 //!
+//! A domain squeezed by more than its pore volume (V_r fell by more than φ_T V_r: V_cap < 0)
+//! has its pores shut: it holds fluid in max(V_cap, 0), so P = K_f (V_f − max(V_cap, 0))/V_r.
+//! Without that floor a *dry* shut domain (V_f = 0 > V_cap) had a pressure K_f |V_cap|/V_r
+//! without any fluid, and the step drove out fluid it did not hold: V_f fell to −1e-9 m³/m
+//! in the Q 0.01 injections (MODEL §5: V_f ≥ 0). V_cap itself keeps following every dV_r, so
+//! a domain that opens again has its pores back when its volume is back.
+//!
 //! ## Channels (Eq. 16–17)
 //! Every edge between two domains is a channel with Q = C ΔP, C = w³/(12 μ L_c), L_c the
 //! distance between the two domain centroids capped at r_i + r_j, and w by Eq. 17
@@ -397,7 +404,14 @@ impl Hydraulics {
 
     /// Pore capacity V_cap of slot f, m³/m.
     pub fn capacity(&self, f: u32) -> Real {
-        self.v_cap[f as usize]
+        self.pore(f as usize)
+    }
+
+    /// The pore volume that holds fluid in slot f: V_cap, or 0 where the domain's volume
+    /// fell by more than its pores (V_cap < 0: the pores are shut, module docs), m³/m.
+    #[inline]
+    fn pore(&self, f: usize) -> Real {
+        self.v_cap[f].max(0.0)
     }
 
     /// Apparent volume V_r of slot f as last used, m³/m.
@@ -441,7 +455,7 @@ impl Hydraulics {
         let kf = self.params.bulk_modulus_pa;
         for f in 0..self.domains.slots() {
             self.pressure[f] = if self.holds(f as u32) {
-                let excess = self.v_f[f] - self.v_cap[f];
+                let excess = self.v_f[f] - self.pore(f);
                 if excess > 0.0 {
                     kf * excess / self.v_r[f]
                 } else {
@@ -527,14 +541,16 @@ impl Hydraulics {
                 continue;
             }
             // The group's capacity follows its volume change since the last step (Eq. 18).
+            // Its pores hold max(V_cap, 0) (module docs): a group squeezed shut is saturated
+            // by any fluid and dry with none, so no part of it gets a negative V_f.
             let cap_total = vcap[gk] + (vr_new[gk] - vr_old[gk]);
             let share = self.porosity[fu] * self.v_r[fu] / wsum[gk];
             let cap = cap_total * share;
             self.v_cap[fu] = cap;
-            self.v_f[fu] = if vf[gk] >= cap_total {
+            self.v_f[fu] = if vf[gk] >= cap_total.max(0.0) {
                 // Saturated: one pressure for the group.
-                let p = kf * (vf[gk] - cap_total) / vr_new[gk];
-                cap + p * self.v_r[fu] / kf
+                let p = kf * (vf[gk] - cap_total.max(0.0)) / vr_new[gk];
+                cap.max(0.0) + p * self.v_r[fu] / kf
             } else {
                 vf[gk] * share
             };
@@ -868,7 +884,7 @@ impl Hydraulics {
         self.account.steps += 1;
         self.account.stored = self.stored();
         report.saturated = (0..self.domains.slots() as u32)
-            .filter(|&f| self.holds(f) && self.v_f[f as usize] >= self.v_cap[f as usize])
+            .filter(|&f| self.holds(f) && self.v_f[f as usize] >= self.pore(f as usize))
             .count();
         self.check_finite()?;
         Ok(report)
@@ -926,7 +942,7 @@ impl Hydraulics {
         if let (Some(b), BoreholeDrive::Pressure(pb)) = (self.borehole, self.drive) {
             // Keep the held borehole's state consistent with its pressure.
             let bu = b as usize;
-            let v = self.v_cap[bu] + pb.max(0.0) * self.v_r[bu] / self.params.bulk_modulus_pa;
+            let v = self.pore(bu) + pb.max(0.0) * self.v_r[bu] / self.params.bulk_modulus_pa;
             self.account.injected += v - self.v_f[bu];
             self.v_f[bu] = v;
         }
@@ -949,7 +965,7 @@ impl Hydraulics {
         self.x_old.extend_from_slice(&self.x);
         for f in 0..slots {
             if !self.is_fixed_node(f) {
-                let excess = self.v_f[f] - self.v_cap[f];
+                let excess = self.v_f[f] - self.pore(f);
                 self.x_old[f] = kf * excess / self.v_r[f];
                 self.sat[f] = excess >= 0.0;
             }
@@ -1027,7 +1043,7 @@ impl Hydraulics {
                     }
                 } else {
                     let inflow = self.incidence.net_inflow(p, &self.flux) + self.source[p];
-                    if self.v_f[p] + dt * inflow > self.v_cap[p] {
+                    if self.v_f[p] + dt * inflow > self.v_cap[p].max(0.0) {
                         self.sat[p] = true;
                         changed = true;
                     }

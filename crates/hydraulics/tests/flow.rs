@@ -507,3 +507,65 @@ fn without_walls_a_crack_to_the_edge_spills() {
     assert!(h.rim().is_none() && h.borehole().is_none());
     assert!(a.balance_error() < 1e-12);
 }
+
+/// MODEL §5: V_f ≥ 0. A dry domain squeezed by more than its pore volume (V_r down 5 %,
+/// φ 0.5 %: V_cap < 0) has its pores shut and no fluid: its pressure is 0, it drives nothing
+/// out, and a saturated neighbour fills it. Before the pore floor it had a pressure
+/// K_f |V_cap|/V_r ≈ 90 MPa without fluid, pushed fluid it did not hold into the neighbour
+/// and was left with V_f < 0 (as the Q 0.01 injections left −1e-9 m³/m). Fluid stays
+/// conserved to round-off in both integrators.
+#[test]
+fn a_dry_domain_squeezed_shut_holds_no_pressure_and_no_negative_fluid() {
+    for integrator in [Integrator::Implicit, Integrator::Explicit] {
+        let r = 1e-3;
+        let mut s = rhombus(r);
+        let p = HydraulicParameters {
+            integrator,
+            ..HydraulicParameters::default()
+        };
+        let mut h = Hydraulics::new(
+            p,
+            WallConditions::default(),
+            BoreholeDrive::Closed,
+            &s.input(),
+        )
+        .unwrap();
+        let d: Vec<u32> = (0..h.domains().slots() as u32)
+            .filter(|&f| h.domains().is_domain(f))
+            .collect();
+        assert_eq!(d.len(), 2);
+        // Which triangle has disc 3 (the one squeezed)?
+        let (wet, dry) = if h.domains().cycle(d[0]).contains(&3) {
+            (d[1], d[0])
+        } else {
+            (d[0], d[1])
+        };
+        set_pressure(&mut h, wet, 1e6);
+        let vr = h.apparent_volume(dry);
+        // Disc 3 moves 5 % of its height towards the edge 1–2: the dry triangle loses 5 %.
+        let mid = 0.5 * (s.pos[1] + s.pos[2]);
+        s.pos[3] = mid + (s.pos[3] - mid) * 0.95;
+        let before = h.fluid_volume(wet);
+        for _ in 0..20 {
+            h.advance(&s.input(), 1e-5).unwrap();
+            for &f in &d {
+                assert!(
+                    h.fluid_volume(f) >= 0.0,
+                    "{integrator:?}: V_f = {:e} in domain {f}",
+                    h.fluid_volume(f)
+                );
+            }
+        }
+        assert!(h.apparent_volume(dry) < 0.96 * vr);
+        assert_eq!(h.capacity(dry), 0.0, "{integrator:?}: the pores are shut");
+        assert!(
+            h.fluid_volume(dry) > 0.0 && h.fluid_volume(wet) < before,
+            "{integrator:?}: the wet domain fills the shut one"
+        );
+        assert!(
+            h.account().balance_error() < 1e-12,
+            "{integrator:?}: {:?}",
+            h.account()
+        );
+    }
+}

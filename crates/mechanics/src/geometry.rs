@@ -76,7 +76,7 @@ impl MechanicsWorld {
         };
         for k in 0..self.contacts.len() {
             let (i, j) = (self.contacts.i[k] as usize, self.contacts.j[k] as usize);
-            let s = &self.contacts.state[k];
+            let s = &mut self.contacts.state[k];
             let d_old = (p.pos[j] - p.pos[i]).length();
             let d_new = (new_pos[j] - new_pos[i]).length();
             let ov_old = (p.radius[i] + p.radius[j] - s.gap - d_old).max(0.0);
@@ -93,6 +93,17 @@ impl MechanicsWorld {
                 de += 0.5 * s.fs * s.fs * (1.0 / (ratio * kn_new) - 1.0 / (ratio * kn_old));
             }
             work += de;
+            if kn_new != kn_old && s.fn_ > 0.0 {
+                // The kernel's memory of its last step (force and stored energy at its last
+                // overlap) moves to the new stiffness, so that its next step books only the
+                // work of the motion and of the size change at the new stiffness: without
+                // this it counted the stiffness change a second time, as friction (the loss
+                // of stiffness of Eq. 10 during a furnace treatment released ½ Δk δ² into
+                // the input here and again into the dissipation there).
+                let ks_new = ratio * kn_new;
+                s.fn_ = kn_new * s.overlap;
+                s.energy = 0.5 * (kn_new * s.overlap * s.overlap + s.fs * s.fs / ks_new);
+            }
         }
         // Walls (k_w = 2 E t × the particle's factor).
         for wall in &self.walls.walls {

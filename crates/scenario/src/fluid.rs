@@ -37,8 +37,10 @@ pub struct Injection {
     pub rigid: bool,
     /// Simulated injection time after which the run stops in any case, s. Default 0.01.
     pub max_time_s: f64,
-    /// The borehole pressure has stabilised when, after its peak, it changed by less than
-    /// this fraction of the peak over the last `stable_window_s`. Default 0.01.
+    /// The borehole pressure has stabilised when, after breakdown, every pressure recorded
+    /// over the last `stable_window_s` (a window after the peak) lies within a band of this
+    /// fraction of the peak (max − min) and above 0; the stabilised pressure is their mean.
+    /// Default 0.01.
     pub stable_tolerance: f64,
     /// Window of the stabilisation rule, s. Default 5e-4.
     pub stable_window_s: f64,
