@@ -342,3 +342,119 @@ fn a_checkpoint_of_another_format_version_is_refused() {
         "{e}"
     );
 }
+
+/// Writes `DIR/checkpoint.bin` and stops at its `stop_at`-th safe point (0: never).
+struct DirStop {
+    dir: std::path::PathBuf,
+    stop_at: u64,
+    seen: u64,
+}
+
+impl Checkpointer for DirStop {
+    fn request(&mut self) -> CheckpointRequest {
+        self.seen += 1;
+        if self.stop_at > 0 && self.seen == self.stop_at {
+            CheckpointRequest::SaveAndStop
+        } else {
+            CheckpointRequest::None
+        }
+    }
+    fn save(&mut self, ck: &Checkpoint<'_>) -> Result<(), String> {
+        checkpoint::write(&self.dir, ck)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+}
+
+/// A resumed run streams its outputs like a fresh one (issue 11): `resume_dir` rewrites
+/// `series.csv` and `run.mcap` from the checkpoint's record and then grows them as it goes, so
+/// a resumed run stopped again holds every row up to its own stop (the old resume wrote them
+/// only at its end); resumed to the end, the files hold the uninterrupted run's record.
+#[test]
+fn a_resumed_run_streams_its_outputs() {
+    let root = std::env::temp_dir().join(format!("hotfrac-resume-stream-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let s = quick_ucs(1500);
+    let base = Path::new(".");
+    let options = hotfrac_cli::RunOptions::default();
+    with_threads(1, || {
+        let full_dir = root.join("full");
+        let mut count = DirStop {
+            dir: full_dir.clone(),
+            stop_at: 0,
+            seen: 0,
+        };
+        let a = hotfrac_cli::run_scenario_with(&s, base, &full_dir, &options, &mut count)
+            .expect("uninterrupted run");
+        let n = count.seen;
+        assert!(n >= 6, "{n} safe points");
+
+        let dir = root.join("stopped");
+        let mut first = DirStop {
+            dir: dir.clone(),
+            stop_at: n / 3,
+            seen: 0,
+        };
+        hotfrac_cli::run_scenario_with(&s, base, &dir, &options, &mut first)
+            .expect_err("stopped at its checkpoint");
+        let rows_first = hotfrac_io::read_series_csv(&dir.join("series.csv"))
+            .unwrap()
+            .rows
+            .len();
+        // The stopped run flushed what it streamed: every row up to its stop.
+        assert!(rows_first > 0);
+
+        let mut second = DirStop {
+            dir: dir.clone(),
+            stop_at: n / 3,
+            seen: 0,
+        };
+        hotfrac_cli::checkpoint::resume_dir(&dir, false, &mut second)
+            .expect_err("stopped again at its checkpoint");
+        assert!(!dir.join("summary.json").exists());
+        let csv = hotfrac_io::read_series_csv(&dir.join("series.csv")).unwrap();
+        assert!(
+            csv.rows.len() > rows_first,
+            "the resumed run streamed no row: {} rows, {rows_first} before it",
+            csv.rows.len()
+        );
+        let (partial, complete) = hotfrac_io::read_partial_run_mcap(&dir.join("run.mcap")).unwrap();
+        assert!(!complete);
+        // No row twice, none missing: the files hold the uninterrupted run's first rows.
+        assert_eq!(csv.rows[..], a.series.rows[..csv.rows.len()]);
+        assert_eq!(
+            partial.series.rows[..],
+            a.series.rows[..partial.series.rows.len()]
+        );
+        assert_eq!(partial.series.rows.len(), csv.rows.len());
+
+        let mut last = DirStop {
+            dir: dir.clone(),
+            stop_at: 0,
+            seen: 0,
+        };
+        let b = hotfrac_cli::checkpoint::resume_dir(&dir, false, &mut last).expect("resumed");
+        assert_eq!(first.seen + second.seen + last.seen, n);
+        // Equal but for wall-clock times and the CLI's own stages (`packing` runs once, in
+        // the first session; `outputs` counts the records each session wrote).
+        let core = |s: &hotfrac_core::record::Summary| {
+            let mut c = comparable(s);
+            c.stages
+                .retain(|st| st.stage != "packing" && st.stage != "outputs");
+            c
+        };
+        assert_eq!(core(&a.summary), core(&b.summary));
+        assert!(b.summary.stages.iter().any(|st| st.stage == "outputs"));
+        assert!(!checkpoint::path_in(&dir).exists());
+        let rec = hotfrac_io::read_run_mcap(&dir.join("run.mcap")).unwrap();
+        let full = hotfrac_io::read_run_mcap(&full_dir.join("run.mcap")).unwrap();
+        assert_eq!(rec.series, full.series);
+        assert_eq!(rec.frames, full.frames);
+        assert_eq!(rec.cracks, full.cracks);
+        assert_eq!(
+            std::fs::read(dir.join("series.csv")).unwrap(),
+            std::fs::read(full_dir.join("series.csv")).unwrap()
+        );
+    });
+    let _ = std::fs::remove_dir_all(&root);
+}

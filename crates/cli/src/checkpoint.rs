@@ -128,10 +128,20 @@ pub fn resume_hint(e: &anyhow::Error, ctl: &DirCheckpoints) -> Option<String> {
     })
 }
 
-/// Continue the run of directory `dir` from its checkpoint and write its outputs there (the
-/// complete record: the series, frames and reports before the checkpoint are in it). The
-/// checkpoint is removed once the outputs are written (the run is complete).
-pub fn resume_dir(dir: &Path, progress: bool, ctl: &mut DirCheckpoints) -> Result<RunRecord> {
+/// Continue the run of directory `dir` from its checkpoint and write its outputs there. The
+/// outputs are rewritten, then streamed: `series.csv`, the physics series and `run.mcap` are
+/// first written anew with the record the checkpoint holds (what the interrupted run wrote
+/// after its checkpoint is dropped, since the resumed run records it again), then grow as the
+/// resumed run records, like a fresh run's; the figures and last `summary.json` are written at
+/// the end. The checkpoint is removed once the outputs are written (the run is complete).
+///
+/// `ctl` is asked at every safe point as in a fresh run ([`DirCheckpoints`] for `hotfrac
+/// resume`).
+pub fn resume_dir(
+    dir: &Path,
+    progress: bool,
+    ctl: &mut dyn hotfrac_coupler::Checkpointer,
+) -> Result<RunRecord> {
     let path = hotfrac_io::checkpoint::path_in(dir);
     if !path.is_file() {
         anyhow::bail!(
@@ -144,15 +154,20 @@ pub fn resume_dir(dir: &Path, progress: bool, ctl: &mut DirCheckpoints) -> Resul
     let r: Restored = hotfrac_io::checkpoint::read(dir)
         .with_context(|| format!("reading the checkpoint of {}", dir.display()))?;
     let s = r.scenario.clone();
-    let mut bar = crate::Bar::new(&s.name, progress);
-    let rec = hotfrac_coupler::resume(r, &mut bar, ctl);
-    bar.finish();
-    let rec = rec.with_context(|| format!("resuming `{}`", s.name))?;
-    hotfrac_io::outputs::write_run_dir_with(
-        dir,
-        &rec,
-        &hotfrac_io::OutputOptions { vtk: s.record.vtk },
-    )?;
+    let stream_options = hotfrac_io::StreamOptions {
+        outputs: hotfrac_io::OutputOptions { vtk: s.record.vtk },
+        // The interrupted run's outputs are this run's: they are rewritten from the checkpoint.
+        overwrite: true,
+        ..hotfrac_io::StreamOptions::default()
+    };
+    let start = hotfrac_coupler::record_so_far(&r);
+    let mut obs = crate::Streaming::start(&s.name, dir, &start, &stream_options, progress)?;
+    let rec = hotfrac_coupler::resume(r, &mut obs, ctl);
+    obs.bar.finish();
+    let mut rec = obs
+        .ended(rec)
+        .with_context(|| format!("resuming `{}`", s.name))?;
+    obs.finish(&mut rec, None, dir)?;
     let ck = hotfrac_io::checkpoint::path_in(dir);
     std::fs::remove_file(&ck).with_context(|| format!("removing {}", ck.display()))?;
     Ok(rec)

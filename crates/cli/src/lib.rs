@@ -109,7 +109,7 @@ pub struct RunOptions {
 /// The observer of a run: the progress bar, and every record streamed to the outputs as it is
 /// made ([`hotfrac_io::StreamWriter`]). The first write error stops the writing (the run goes
 /// on; the error is reported when it ends).
-struct Streaming {
+pub(crate) struct Streaming {
     bar: Bar,
     writer: Option<hotfrac_io::StreamWriter>,
     error: Option<hotfrac_io::IoError>,
@@ -119,6 +119,82 @@ struct Streaming {
 }
 
 impl Streaming {
+    /// Start the outputs in `out` with the record so far `start` (its scenario's name and
+    /// schedule for a fresh run; a checkpoint's record for a resumed one).
+    pub(crate) fn start(
+        name: &str,
+        out: &Path,
+        start: &RunRecord,
+        options: &hotfrac_io::StreamOptions,
+        progress: bool,
+    ) -> Result<Self> {
+        let t_start = Instant::now();
+        let writer = hotfrac_io::StreamWriter::start(out, start, options)?;
+        Ok(Self {
+            bar: Bar::new(name, progress),
+            writer: Some(writer),
+            error: None,
+            records: 0,
+            seconds: t_start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The run returned `r`: on an error (an interruption after its checkpoint, a failure),
+    /// flush what was streamed so that the files hold every record up to the stop.
+    pub(crate) fn ended<T>(
+        &mut self,
+        r: Result<T, hotfrac_coupler::CouplerError>,
+    ) -> Result<T, hotfrac_coupler::CouplerError> {
+        if r.is_err() {
+            if let Some(w) = self.writer.as_mut() {
+                // The run's own error is the one to report.
+                let _ = w.flush();
+            }
+        }
+        r
+    }
+
+    /// The run ended with `rec`: report a write error, else add the `outputs` stage (and
+    /// `packing` when given) to its summary and write the rest of the outputs.
+    pub(crate) fn finish(
+        mut self,
+        rec: &mut RunRecord,
+        packing_seconds: Option<f64>,
+        out: &Path,
+    ) -> Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(anyhow::Error::new(e).context(format!(
+                "writing the outputs of `{}` into {}",
+                rec.scenario,
+                out.display()
+            )));
+        }
+        let writer = self
+            .writer
+            .take()
+            .expect("no write error: the writer is there");
+        // The same summary goes into run.mcap and summary.json, so the end-of-run files' own
+        // time cannot be in it: `outputs` is what the writes cost while the run went.
+        let stages = &mut rec.summary.stages;
+        if let Some(seconds) = packing_seconds {
+            stages.insert(
+                0,
+                StageCount {
+                    stage: "packing".into(),
+                    runs: 1,
+                    seconds,
+                },
+            );
+        }
+        stages.push(StageCount {
+            stage: "outputs".into(),
+            runs: self.records,
+            seconds: self.seconds,
+        });
+        writer.finish(rec)?;
+        Ok(())
+    }
+
     fn write(
         &mut self,
         f: impl FnOnce(&mut hotfrac_io::StreamWriter) -> Result<(), hotfrac_io::IoError>,
@@ -195,46 +271,13 @@ pub fn run_scenario_with(
         overwrite: options.overwrite,
         ..hotfrac_io::StreamOptions::default()
     };
-    let t_start = Instant::now();
-    let writer = hotfrac_io::StreamWriter::start(out, &start, &stream_options)?;
-    let mut obs = Streaming {
-        bar: Bar::new(&s.name, options.progress),
-        writer: Some(writer),
-        error: None,
-        records: 0,
-        seconds: t_start.elapsed().as_secs_f64(),
-    };
+    let mut obs = Streaming::start(&s.name, out, &start, &stream_options, options.progress)?;
     let rec = hotfrac_coupler::run_checkpointed(s, &packing, &mut obs, ctl);
     obs.bar.finish();
-    let mut rec = rec.with_context(|| format!("running `{}`", s.name))?;
-    if let Some(e) = obs.error.take() {
-        return Err(anyhow::Error::new(e).context(format!(
-            "writing the outputs of `{}` into {}",
-            s.name,
-            out.display()
-        )));
-    }
-    let writer = obs
-        .writer
-        .take()
-        .expect("no write error: the writer is there");
-    // The same summary goes into run.mcap and summary.json, so the end-of-run files' own
-    // time cannot be in it: `outputs` is what the writes cost while the run went.
-    let stages = &mut rec.summary.stages;
-    stages.insert(
-        0,
-        StageCount {
-            stage: "packing".into(),
-            runs: 1,
-            seconds: packing_seconds,
-        },
-    );
-    stages.push(StageCount {
-        stage: "outputs".into(),
-        runs: obs.records,
-        seconds: obs.seconds,
-    });
-    writer.finish(&rec)?;
+    let mut rec = obs
+        .ended(rec)
+        .with_context(|| format!("running `{}`", s.name))?;
+    obs.finish(&mut rec, Some(packing_seconds), out)?;
     Ok(rec)
 }
 

@@ -87,6 +87,19 @@ fn main() {
 }
 
 /// A run's result; an interruption (Ctrl-C) prints how to resume and exits with status 130.
+/// The time per stage (the schedule's counters, set-up, packing and outputs, as in
+/// summary.json's `stages`), printed when the run ends.
+fn print_stages(s: &hotfrac_core::record::Summary) {
+    let stages: Vec<String> = s
+        .stages
+        .iter()
+        .map(|c| format!("{} {:.2} s", c.stage, c.seconds))
+        .collect();
+    if !stages.is_empty() {
+        println!("  time per stage: {}", stages.join(", "));
+    }
+}
+
 fn interrupted<T>(r: Result<T>, ctl: &hotfrac_cli::checkpoint::DirCheckpoints) -> Result<T> {
     r.inspect_err(|e| {
         if let Some(hint) = hotfrac_cli::checkpoint::resume_hint(e, ctl) {
@@ -199,15 +212,7 @@ fn real_main() -> Result<()> {
             if let Some(k) = s.hydraulic_conductivity_m_s {
                 println!("  hydraulic conductivity {k:.3e} m/s (Eq. 29)");
             }
-            // The time per stage (the schedule's counters, also in summary.json).
-            let stages: Vec<String> = s
-                .stages
-                .iter()
-                .map(|c| format!("{} {:.2} s", c.stage, c.seconds))
-                .collect();
-            if !stages.is_empty() {
-                println!("  time per stage: {}", stages.join(", "));
-            }
+            print_stages(s);
             println!(
                 "  whole run {whole:.1} s ({:.3e} particle-steps/s, {:.0} % of the loop's)",
                 (s.particles as f64) * (s.steps as f64) / whole.max(1e-9),
@@ -231,6 +236,7 @@ fn real_main() -> Result<()> {
                 "{}: resumed and finished: {} steps, {:.1} s over all sessions; stopped: {}",
                 s.scenario, s.steps, s.wall_seconds, s.stop_reason
             );
+            print_stages(s);
             if let Some(h) = ctl.state_hash {
                 println!("  final state hash {h:016x}");
             }

@@ -167,30 +167,38 @@ pub struct Summary {
     /// Threads used by the step loop.
     pub threads: usize,
     /// Young's modulus from sensor particles (tangent at 50 % of peak), GPa.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub youngs_modulus_gpa: Option<f64>,
     /// Poisson's ratio from sensor particles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub poisson_ratio: Option<f64>,
     /// Peak axial stress (UCS or biaxial peak), MPa, compression positive.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_stress_mpa: Option<f64>,
     /// Residual axial stress at the end of the run, MPa.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub residual_stress_mpa: Option<f64>,
     /// Confining stress σ3 of a biaxial test, MPa.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confining_stress_mpa: Option<f64>,
     /// Peak tensile stress of a direct tension test, MPa (tension positive here).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tensile_strength_mpa: Option<f64>,
     /// Axial strain at peak (wall-based), dimensionless.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_strain: Option<f64>,
     /// Bonds broken with tensile mode.
     pub cracks_tensile: usize,
     /// Bonds broken with shear mode.
     pub cracks_shear: usize,
     /// Mean D_n/ω over cracks existing at peak stress (Table 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mean_dn_over_omega_at_peak: Option<f64>,
     /// The removed bonds that exist 0.3 % axial strain past the peak (compression tests) and
     /// the share of them, among those with ω > 0, that opened at least as much as they slipped
     /// (D_n ≥ D_s, Eq. 28), their openings read at that moment: `(share, cracks with ω > 0)`;
     /// `None` if the run stopped before 0.3 % past its peak or has no such crack. Fig. 7.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub opening_share_past_peak: Option<(f64, usize)>,
     /// Relative energy balance error |W_ext − (E_k + E_s + E_damp + E_fric + E_frac)| / W_ext.
     pub energy_balance_error: f64,
@@ -200,41 +208,41 @@ pub struct Summary {
     #[serde(default)]
     pub thermal_cracks: usize,
     /// Conductivity of the particle model measured by Eq. 30, W/(m·K) (conductivity scenes).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub conductivity_w_mk: Option<f64>,
     /// Relative heat balance error |E − E₀ − Q_in| / max(|E₀|, |Q_in|) of the heat account; in
     /// an injection with heat, of rock and fluid together over the injection
     /// (|E − E₀ − injected + drained + spilled − Q_in| / max(|E₀|, |injected|, |Q_in|),
     /// E = Σ C_i T_i + Σ ρ_f c_f V_d T_d).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heat_balance_error: Option<f64>,
     /// Target temperature of the thermal treatment, °C.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub treatment_temperature_c: Option<f64>,
     /// Heating (and cooling) rate of the thermal treatment, °C/min.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub treatment_rate_c_per_min: Option<f64>,
     /// Breakdown pressure of an injection (the peak borehole pressure, once the pressure fell
     /// 5 % below it), MPa; none without breakdown.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub breakdown_pressure_mpa: Option<f64>,
     /// Highest borehole pressure of an injection, MPa.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_borehole_pressure_mpa: Option<f64>,
     /// Apparent volume V_b of the borehole domain when injection started, m³ per metre.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub borehole_volume_m3: Option<f64>,
     /// Fluid injected into the borehole, m³ per metre of thickness.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub injected_volume_m3: Option<f64>,
     /// Relative fluid balance error |stored − initial − injected + drained + spilled| / scale.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fluid_balance_error: Option<f64>,
     /// Hydraulic conductivity of the permeability test (Eq. 29), m/s.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hydraulic_conductivity_m_s: Option<f64>,
     /// Steady inflow and outflow of the permeability test, m³/s per metre.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steady_flow_in_out_m3_s: Option<[f64; 2]>,
     /// Bonds broken with a pressurised domain beside them (cause `hydraulic`).
     #[serde(default)]
@@ -251,17 +259,17 @@ pub struct Summary {
     /// Heat the rock received from the fluid during injection (convection, Eq. 25, and the
     /// channel exchange, Eq. 27), J per metre of thickness; negative when the fluid cooled the
     /// rock. None without fluid heat.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fluid_heat_to_rock_j: Option<f64>,
     /// Heat that entered with the injected fluid (at T_f), J per metre of thickness.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub injected_heat_j: Option<f64>,
     /// Mean temperature of the borehole's ring particles when injection started and at the end,
     /// °C.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub borehole_wall_mean_c: Option<[f64; 2]>,
     /// Lowest temperature a particle of the borehole's ring has at the end, °C.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub borehole_wall_min_c: Option<f64>,
     /// Runs and wall-clock seconds of every stage that ran (the schedule's counters).
     #[serde(default)]

@@ -220,6 +220,16 @@ impl CondState {
         }
     }
 
+    /// The record of the test so far (its series and frames; a resumed run's outputs start
+    /// from it).
+    pub fn record_so_far(&self) -> PhysicsRecord {
+        PhysicsRecord {
+            series: self.series.clone(),
+            frames: self.frames.clone(),
+            ..PhysicsRecord::new(THERMAL, RecordClock::Thermal)
+        }
+    }
+
     /// The record of the test (its series, start and end frames).
     pub fn finish(mut self, w: &MechanicsWorld, th: &ThermalRun) -> PhysicsRecord {
         self.frames

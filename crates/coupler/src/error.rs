@@ -42,6 +42,19 @@ pub enum CouplerError {
         /// Its value.
         value: f64,
     },
+    /// A number the run's test kind must report could not be computed (`summary.json` omits
+    /// only the values that do not apply to the test; docs/scenarios.md).
+    #[error(
+        "the run's result `{field}` could not be computed, though a {kind} run reports it: {why}"
+    )]
+    MissingResult {
+        /// The summary field.
+        field: &'static str,
+        /// The test kind (or the scene part, e.g. `thermal treatment`) that reports it.
+        kind: String,
+        /// What it takes to compute it.
+        why: &'static str,
+    },
     /// A checkpoint could not be stored.
     #[error("checkpoint: {0}")]
     Checkpoint(String),

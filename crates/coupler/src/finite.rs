@@ -251,3 +251,127 @@ pub(crate) fn check_summary(s: &hotfrac_core::record::Summary) -> Result<(), Cou
         None => Ok(()),
     }
 }
+
+/// Every number the scene's kind reports is there (issue 11: `summary.json` never holds `null`
+/// for a number that should exist; values that do not apply are left out of the file).
+/// The list per kind is the table of docs/scenarios.md (`summary.json`).
+pub(crate) fn check_required(
+    s: &hotfrac_core::record::Summary,
+    scenario: &hotfrac_scenario::Scenario,
+) -> Result<(), CouplerError> {
+    use hotfrac_scenario::LabTest;
+    let kind = scenario.test.kind();
+    let mut need: Vec<(&'static str, bool, &'static str, &str)> = Vec::new();
+    let compression = matches!(
+        scenario.test,
+        LabTest::UniaxialCompression(_) | LabTest::BiaxialCompression(_)
+    );
+    let lab = compression || matches!(scenario.test, LabTest::DirectTension(_));
+    if lab {
+        need.push((
+            "peak_strain",
+            s.peak_strain.is_some(),
+            "a recorded row of the loading",
+            kind,
+        ));
+        need.push((
+            "residual_stress_mpa",
+            s.residual_stress_mpa.is_some(),
+            "a recorded row of the loading",
+            kind,
+        ));
+    }
+    if compression {
+        need.push((
+            "peak_stress_mpa",
+            s.peak_stress_mpa.is_some(),
+            "a recorded row of the loading",
+            kind,
+        ));
+        let slope = "at least two recorded rows between 10 and 40 % of the peak stress before \
+                     the peak, with the sensors' axial strain changing (record more often, or \
+                     load further)";
+        need.push((
+            "youngs_modulus_gpa",
+            s.youngs_modulus_gpa.is_some(),
+            slope,
+            kind,
+        ));
+        need.push(("poisson_ratio", s.poisson_ratio.is_some(), slope, kind));
+    }
+    if matches!(scenario.test, LabTest::BiaxialCompression(_)) {
+        need.push((
+            "confining_stress_mpa",
+            s.confining_stress_mpa.is_some(),
+            "the scenario's σ3",
+            kind,
+        ));
+    }
+    if matches!(scenario.test, LabTest::DirectTension(_)) {
+        need.push((
+            "tensile_strength_mpa",
+            s.tensile_strength_mpa.is_some(),
+            "a recorded row of the loading",
+            kind,
+        ));
+    }
+    if matches!(scenario.test, LabTest::Conductivity(_)) {
+        need.push((
+            "conductivity_w_mk",
+            s.conductivity_w_mk.is_some(),
+            "a heat flux through the specimen at the end of the run (Eq. 30)",
+            kind,
+        ));
+    }
+    if matches!(
+        scenario.test,
+        LabTest::Injection(_) | LabTest::Permeability(_)
+    ) {
+        need.push((
+            "fluid_balance_error",
+            s.fluid_balance_error.is_some(),
+            "the fluid account",
+            kind,
+        ));
+    }
+    if matches!(scenario.test, LabTest::Injection(_)) {
+        for (field, v) in [
+            ("peak_borehole_pressure_mpa", s.peak_borehole_pressure_mpa),
+            ("injected_volume_m3", s.injected_volume_m3),
+            ("borehole_volume_m3", s.borehole_volume_m3),
+        ] {
+            need.push((field, v.is_some(), "the borehole domain", kind));
+        }
+    }
+    if scenario.treatment.is_some() {
+        let t = "thermal treatment";
+        need.push((
+            "treatment_temperature_c",
+            s.treatment_temperature_c.is_some(),
+            "the scenario's treatment",
+            t,
+        ));
+        need.push((
+            "treatment_rate_c_per_min",
+            s.treatment_rate_c_per_min.is_some(),
+            "the scenario's treatment",
+            t,
+        ));
+    }
+    if scenario.heat.is_some() && (scenario.treatment.is_some() || !lab) {
+        need.push((
+            "heat_balance_error",
+            s.heat_balance_error.is_some(),
+            "the heat account",
+            "heat",
+        ));
+    }
+    match need.into_iter().find(|n| !n.1) {
+        Some((field, _, why, kind)) => Err(CouplerError::MissingResult {
+            field,
+            kind: kind.to_string(),
+            why,
+        }),
+        None => Ok(()),
+    }
+}

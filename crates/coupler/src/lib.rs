@@ -61,7 +61,10 @@ pub use executor::{
 };
 pub use hotfrac_scenario::Scenario;
 pub use progress::{Observer, Progress, Silent};
-pub use run::{resume, run_checkpointed, run_lab, run_with_schedule, run_with_stages, state_hash};
+pub use run::{
+    record_so_far, resume, run_checkpointed, run_lab, run_with_schedule, run_with_stages,
+    state_hash,
+};
 pub use schedule::{Boundary, Clock, Phase, Schedule, Stage, StageEntry, Until, WallPlan};
 pub use specimen::{pack, world_from_packing};
 pub use stage::CouplingStage;

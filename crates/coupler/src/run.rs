@@ -94,6 +94,44 @@ pub fn resume(
     rayon::scope(|_| resume_here(r, obs, ctl))
 }
 
+/// The record a checkpoint holds so far: scenario, schedule, specimen box, and the series,
+/// frames and cells recorded up to the checkpoint, laid out as the finished run's record
+/// (physics records in the same order, a treatment's before the fluid's). A resumed run's
+/// outputs start from it and then stream like a fresh run's (`hotfrac resume`).
+pub fn record_so_far(r: &Restored) -> RunRecord {
+    let sc = &r.scene;
+    let mut rec = RunRecord {
+        scenario: r.scenario.name.clone(),
+        schedule: r.schedule.clone(),
+        specimen_box: sc.bounds,
+        summary: Summary {
+            scenario: r.scenario.name.clone(),
+            ..Summary::default()
+        },
+        ..RunRecord::default()
+    };
+    if let Some(cond) = &sc.cond {
+        let thermal = cond.record_so_far();
+        rec.series = thermal.series.clone();
+        rec.frames = thermal.frames.clone();
+        rec.physics = vec![thermal];
+        return rec;
+    }
+    rec.physics = sc.treat.iter().map(TreatState::record_so_far).collect();
+    if let Some(m) = &sc.fluid_measure {
+        rec.series = m.series.clone();
+        rec.frames = m.frames.clone();
+        rec.physics.push(PhysicsRecord {
+            cells: m.cells.clone(),
+            ..PhysicsRecord::new(FLUID, RecordClock::Mechanical)
+        });
+    } else if let Some(lab) = &sc.lab {
+        rec.series = lab.series.clone();
+        rec.frames = lab.frames.clone();
+    }
+    rec
+}
+
 fn validate(s: &Scenario) -> Result<(), CouplerError> {
     s.validate().map_err(|e| {
         CouplerError::Setup(
@@ -340,6 +378,7 @@ fn finish(
 ) -> Result<RunRecord, CouplerError> {
     let rec = assemble(s, schedule, scene, outcome, times, bounds);
     crate::finite::check_summary(&rec.summary)?;
+    crate::finite::check_required(&rec.summary, s)?;
     Ok(rec)
 }
 

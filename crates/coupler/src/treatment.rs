@@ -521,6 +521,16 @@ impl TreatState {
         });
     }
 
+    /// The record of the treatment so far (a resumed run's outputs start from it).
+    pub fn record_so_far(&self) -> PhysicsRecord {
+        PhysicsRecord {
+            series: self.series.clone(),
+            stages: self.stages.clone(),
+            frames: self.frames.clone(),
+            ..PhysicsRecord::new(THERMAL, RecordClock::Thermal)
+        }
+    }
+
     /// The record of the treatment (the `thermal` physics record, on the thermal clock).
     pub fn into_record(self) -> PhysicsRecord {
         PhysicsRecord {

@@ -3,20 +3,25 @@
 //! | topic | schema (encoding) | messages |
 //! | --- | --- | --- |
 //! | `/scalars` | `hotfrac.Scalars` (jsonschema) | one JSON object per series row: `{"time_s": .., "<col>": .., ..}` (non-finite values as `null`) |
-//! | `/particles` | `foxglove.PointCloud` (jsonschema) | one per [`ParticleFrame`]: fields `x, y, z` (z = 0), `radius` and every extra field, all FLOAT64, base64 data; extra keys `time_s`, `step` keep the frame exact |
-//! | `/cracks` | `hotfrac.Cracks` (jsonschema) | one `{"cracks": [CrackRow, ..]}` at the end of the run |
-//! | `/cracks_scene` | `foxglove.SceneUpdate` (jsonschema) | one at the end: a line per crack, perpendicular to its bond, coloured by normalised width (viridis; thermal cracks yellow–red); only when the run has a frame |
+//! | `/particles` | `foxglove.PointCloud` (protobuf, the schema of the official `foxglove` crate) | one per [`ParticleFrame`]: fields `x, y, z` (z = 0), `radius` and every extra field, all FLOAT64, as raw little-endian bytes |
+//! | `/particles_info` | `hotfrac.FrameInfo` (jsonschema) | just before each `/particles` message, at the same log time: `{"time_s", "step"}`, the frame's exact time and step (a Foxglove timestamp holds whole nanoseconds) |
+//! | `/cracks` | `hotfrac.Cracks` (jsonschema) | one `{"cracks": [CrackRow, ..]}` at the end of the run (and, while it streams, at most every [`crate::StreamOptions::cracks_every`]) |
+//! | `/cracks_scene` | `foxglove.SceneUpdate` (protobuf) | one at the end: a line per crack, perpendicular to its bond, coloured by normalised width (viridis; thermal cracks yellow–red); only when the run has a frame |
 //! | `/<name>` | `hotfrac.Physics` (jsonschema) | for each [`PhysicsRecord`] of the run (`thermal`, `fluid`): one JSON object per row of its series, like `/scalars` |
-//! | `/<name>_particles` | `foxglove.PointCloud` (jsonschema) | for each [`PhysicsRecord`] with frames: one per frame, laid out like `/particles` (with its fields, e.g. `temperature_c`) |
-//! | `/<name>_cells` | `foxglove.SceneUpdate` (jsonschema) | for each [`PhysicsRecord`] with cells (the `fluid` domains): one per [`CellFrame`], one entity whose lines are the polygons, each a `LINE_LOOP` through its vertices (z = 0) coloured by `pressure_mpa` (ColorBrewer Blues on the record's range over all its frames; dry domains, saturation 0, light grey); logged at the time of the `/particles` snapshot of the same step on the mechanical clock (else at its own time); extra keys `time_s`, `step` and `fields` (`[{"name", "data"}]`, each field's values as base64 little-endian FLOAT64) keep the frame exact |
+//! | `/<name>_particles`, `/<name>_particles_info` | `foxglove.PointCloud` (protobuf), `hotfrac.FrameInfo` | for each [`PhysicsRecord`] with frames: one per frame, laid out like `/particles` and `/particles_info` (with its fields, e.g. `temperature_c`) |
+//! | `/<name>_cells` | `foxglove.SceneUpdate` (protobuf) | for each [`PhysicsRecord`] with cells (the `fluid` domains): one per [`CellFrame`], one entity whose lines are the polygons, each a `LINE_LOOP` through its vertices (z = 0) coloured by `pressure_mpa` (ColorBrewer Blues on the frame's range; dry domains, saturation 0, light grey); logged at the time of the `/particles` snapshot of the same step on the mechanical clock (else at its own time); the entity's metadata (key–value strings) keep the frame exact: `time_s` (shortest exact decimal), `step`, `no_offsets` (`true` for a frame without offsets) and `field.<name>` per field (its values as base64 little-endian FLOAT64) |
+//!
+//! Why protobuf for the Foxglove messages and JSON for the rest (measured on the UCS run,
+//! docs/performance.md): the point clouds are the bulk of the file, and as protobuf their data
+//! are raw bytes instead of base64 text; the scalar rows have columns that vary by scene, which
+//! JSON with a generated jsonschema describes directly.
 //!
 //! Every physics record takes the same path: its topics are named after it (the series topic
 //! only when its series has columns, the particles and cells topics only when it has frames
 //! and cells), its clock is
 //! stored under `<name>_clock` in the metadata record (and in its series channel's metadata),
 //! and the metadata record lists the names under `physics` (a JSON array) with the stages of
-//! each under `<name>_stages`. Every message uses the `json`
-//! encoding; log times are `round(time_s · 1e9)` ns. Topics of a record on the thermal clock
+//! each under `<name>_stages`. Log times are `round(time_s · 1e9)` ns. Topics of a record on the thermal clock
 //! (real treatment time, hours) and those on the mechanical clock (simulated time of the
 //! loading, milliseconds) are two separate time bases that share the file's timeline. The
 //! series channels' metadata hold the column names and units (`columns`, `units`, JSON arrays)
@@ -75,6 +80,11 @@ pub fn physics_cells_topic(name: &str) -> String {
     format!("/{name}_cells")
 }
 
+/// Topic of the frame infos (exact time and step) of the point clouds on `particles_topic`.
+pub fn frame_info_topic(particles_topic: &str) -> String {
+    format!("{particles_topic}_info")
+}
+
 /// Key of the clock (`"thermal"` or `"mechanical"`) of the physics record `name` in the
 /// [`METADATA_NAME`] record.
 pub fn physics_clock_key(name: &str) -> String {
@@ -95,9 +105,6 @@ const B64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::new(
     base64::engine::GeneralPurposeConfig::new()
         .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
 );
-
-/// Foxglove's `PackedElementField` numeric type code of FLOAT64.
-const FLOAT64: u8 = 8;
 
 /// Write `run` to `path` as MCAP (atomically: the file appears complete or not at all).
 pub fn write_run_mcap(path: &Path, run: &RunRecord) -> Result<(), IoError> {
@@ -440,88 +447,51 @@ fn summary_lines(s: &Summary) -> Vec<(&'static str, String)> {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Message types (serde mirrors of the Foxglove JSON schemas)
+// Message types: the official Foxglove messages (`foxglove::messages`, protobuf) and the
+// hotfrac JSON messages
 
-/// Foxglove `Time`.
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
-struct Time {
-    sec: u32,
-    nsec: u32,
+use foxglove::messages as fg;
+
+/// Foxglove's `PackedElementField` numeric type code of FLOAT64.
+const FLOAT64: i32 = fg::packed_element_field::NumericType::Float64 as i32;
+
+/// The Foxglove timestamp of `ns` nanoseconds (seconds saturate at `u32::MAX`).
+fn timestamp(ns: u64) -> fg::Timestamp {
+    fg::Timestamp::new_checked(
+        u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
+        (ns % 1_000_000_000) as u32,
+    )
+    .unwrap_or(fg::Timestamp::MAX)
 }
 
-impl Time {
-    fn from_ns(ns: u64) -> Self {
-        Self {
-            sec: u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
-            nsec: (ns % 1_000_000_000) as u32,
-        }
+/// The identity pose.
+fn identity() -> fg::Pose {
+    fg::Pose {
+        position: Some(fg::Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        }),
+        orientation: Some(fg::Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }),
     }
-
-    fn ns(self) -> u64 {
-        u64::from(self.sec) * 1_000_000_000 + u64::from(self.nsec)
-    }
 }
 
-/// Foxglove `Vector3` / `Point3`.
+/// A point in the specimen's plane.
+fn point(x: f64, y: f64) -> fg::Point3 {
+    fg::Point3 { x, y, z: 0.0 }
+}
+
+/// The `<particles topic>_info` message written just before each point cloud: the frame's
+/// exact time and step (a point cloud's timestamp holds whole nanoseconds, and no step).
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
-struct Vector3 {
-    x: f64,
-    y: f64,
-    z: f64,
-}
-
-/// Foxglove `Quaternion`.
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
-struct Quaternion {
-    x: f64,
-    y: f64,
-    z: f64,
-    w: f64,
-}
-
-/// Foxglove `Pose`.
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
-struct Pose {
-    position: Vector3,
-    orientation: Quaternion,
-}
-
-const IDENTITY: Pose = Pose {
-    position: Vector3 {
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-    },
-    orientation: Quaternion {
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-        w: 1.0,
-    },
-};
-
-/// Foxglove `PackedElementField`.
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-struct PackedElementField {
-    name: String,
-    offset: u32,
-    #[serde(rename = "type")]
-    kind: u8,
-}
-
-/// Foxglove `PointCloud`, plus the exact frame time and step (ignored by Foxglove).
-#[derive(Serialize, Deserialize, Clone, Debug)]
-struct PointCloud {
-    timestamp: Time,
-    frame_id: String,
-    pose: Pose,
-    point_stride: u32,
-    fields: Vec<PackedElementField>,
-    data: String,
-    #[serde(default)]
-    time_s: Option<f64>,
-    #[serde(default)]
-    step: Option<u64>,
+struct FrameInfo {
+    time_s: f64,
+    step: u64,
 }
 
 /// The `/cracks` message as read.
@@ -536,27 +506,79 @@ struct CracksRef<'a> {
     cracks: &'a [CrackRow],
 }
 
-/// Foxglove `Color`.
-#[derive(Serialize)]
-struct Color {
-    r: f64,
-    g: f64,
-    b: f64,
-    a: f64,
+/// Key of a cell frame's exact time in its entity's metadata.
+const CELL_TIME_KEY: &str = "time_s";
+/// Key of a cell frame's step in its entity's metadata.
+const CELL_STEP_KEY: &str = "step";
+/// Key in a cell frame's entity metadata present (value `"true"`) when the frame has no
+/// offsets at all (a frame of no polygon may have none, or the single 0).
+const CELL_NO_OFFSETS_KEY: &str = "no_offsets";
+/// Prefix of the keys of a cell frame's fields in its entity's metadata: `field.<name>`, the
+/// value the field's values as base64 little-endian FLOAT64 (exact, non-finite ones included).
+const CELL_FIELD_PREFIX: &str = "field.";
+
+/// One metadata entry.
+fn kv(key: &str, value: String) -> fg::KeyValuePair {
+    fg::KeyValuePair {
+        key: key.to_string(),
+        value,
+    }
 }
 
-/// Foxglove `LinePrimitive`.
-#[derive(Serialize)]
-struct LinePrimitive {
-    #[serde(rename = "type")]
-    kind: u8,
-    pose: Pose,
+/// The Foxglove colour of an RGB triple.
+fn color(c: style::Rgb) -> fg::Color {
+    fg::Color {
+        r: f64::from(c.0) / 255.0,
+        g: f64::from(c.1) / 255.0,
+        b: f64::from(c.2) / 255.0,
+        a: 1.0,
+    }
+}
+
+/// A line primitive through `points` (identity pose, width in pixels).
+fn line(
+    kind: fg::line_primitive::Type,
     thickness: f64,
-    scale_invariant: bool,
-    points: Vec<Vector3>,
-    color: Color,
-    colors: Vec<Color>,
-    indices: Vec<u32>,
+    points: Vec<fg::Point3>,
+    c: style::Rgb,
+) -> fg::LinePrimitive {
+    fg::LinePrimitive {
+        r#type: kind as i32,
+        pose: Some(identity()),
+        thickness,
+        scale_invariant: true,
+        points,
+        color: Some(color(c)),
+        colors: Vec::new(),
+        indices: Vec::new(),
+    }
+}
+
+/// A scene of one entity `id` at `ns` holding `lines` and `metadata`.
+fn scene(
+    id: String,
+    ns: u64,
+    lines: Vec<fg::LinePrimitive>,
+    metadata: Vec<fg::KeyValuePair>,
+) -> fg::SceneUpdate {
+    fg::SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![fg::SceneEntity {
+            timestamp: Some(timestamp(ns)),
+            frame_id: FRAME_ID.to_string(),
+            id,
+            lifetime: None,
+            frame_locked: false,
+            metadata,
+            lines,
+            ..Default::default()
+        }],
+    }
+}
+
+/// The protobuf bytes of a Foxglove message.
+fn encode<T: prost::Message>(m: &T) -> Vec<u8> {
+    m.encode_to_vec()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -593,7 +615,22 @@ impl<W: Write + Seek> Channels<W> {
         self.writer.add_channel(schema_id, topic, "json", &metadata)
     }
 
-    /// Write one JSON message.
+    /// Register a channel of the official Foxglove message `T` (its protobuf schema, a
+    /// `FileDescriptorSet`, from the `foxglove` crate).
+    fn add_foxglove<T: foxglove::Encode>(
+        &mut self,
+        topic: &str,
+        metadata: BTreeMap<String, String>,
+    ) -> ::mcap::McapResult<u16> {
+        let schema = T::get_schema().expect("every Foxglove message type has a schema");
+        let schema_id = self
+            .writer
+            .add_schema(&schema.name, &schema.encoding, &schema.data)?;
+        self.writer
+            .add_channel(schema_id, topic, &T::get_message_encoding(), &metadata)
+    }
+
+    /// Write one message.
     fn write(&mut self, channel_id: u16, log_time: u64, data: &[u8]) -> ::mcap::McapResult<()> {
         let seq = self.sequences.entry(channel_id).or_insert(0);
         *seq += 1;
@@ -803,8 +840,8 @@ impl<W: Write + Seek> McapStream<W> {
         })
     }
 
-    /// The particles channel of `part`.
-    fn particles_channel(&mut self, part: RecordPart<'_>) -> Result<u16, IoError> {
+    /// The particles channel of `part` and its frame-info channel: `(info, particles)`.
+    fn particles_channel(&mut self, part: RecordPart<'_>) -> Result<(u16, u16), IoError> {
         let topic = match part {
             RecordPart::Run => PARTICLES_TOPIC.to_string(),
             RecordPart::Physics { name, .. } => {
@@ -813,9 +850,15 @@ impl<W: Write + Seek> McapStream<W> {
             }
         };
         let meta = Self::physics_meta(part);
-        self.channel(&topic, part_key(part), |ch| {
-            ch.add(&topic, "foxglove.PointCloud", &point_cloud_schema(), meta)
-        })
+        let info = frame_info_topic(&topic);
+        let info_meta = meta.clone();
+        let info_id = self.channel(&info, part_key(part), |ch| {
+            ch.add(&info, "hotfrac.FrameInfo", &frame_info_schema(), info_meta)
+        })?;
+        let id = self.channel(&topic, part_key(part), |ch| {
+            ch.add_foxglove::<fg::PointCloud>(&topic, meta)
+        })?;
+        Ok((info_id, id))
     }
 
     /// Write row `k` of `series` of `part`.
@@ -872,10 +915,20 @@ impl<W: Write + Seek> McapStream<W> {
             return Ok(());
         }
         let cloud = point_cloud(&self.path, frame, &what(part, "frame"))?;
-        let id = self.particles_channel(part)?;
-        let data = serde_json::to_vec(&cloud).map_err(|e| self.json_err(e))?;
-        let t = cloud.timestamp.ns();
-        self.ch.write(id, t, &data).map_err(|e| self.mcap_err(e))?;
+        let (info_id, id) = self.particles_channel(part)?;
+        let info = FrameInfo {
+            time_s: frame.time_s,
+            step: frame.step,
+        };
+        let info = serde_json::to_vec(&info).map_err(|e| self.json_err(e))?;
+        let t = time_ns(frame.time_s);
+        // The info first: a file cut between the two leaves an info without its cloud.
+        self.ch
+            .write(info_id, t, &info)
+            .map_err(|e| self.mcap_err(e))?;
+        self.ch
+            .write(id, t, &encode(&cloud))
+            .map_err(|e| self.mcap_err(e))?;
         self.frames.entry(key).or_default().insert(frame_key(frame));
         if part == RecordPart::Run {
             self.frame_times.entry(frame.step).or_insert(t);
@@ -897,14 +950,15 @@ impl<W: Write + Seek> McapStream<W> {
         let topic = physics_cells_topic(name);
         let meta = Self::physics_meta(part);
         let id = self.channel(&topic, part_key(part), |ch| {
-            ch.add(&topic, "foxglove.SceneUpdate", &scene_update_schema(), meta)
+            ch.add_foxglove::<fg::SceneUpdate>(&topic, meta)
         })?;
         let t = match self.frame_times.get(&cells.step) {
             Some(&t) if clock == RecordClock::Mechanical => t,
             _ => time_ns(cells.time_s),
         };
-        let data = serde_json::to_vec(&scene).map_err(|e| self.json_err(e))?;
-        self.ch.write(id, t, &data).map_err(|e| self.mcap_err(e))?;
+        self.ch
+            .write(id, t, &encode(&scene))
+            .map_err(|e| self.mcap_err(e))?;
         *self.cells.entry(name.to_string()).or_default() += 1;
         Ok(())
     }
@@ -1017,15 +1071,9 @@ impl<W: Write + Seek> McapStream<W> {
             .map_err(|e| self.mcap_err(e))?;
         if let Some(frame) = run.frames.last() {
             let scene = self.channel(CRACKS_SCENE_TOPIC, None, |ch| {
-                ch.add(
-                    CRACKS_SCENE_TOPIC,
-                    "foxglove.SceneUpdate",
-                    &scene_update_schema(),
-                    BTreeMap::new(),
-                )
+                ch.add_foxglove::<fg::SceneUpdate>(CRACKS_SCENE_TOPIC, BTreeMap::new())
             })?;
-            let data = serde_json::to_vec(&crack_scene(frame, &run.cracks, end_ns))
-                .map_err(|e| self.json_err(e))?;
+            let data = encode(&crack_scene(frame, &run.cracks, end_ns));
             self.ch
                 .write(scene, end_ns, &data)
                 .map_err(|e| self.mcap_err(e))?;
@@ -1070,14 +1118,12 @@ impl<W: Write + Seek> McapStream<W> {
 
 /// A physics record's name must be a lower-case identifier whose topics are not the run's.
 fn check_physics_name(path: &Path, name: &str) -> Result<(), IoError> {
-    let topics = [
-        physics_topic(name),
-        physics_particles_topic(name),
-        physics_cells_topic(name),
-    ];
+    let topics = physics_topics_of(name);
+    let particles_info = frame_info_topic(PARTICLES_TOPIC);
     let reserved = [
         SCALARS_TOPIC,
         PARTICLES_TOPIC,
+        particles_info.as_str(),
         CRACKS_TOPIC,
         CRACKS_SCENE_TOPIC,
     ];
@@ -1092,13 +1138,24 @@ fn check_physics_name(path: &Path, name: &str) -> Result<(), IoError> {
     Ok(())
 }
 
+/// Every topic of the physics record `name`.
+fn physics_topics_of(name: &str) -> [String; 4] {
+    [
+        physics_topic(name),
+        physics_particles_topic(name),
+        frame_info_topic(&physics_particles_topic(name)),
+        physics_cells_topic(name),
+    ]
+}
+
 fn bad_physics_name(path: &Path, name: &str) -> IoError {
     IoError::format(
         path,
         format!(
             "physics record name {name:?}: a unique lower-case identifier (a-z, 0-9, _) \
-             other than scalars, particles, cracks, cracks_scene is needed, whose \
-             topics (/<name>, /<name>_particles, /<name>_cells) are no other \
+             other than scalars, particles, particles_info, cracks, cracks_scene is needed, \
+             whose topics (/<name>, /<name>_particles, /<name>_particles_info, /<name>_cells) \
+             are no other \
              record's"
         ),
     )
@@ -1106,13 +1163,7 @@ fn bad_physics_name(path: &Path, name: &str) -> IoError {
 
 /// Every physics record of `run` has a good name, no two the same, no topic of one another's.
 fn check_physics_names(path: &Path, run: &RunRecord) -> Result<(), IoError> {
-    let topics_of = |name: &str| {
-        [
-            physics_topic(name),
-            physics_particles_topic(name),
-            physics_cells_topic(name),
-        ]
-    };
+    let topics_of = physics_topics_of;
     for p in &run.physics {
         check_physics_name(path, &p.name)?;
         let mine = topics_of(&p.name);
@@ -1151,7 +1202,7 @@ fn scalar_row(columns: &[String], row: &[f64]) -> Value {
 
 /// The Foxglove point cloud of one frame; `what` names the frame in errors (`"frame"`,
 /// `"thermal frame"`).
-fn point_cloud(path: &Path, frame: &ParticleFrame, what: &str) -> Result<PointCloud, IoError> {
+fn point_cloud(path: &Path, frame: &ParticleFrame, what: &str) -> Result<fg::PointCloud, IoError> {
     let n = frame.x.len();
     let mut columns: Vec<(&str, &[f64])> = vec![("x", &frame.x), ("y", &frame.y), ("z", &[])];
     columns.push(("radius", &frame.radius));
@@ -1189,127 +1240,50 @@ fn point_cloud(path: &Path, frame: &ParticleFrame, what: &str) -> Result<PointCl
     let fields = columns
         .iter()
         .enumerate()
-        .map(|(k, (name, _))| PackedElementField {
+        .map(|(k, (name, _))| fg::PackedElementField {
             name: name.to_string(),
             offset: 8 * k as u32,
-            kind: FLOAT64,
+            r#type: FLOAT64,
         })
         .collect();
-    Ok(PointCloud {
-        timestamp: Time::from_ns(time_ns(frame.time_s)),
+    Ok(fg::PointCloud {
+        timestamp: Some(timestamp(time_ns(frame.time_s))),
         frame_id: FRAME_ID.to_string(),
-        pose: IDENTITY,
+        pose: Some(identity()),
         point_stride: stride as u32,
         fields,
-        data: B64.encode(&data),
-        time_s: Some(frame.time_s),
-        step: Some(frame.step),
+        data: data.into(),
     })
 }
 
 /// The crack scene: one line per crack with a geometry in `frame`.
-fn crack_scene(frame: &ParticleFrame, cracks: &[CrackRow], end_ns: u64) -> Value {
+fn crack_scene(frame: &ParticleFrame, cracks: &[CrackRow], end_ns: u64) -> fg::SceneUpdate {
     let max_width = style::max_width(cracks);
-    let lines: Vec<LinePrimitive> = cracks
+    let lines: Vec<fg::LinePrimitive> = cracks
         .iter()
         .filter_map(|c| {
             let [a, b] = style::crack_segment(frame, c)?;
-            let (r, g, bl) = style::crack_colour(c, max_width);
-            Some(LinePrimitive {
-                kind: 0, // LINE_STRIP
-                pose: IDENTITY,
-                thickness: 3.0,
-                scale_invariant: true,
-                points: vec![
-                    Vector3 {
-                        x: a.0,
-                        y: a.1,
-                        z: 0.0,
-                    },
-                    Vector3 {
-                        x: b.0,
-                        y: b.1,
-                        z: 0.0,
-                    },
-                ],
-                color: Color {
-                    r: f64::from(r) / 255.0,
-                    g: f64::from(g) / 255.0,
-                    b: f64::from(bl) / 255.0,
-                    a: 1.0,
-                },
-                colors: Vec::new(),
-                indices: Vec::new(),
-            })
+            Some(line(
+                fg::line_primitive::Type::LineStrip,
+                3.0,
+                vec![point(a.0, a.1), point(b.0, b.1)],
+                style::crack_colour(c, max_width),
+            ))
         })
         .collect();
-    json!({
-        "deletions": [],
-        "entities": [{
-            "timestamp": Time::from_ns(end_ns),
-            "frame_id": FRAME_ID,
-            "id": "cracks",
-            "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": false,
-            "metadata": [],
-            "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
-            "lines": lines,
-            "triangles": [], "texts": [], "models": []
-        }]
-    })
-}
-
-/// One field of a cell frame in a `/<name>_cells` message: its values as base64
-/// little-endian FLOAT64 (exact, non-finite values included).
-#[derive(Serialize, Deserialize)]
-struct CellField {
-    name: String,
-    data: String,
-}
-
-/// A `/<name>_cells` message as read back: the polygons are the lines' points.
-#[derive(Deserialize)]
-struct CellScene {
-    entities: Vec<CellEntity>,
-    time_s: f64,
-    step: u64,
-    fields: Vec<CellField>,
-    #[serde(default)]
-    no_offsets: bool,
-}
-
-/// The entity of a [`CellScene`].
-#[derive(Deserialize)]
-struct CellEntity {
-    lines: Vec<CellLine>,
-}
-
-/// One polygon of a [`CellEntity`].
-#[derive(Deserialize)]
-struct CellLine {
-    points: Vec<Vector3>,
-}
-
-/// The Foxglove colour of an RGB triple.
-fn color(c: style::Rgb) -> Color {
-    Color {
-        r: f64::from(c.0) / 255.0,
-        g: f64::from(c.1) / 255.0,
-        b: f64::from(c.2) / 255.0,
-        a: 1.0,
-    }
+    scene("cracks".to_string(), end_ns, lines, Vec::new())
 }
 
 /// The scene of one cell frame of the physics record `name`: one entity, a `LINE_LOOP` per
-/// polygon coloured by pressure on `range` (MPa), dry ones light grey. Refuses offsets that do
-/// not match the vertices, fields that do not match the polygons and non-finite vertices (JSON
-/// has no number for them).
+/// polygon coloured by pressure on `range` (MPa), dry ones light grey; the entity's metadata
+/// keep the frame exact (its time, step and fields). Refuses offsets that do not match the
+/// vertices, fields that do not match the polygons and non-finite vertices.
 fn cell_scene(
     path: &Path,
     name: &str,
     cells: &CellFrame,
     range: Option<(f64, f64)>,
-) -> Result<Value, IoError> {
+) -> Result<fg::SceneUpdate, IoError> {
     let what = |m: String| IoError::format(path, format!("{name} cells: {m}"));
     let polygons = crate::plot::cell_polygons(cells).map_err(what)?;
     for (field, values) in &cells.fields {
@@ -1330,84 +1304,94 @@ fn cell_scene(
             cells.step
         )));
     }
-    let lines: Vec<LinePrimitive> = polygons
+    let lines: Vec<fg::LinePrimitive> = polygons
         .iter()
         .enumerate()
-        .map(|(k, poly)| LinePrimitive {
-            kind: 1, // LINE_LOOP: the polygon, closed
-            pose: IDENTITY,
-            thickness: 1.5,
-            scale_invariant: true,
-            points: poly
-                .iter()
-                .map(|&(x, y)| Vector3 { x, y, z: 0.0 })
-                .collect(),
-            color: color(crate::plot::cell_colour(cells, k, range)),
-            colors: Vec::new(),
-            indices: Vec::new(),
+        .map(|(k, poly)| {
+            line(
+                fg::line_primitive::Type::LineLoop,
+                1.5,
+                poly.iter().map(|&(x, y)| point(x, y)).collect(),
+                crate::plot::cell_colour(cells, k, range),
+            )
         })
         .collect();
-    let fields: Vec<CellField> = cells
-        .fields
-        .iter()
-        .map(|(n, values)| {
-            let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-            CellField {
-                name: n.clone(),
-                data: B64.encode(&bytes),
-            }
-        })
-        .collect();
-    let ns = time_ns(cells.time_s);
-    Ok(json!({
-        "deletions": [],
-        "entities": [{
-            "timestamp": Time::from_ns(ns),
-            "frame_id": FRAME_ID,
-            "id": format!("{name}_cells"),
-            "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": false,
-            "metadata": [],
-            "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
-            "lines": lines,
-            "triangles": [], "texts": [], "models": []
-        }],
-        "time_s": cells.time_s,
-        "step": cells.step,
-        "fields": fields,
-        // A frame of no polygon may have no offsets at all, or the single 0.
-        "no_offsets": cells.offsets.is_empty(),
-    }))
+    // Rust's shortest representation of an f64 reads back to the same bits.
+    let mut metadata = vec![
+        kv(CELL_TIME_KEY, cells.time_s.to_string()),
+        kv(CELL_STEP_KEY, cells.step.to_string()),
+    ];
+    if cells.offsets.is_empty() {
+        metadata.push(kv(CELL_NO_OFFSETS_KEY, "true".to_string()));
+    }
+    for (n, values) in &cells.fields {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        metadata.push(kv(&format!("{CELL_FIELD_PREFIX}{n}"), B64.encode(&bytes)));
+    }
+    Ok(scene(
+        format!("{name}_cells"),
+        time_ns(cells.time_s),
+        lines,
+        metadata,
+    ))
 }
 
 /// A `/<name>_cells` message back to its cell frame.
 fn parse_cell_scene(data: &[u8]) -> Result<CellFrame, String> {
-    let scene: CellScene = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+    let scene = <fg::SceneUpdate as prost::Message>::decode(data)
+        .map_err(|e| format!("not a protobuf foxglove.SceneUpdate: {e}"))?;
+    let [entity] = scene.entities.as_slice() else {
+        return Err(format!(
+            "{} scene entities (one expected)",
+            scene.entities.len()
+        ));
+    };
+    let meta = |k: &str| {
+        entity
+            .metadata
+            .iter()
+            .find(|m| m.key == k)
+            .map(|m| m.value.as_str())
+    };
+    let number = |k: &str| meta(k).ok_or_else(|| format!("no metadata {k:?}"));
+    let time_s: f64 = number(CELL_TIME_KEY)?
+        .parse()
+        .map_err(|e| format!("metadata {CELL_TIME_KEY:?}: {e}"))?;
+    let step: u64 = number(CELL_STEP_KEY)?
+        .parse()
+        .map_err(|e| format!("metadata {CELL_STEP_KEY:?}: {e}"))?;
     let mut c = CellFrame {
-        time_s: scene.time_s,
-        step: scene.step,
-        offsets: if scene.no_offsets { vec![] } else { vec![0] },
+        time_s,
+        step,
+        offsets: if meta(CELL_NO_OFFSETS_KEY) == Some("true") {
+            vec![]
+        } else {
+            vec![0]
+        },
         ..CellFrame::default()
     };
-    for line in scene.entities.iter().flat_map(|e| &e.lines) {
+    for line in &entity.lines {
         for p in &line.points {
             c.x.push(p.x);
             c.y.push(p.y);
         }
         c.offsets.push(c.x.len() as u32);
     }
-    for f in scene.fields {
+    for m in &entity.metadata {
+        let Some(name) = m.key.strip_prefix(CELL_FIELD_PREFIX) else {
+            continue;
+        };
         let bytes = B64
-            .decode(&f.data)
-            .map_err(|e| format!("field data is not valid base64: {e}"))?;
+            .decode(&m.value)
+            .map_err(|e| format!("field {name:?} is not valid base64: {e}"))?;
         if bytes.len() % 8 != 0 {
-            return Err(format!("field {:?} is not FLOAT64 data", f.name));
+            return Err(format!("field {name:?} is not FLOAT64 data"));
         }
         let values = bytes
             .chunks_exact(8)
             .map(|b| f64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
             .collect();
-        c.fields.push((f.name, values));
+        c.fields.push((name.to_string(), values));
     }
     Ok(c)
 }
@@ -1435,63 +1419,15 @@ fn scalars_schema(series: &ScalarSeries, title: &str, description: &str) -> Valu
     })
 }
 
-/// The Foxglove `Time` schema fragment.
-fn time_schema() -> Value {
+/// `hotfrac.FrameInfo`: the exact time and step of the point cloud that follows.
+fn frame_info_schema() -> Value {
     json!({
-        "type": "object",
-        "title": "time",
-        "properties": {
-            "sec": {"type": "integer", "minimum": 0},
-            "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}
-        }
-    })
-}
-
-/// The Foxglove `Pose` schema fragment.
-fn pose_schema() -> Value {
-    let axis = |names: &[&str]| -> Value {
-        let props: Map<String, Value> = names
-            .iter()
-            .map(|n| (n.to_string(), json!({"type": "number"})))
-            .collect();
-        json!({"type": "object", "properties": props})
-    };
-    json!({
-        "type": "object",
-        "title": "foxglove.Pose",
-        "description": "A position and orientation for an object or reference frame in 3D space",
-        "properties": {
-            "position": axis(&["x", "y", "z"]),
-            "orientation": axis(&["x", "y", "z", "w"])
-        }
-    })
-}
-
-/// `foxglove.PointCloud`, as in Foxglove's schema library.
-fn point_cloud_schema() -> Value {
-    json!({
-        "title": "foxglove.PointCloud",
-        "description": "A collection of N-dimensional points, which may contain additional fields with information like normals, intensity, etc.",
+        "title": "hotfrac.FrameInfo",
+        "description": "The exact time and step of the next message on the point-cloud topic of the same name without _info (its timestamp holds whole nanoseconds)",
         "type": "object",
         "properties": {
-            "timestamp": time_schema(),
-            "frame_id": {"type": "string", "description": "Frame of reference"},
-            "pose": pose_schema(),
-            "point_stride": {"type": "integer", "minimum": 0, "description": "Number of bytes between points in the `data`"},
-            "fields": {
-                "type": "array",
-                "description": "Fields in `data`. At least 2 coordinate fields from `x`, `y`, and `z` are required for each point's position; `red`, `green`, `blue`, and `alpha` are optional for customizing each point's color.",
-                "items": {
-                    "type": "object",
-                    "title": "foxglove.PackedElementField",
-                    "properties": {
-                        "name": {"type": "string"},
-                        "offset": {"type": "integer", "minimum": 0},
-                        "type": {"title": "foxglove.NumericType", "type": "integer", "description": "1 UINT8, 2 INT8, 3 UINT16, 4 INT16, 5 UINT32, 6 INT32, 7 FLOAT32, 8 FLOAT64"}
-                    }
-                }
-            },
-            "data": {"type": "string", "contentEncoding": "base64", "description": "Point data, interpreted using `fields`"}
+            "time_s": {"type": "number", "description": "s, on the record's clock"},
+            "step": {"type": "integer", "minimum": 0, "description": "mechanical step"}
         }
     })
 }
@@ -1526,56 +1462,6 @@ fn cracks_schema() -> Value {
     })
 }
 
-/// `foxglove.SceneUpdate`, restricted to the parts this file uses (entities of lines).
-fn scene_update_schema() -> Value {
-    let vec3 = json!({"type": "object", "properties": {
-        "x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}});
-    let color = json!({"type": "object", "title": "foxglove.Color", "properties": {
-        "r": {"type": "number"}, "g": {"type": "number"}, "b": {"type": "number"}, "a": {"type": "number"}}});
-    let line = json!({
-        "type": "object",
-        "title": "foxglove.LinePrimitive",
-        "properties": {
-            "type": {"type": "integer", "description": "0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST"},
-            "pose": pose_schema(),
-            "thickness": {"type": "number"},
-            "scale_invariant": {"type": "boolean"},
-            "points": {"type": "array", "items": vec3},
-            "color": color,
-            "colors": {"type": "array", "items": color},
-            "indices": {"type": "array", "items": {"type": "integer", "minimum": 0}}
-        }
-    });
-    let list = json!({"type": "array", "items": {"type": "object"}});
-    json!({
-        "title": "foxglove.SceneUpdate",
-        "description": "An update to the entities displayed in a 3D scene",
-        "type": "object",
-        "properties": {
-            "deletions": list,
-            "entities": {
-                "type": "array",
-                "items": {
-                    "type": "object",
-                    "title": "foxglove.SceneEntity",
-                    "properties": {
-                        "timestamp": time_schema(),
-                        "frame_id": {"type": "string"},
-                        "id": {"type": "string"},
-                        "lifetime": {"type": "object", "properties": {
-                            "sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
-                        "frame_locked": {"type": "boolean"},
-                        "metadata": list, "arrows": list, "cubes": list, "spheres": list,
-                        "cylinders": list,
-                        "lines": {"type": "array", "items": line},
-                        "triangles": list, "texts": list, "models": list
-                    }
-                }
-            }
-        }
-    })
-}
-
 // ---------------------------------------------------------------------------------------------
 // Reading
 
@@ -1602,6 +1488,8 @@ enum Part {
     Series,
     /// `/<name>_particles`: its particle frames.
     Frames,
+    /// `/<name>_particles_info`: the exact time and step of each of its frames.
+    FrameInfo,
     /// `/<name>_cells`: its cell frames.
     Cells,
 }
@@ -1763,11 +1651,18 @@ fn decode_run(path: &Path, bytes: &[u8], partial: bool) -> Result<Decoded, IoErr
         run.physics.push(p);
         physics_topics.insert(physics_topic(name), (k, Part::Series));
         physics_topics.insert(physics_particles_topic(name), (k, Part::Frames));
+        physics_topics.insert(
+            frame_info_topic(&physics_particles_topic(name)),
+            (k, Part::FrameInfo),
+        );
         physics_topics.insert(physics_cells_topic(name), (k, Part::Cells));
     }
 
     let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
     let mut span_ns: Option<(u64, u64)> = None;
+    // Point-cloud topic → the frame info read just before its next cloud.
+    let mut pending: BTreeMap<String, FrameInfo> = BTreeMap::new();
+    let particles_info = frame_info_topic(PARTICLES_TOPIC);
     for (channel_id, log_time, sequence, data) in &messages {
         *counts.entry(*channel_id).or_default() += 1;
         span_ns = Some(match span_ns {
@@ -1781,19 +1676,43 @@ fn decode_run(path: &Path, bytes: &[u8], partial: bool) -> Result<Decoded, IoErr
         };
         let topic = channel.topic.as_str();
         let at = |e: String| bad(format!("{topic} message {sequence}: {e}"));
-        let cloud = || -> Result<ParticleFrame, IoError> {
-            let cloud: PointCloud = serde_json::from_slice(data).map_err(|e| at(e.to_string()))?;
-            parse_point_cloud(&cloud).map_err(at)
+        let protobuf = || {
+            if channel.message_encoding == "protobuf" {
+                Ok(())
+            } else {
+                Err(at(format!(
+                    "message encoding {:?}: this version reads the Foxglove messages as \
+                     protobuf (a file of an older hotfrac with JSON point clouds: run it again)",
+                    channel.message_encoding
+                )))
+            }
+        };
+        let cloud = |pending: &mut BTreeMap<String, FrameInfo>| -> Result<ParticleFrame, IoError> {
+            protobuf()?;
+            let info = pending
+                .remove(topic)
+                .ok_or_else(|| at(format!("no {} message before it", frame_info_topic(topic))))?;
+            let cloud = <fg::PointCloud as prost::Message>::decode(&data[..])
+                .map_err(|e| at(format!("not a protobuf foxglove.PointCloud: {e}")))?;
+            parse_point_cloud(&cloud, info).map_err(at)
         };
         match topic {
             SCALARS_TOPIC => {
                 let row = parse_scalar_row(&run.series.columns, data).map_err(at)?;
                 run.series.rows.push(row);
             }
-            PARTICLES_TOPIC => run.frames.push(cloud()?),
+            PARTICLES_TOPIC => {
+                let frame = cloud(&mut pending)?;
+                run.frames.push(frame);
+            }
             CRACKS_TOPIC => {
                 let cracks: Cracks = serde_json::from_slice(data).map_err(|e| at(e.to_string()))?;
                 run.cracks = cracks.cracks;
+            }
+            t if t == particles_info => {
+                let info: FrameInfo =
+                    serde_json::from_slice(data).map_err(|e| at(e.to_string()))?;
+                pending.insert(PARTICLES_TOPIC.to_string(), info);
             }
             _ => match physics_topics.get(topic) {
                 Some(&(k, Part::Series)) => {
@@ -1802,10 +1721,16 @@ fn decode_run(path: &Path, bytes: &[u8], partial: bool) -> Result<Decoded, IoErr
                     series.rows.push(row);
                 }
                 Some(&(k, Part::Frames)) => {
-                    let frame = cloud()?;
+                    let frame = cloud(&mut pending)?;
                     run.physics[k].frames.push(frame);
                 }
+                Some(&(k, Part::FrameInfo)) => {
+                    let info: FrameInfo =
+                        serde_json::from_slice(data).map_err(|e| at(e.to_string()))?;
+                    pending.insert(physics_particles_topic(&run.physics[k].name), info);
+                }
                 Some(&(k, Part::Cells)) => {
+                    protobuf()?;
                     let cells = parse_cell_scene(data).map_err(at)?;
                     run.physics[k].cells.push(cells);
                 }
@@ -1881,11 +1806,10 @@ fn parse_scalar_row(columns: &[String], data: &[u8]) -> Result<Vec<f64>, String>
         .collect()
 }
 
-/// A point cloud back to a frame: `x`, `y`, `radius` and every other field except `z`.
-fn parse_point_cloud(cloud: &PointCloud) -> Result<ParticleFrame, String> {
-    let data = B64
-        .decode(&cloud.data)
-        .map_err(|e| format!("data is not valid base64: {e}"))?;
+/// A point cloud and its frame info back to a frame: `x`, `y`, `radius` and every other
+/// field except `z`.
+fn parse_point_cloud(cloud: &fg::PointCloud, info: FrameInfo) -> Result<ParticleFrame, String> {
+    let data = &cloud.data;
     let stride = cloud.point_stride as usize;
     if stride == 0 || data.len() % stride != 0 {
         return Err(format!(
@@ -1897,10 +1821,10 @@ fn parse_point_cloud(cloud: &PointCloud) -> Result<ParticleFrame, String> {
     let mut columns = Vec::with_capacity(cloud.fields.len());
     for field in &cloud.fields {
         let offset = field.offset as usize;
-        if field.kind != FLOAT64 || offset + 8 > stride {
+        if field.r#type != FLOAT64 || offset + 8 > stride {
             return Err(format!(
                 "field {:?} (type {}, offset {offset}) is not a FLOAT64 inside the point stride",
-                field.name, field.kind
+                field.name, field.r#type
             ));
         }
         let values: Vec<f64> = (0..n)
@@ -1926,8 +1850,8 @@ fn parse_point_cloud(cloud: &PointCloud) -> Result<ParticleFrame, String> {
     // z is always 0 in a 2D run; drop it if present.
     let _ = take("z");
     Ok(ParticleFrame {
-        time_s: cloud.time_s.unwrap_or(cloud.timestamp.ns() as f64 * 1e-9),
-        step: cloud.step.unwrap_or(0),
+        time_s: info.time_s,
+        step: info.step,
         x,
         y,
         radius,
@@ -2000,30 +1924,38 @@ mod tests {
             }
             let schema = m.channel.schema.as_ref().unwrap();
             assert_eq!(schema.name, "foxglove.SceneUpdate");
-            assert_eq!(schema.encoding, "jsonschema");
-            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            assert_eq!(schema.encoding, "protobuf");
+            assert_eq!(m.channel.message_encoding, "protobuf");
+            let v = <fg::SceneUpdate as prost::Message>::decode(&m.data[..]).unwrap();
             let cells = &a.cells[n];
             assert_eq!(m.log_time, time_ns(cells.time_s));
-            let e = &v["entities"][0];
-            assert_eq!(e["frame_id"], FRAME_ID);
-            assert_eq!(e["id"], "fluid_cells");
-            let lines = e["lines"].as_array().unwrap();
+            let e = &v.entities[0];
+            assert_eq!(e.frame_id, FRAME_ID);
+            assert_eq!(e.id, "fluid_cells");
+            assert_eq!(e.timestamp.unwrap().total_nanos(), m.log_time);
+            let lines = &e.lines;
             assert_eq!(lines.len(), cells.len());
             if n == 1 {
                 // A closed loop per domain with its three vertices, coloured by pressure on
                 // the record's range: the peak domain darkest blue, a dry one light grey.
-                assert_eq!(lines[0]["type"], 1);
-                assert_eq!(lines[0]["points"].as_array().unwrap().len(), 3);
+                assert_eq!(lines[0].r#type, fg::line_primitive::Type::LineLoop as i32);
+                assert_eq!(lines[0].points.len(), 3);
                 let p = &cells.fields[0].1;
                 let k = (0..p.len())
                     .filter(|&k| p[k].is_finite())
                     .max_by(|&i, &j| p[i].total_cmp(&p[j]))
                     .unwrap();
-                let c = &lines[k]["color"];
-                assert_eq!(c["r"].as_f64().unwrap() * 255.0, 8.0);
-                assert!((c["b"].as_f64().unwrap() * 255.0 - 107.0).abs() < 1e-9);
-                let dry = &lines[34]["color"];
-                assert_eq!(dry["g"].as_f64().unwrap(), 222.0 / 255.0);
+                let c = lines[k].color.unwrap();
+                assert_eq!(c.r * 255.0, 8.0);
+                assert!((c.b * 255.0 - 107.0).abs() < 1e-9);
+                let dry = lines[34].color.unwrap();
+                assert_eq!(dry.g, 222.0 / 255.0);
+                // The exact frame in the entity's metadata.
+                let keys: Vec<&str> = e.metadata.iter().map(|m| m.key.as_str()).collect();
+                assert_eq!(
+                    keys,
+                    ["time_s", "step", "field.pressure_mpa", "field.saturation"]
+                );
             }
             n += 1;
         }
@@ -2118,12 +2050,23 @@ mod tests {
         write_run_mcap(&p, &run).unwrap();
         let bytes = std::fs::read(&p).unwrap();
         let mut seen = BTreeMap::<String, u64>::new();
+        let mut infos = Vec::new();
         for m in ::mcap::MessageStream::new(&bytes).unwrap() {
             let m = m.unwrap();
             let schema = m.channel.schema.as_ref().unwrap();
-            assert_eq!(schema.encoding, "jsonschema");
-            assert_eq!(m.channel.message_encoding, "json");
-            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            let foxglove = schema.name.starts_with("foxglove.");
+            let (schema_encoding, encoding) = if foxglove {
+                ("protobuf", "protobuf")
+            } else {
+                ("jsonschema", "json")
+            };
+            assert_eq!(schema.encoding, schema_encoding, "{}", m.channel.topic);
+            assert_eq!(m.channel.message_encoding, encoding, "{}", m.channel.topic);
+            let v: Value = if foxglove {
+                Value::Null
+            } else {
+                serde_json::from_slice(&m.data).unwrap()
+            };
             *seen.entry(m.channel.topic.clone()).or_default() += 1;
             match m.channel.topic.as_str() {
                 SCALARS_TOPIC => {
@@ -2136,32 +2079,43 @@ mod tests {
                         "MPa (compression positive)"
                     );
                 }
+                "/particles_info" => {
+                    assert_eq!(schema.name, "hotfrac.FrameInfo");
+                    infos.push((m.log_time, v["time_s"].as_f64().unwrap()));
+                }
                 PARTICLES_TOPIC => {
                     assert_eq!(schema.name, "foxglove.PointCloud");
-                    assert_eq!(v["frame_id"], "specimen");
-                    assert_eq!(v["pose"]["orientation"]["w"], 1.0);
-                    let names: Vec<&str> = v["fields"]
-                        .as_array()
-                        .unwrap()
-                        .iter()
-                        .map(|f| f["name"].as_str().unwrap())
-                        .collect();
+                    // The schema is the official FileDescriptorSet of the foxglove crate.
+                    assert_eq!(
+                        schema.data.as_ref(),
+                        <fg::PointCloud as foxglove::Encode>::get_schema()
+                            .unwrap()
+                            .data
+                            .as_ref()
+                    );
+                    // Its info came just before, at the same log time.
+                    let k = seen[PARTICLES_TOPIC] as usize - 1;
+                    assert_eq!(infos.len(), k + 1);
+                    assert_eq!(infos[k].0, m.log_time);
+                    assert_eq!(infos[k].1, run.frames[k].time_s);
+                    let v = <fg::PointCloud as prost::Message>::decode(&m.data[..]).unwrap();
+                    assert_eq!(v.frame_id, "specimen");
+                    assert_eq!(v.pose.unwrap().orientation.unwrap().w, 1.0);
+                    let names: Vec<&str> = v.fields.iter().map(|f| f.name.as_str()).collect();
                     assert_eq!(
                         names,
                         ["x", "y", "z", "radius", "temperature_c", "speed_m_s"]
                     );
-                    assert_eq!(v["point_stride"], 48);
-                    assert_eq!(v["fields"][5]["offset"], 40);
-                    assert_eq!(v["fields"][5]["type"], 8);
-                    let data = B64.decode(v["data"].as_str().unwrap()).unwrap();
+                    assert_eq!(v.point_stride, 48);
+                    assert_eq!(v.fields[5].offset, 40);
+                    assert_eq!(v.fields[5].r#type, 8);
+                    let data = &v.data;
                     assert_eq!(data.len(), 48 * 48);
                     // Second point's x, and z = 0.
                     let x1 = f64::from_le_bytes(data[48..56].try_into().unwrap());
-                    assert_eq!(x1, run.frames[0].x[1]);
+                    assert_eq!(x1, run.frames[k].x[1]);
                     assert_eq!(&data[16..24], &[0u8; 8]);
-                    let ns = v["timestamp"]["sec"].as_u64().unwrap() * 1_000_000_000
-                        + v["timestamp"]["nsec"].as_u64().unwrap();
-                    assert_eq!(ns, m.log_time);
+                    assert_eq!(v.timestamp.unwrap().total_nanos(), m.log_time);
                 }
                 CRACKS_TOPIC => {
                     assert_eq!(schema.name, "hotfrac.Cracks");
@@ -2172,9 +2126,10 @@ mod tests {
                 }
                 CRACKS_SCENE_TOPIC => {
                     assert_eq!(schema.name, "foxglove.SceneUpdate");
-                    let lines = v["entities"][0]["lines"].as_array().unwrap();
+                    let v = <fg::SceneUpdate as prost::Message>::decode(&m.data[..]).unwrap();
+                    let lines = &v.entities[0].lines;
                     assert_eq!(lines.len(), run.cracks.len());
-                    assert_eq!(lines[0]["points"].as_array().unwrap().len(), 2);
+                    assert_eq!(lines[0].points.len(), 2);
                 }
                 other => panic!("unexpected topic {other}"),
             }
@@ -2182,6 +2137,7 @@ mod tests {
         let expected = BTreeMap::from([
             (SCALARS_TOPIC.to_string(), run.series.rows.len() as u64),
             (PARTICLES_TOPIC.to_string(), 3),
+            ("/particles_info".to_string(), 3),
             (CRACKS_TOPIC.to_string(), 1),
             (CRACKS_SCENE_TOPIC.to_string(), 1),
         ]);
@@ -2345,10 +2301,10 @@ mod tests {
         for m in ::mcap::MessageStream::new(&bytes).unwrap() {
             let m = m.unwrap();
             let schema = m.channel.schema.as_ref().unwrap();
-            let v: Value = serde_json::from_slice(&m.data).unwrap();
             *seen.entry(m.channel.topic.clone()).or_default() += 1;
             match m.channel.topic.as_str() {
                 "/thermal" => {
+                    let v: Value = serde_json::from_slice(&m.data).unwrap();
                     assert_eq!(schema.name, "hotfrac.Physics");
                     assert_eq!(m.channel.metadata["clock"], "thermal");
                     assert_eq!(schema.encoding, "jsonschema");
@@ -2365,13 +2321,10 @@ mod tests {
                 }
                 "/thermal_particles" => {
                     assert_eq!(schema.name, "foxglove.PointCloud");
-                    assert_eq!(v["frame_id"], "specimen");
-                    let names: Vec<&str> = v["fields"]
-                        .as_array()
-                        .unwrap()
-                        .iter()
-                        .map(|f| f["name"].as_str().unwrap())
-                        .collect();
+                    assert_eq!(m.channel.metadata["clock"], "thermal");
+                    let v = <fg::PointCloud as prost::Message>::decode(&m.data[..]).unwrap();
+                    assert_eq!(v.frame_id, "specimen");
+                    let names: Vec<&str> = v.fields.iter().map(|f| f.name.as_str()).collect();
                     assert_eq!(names, ["x", "y", "z", "radius", "temperature_c"]);
                     frame_times.push(m.log_time);
                 }
@@ -2380,6 +2333,7 @@ mod tests {
         }
         assert_eq!(seen["/thermal"], thermal.series.rows.len() as u64);
         assert_eq!(seen["/thermal_particles"], 3);
+        assert_eq!(seen["/thermal_particles_info"], 3);
         assert_eq!(seen[SCALARS_TOPIC], run.series.rows.len() as u64);
         // Log time = the frame's thermal-clock time (hours here, far beyond the loading).
         let expected: Vec<u64> = thermal.frames.iter().map(|f| time_ns(f.time_s)).collect();
@@ -2473,8 +2427,9 @@ mod tests {
         assert_eq!(time_ns(1.5e-9), 2);
         assert_eq!(time_ns(-1.0), 0);
         assert_eq!(time_ns(f64::NAN), 0);
-        let t = Time::from_ns(3_000_000_007);
-        assert_eq!((t.sec, t.nsec), (3, 7));
-        assert_eq!(t.ns(), 3_000_000_007);
+        let t = timestamp(3_000_000_007);
+        assert_eq!((t.sec(), t.nsec()), (3, 7));
+        assert_eq!(t.total_nanos(), 3_000_000_007);
+        assert_eq!(timestamp(u64::MAX).sec(), u32::MAX);
     }
 }
