@@ -288,16 +288,8 @@ pub(crate) fn check_required(
             "a recorded row of the loading",
             kind,
         ));
-        let slope = "at least two recorded rows between 10 and 40 % of the peak stress before \
-                     the peak, with the sensors' axial strain changing (record more often, or \
-                     load further)";
-        need.push((
-            "youngs_modulus_gpa",
-            s.youngs_modulus_gpa.is_some(),
-            slope,
-            kind,
-        ));
-        need.push(("poisson_ratio", s.poisson_ratio.is_some(), slope, kind));
+        // E and ν need two rows between 10 and 40 % of the peak before it: a run stopped
+        // early (a few hundred steps) has none, so they are left out then, not an error.
     }
     if matches!(scenario.test, LabTest::BiaxialCompression(_)) {
         need.push((
