@@ -5,7 +5,7 @@ use crate::suite::{
     TABLE3,
 };
 use anyhow::Result;
-use hotfrac_core::record::RunRecord;
+use hotfrac_core::record::{CrackMode, RunRecord};
 use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, Curve, LinePlot};
 use hotfrac_mechanics::DampingModel;
 use hotfrac_scenario::{PackingSource, Scenario};
@@ -274,28 +274,44 @@ pub(crate) fn fig7(suite: &mut Suite) -> Result<()> {
             )?;
         }
     }
-    // The paper measures the proportion of tensile failure by D_n/ω (§4, Table 3): a crack is
-    // shear-dominated when its tangential offset exceeds its opening, D_s > D_n. Both measures
-    // use the cracks formed up to 0.3 % strain past the peak, the same window as fig6, so that
-    // runs of different post-peak length compare; the lab reads their openings at that moment
-    // too (`Summary::opening_share_past_peak`; until issue 9 they were read at the stop, up to
-    // 0.5 % strain later in some runs than in others).
+    // The trend (§4: "as confining pressure increases, the number of axial splitting cracks
+    // decreases, and the shear cracks gradually dominate") is about the type of the cracks: a
+    // crack is a tensile (splitting) or a shear crack by the strains that made up its damage
+    // when it broke (MODEL §3.6, `CrackMode`). The check reads the share of tensile-mode cracks
+    // among those formed up to 0.3 % strain past the peak (the window of fig6, so that runs of
+    // different post-peak length compare). Until this round it read the openings of the same
+    // cracks instead (D_n ≥ D_s, Eq. 28, `Summary::opening_share_past_peak`, still printed):
+    // 0.3 % past the peak the uniaxial specimen has lost 98 % of its strength and its columns
+    // slide, so that reading counted 46 % of the 0 MPa splitting cracks (96 % of them broken in
+    // tension, the crack bonds lateral) as slip-dominated and did not tell splitting from
+    // shear (docs/calibration.md). The slip of the cracks, D_s > D_n of Eq. 28, is checked at
+    // high σ3 below, and Table 3's D_n/ω at the peak by the table3 check.
     let until: Vec<f64> = runs.iter().map(|r| time_past_peak(r, 0.3)).collect();
     let window: Vec<(f64, usize)> = runs
         .iter()
-        .map(|r| match r.summary.opening_share_past_peak {
-            Some((v, n)) if n >= MIN_CRACKS_FOR_SHARE => (v, n),
-            Some((_, n)) => (f64::NAN, n),
-            None => (f64::NAN, 0),
+        .zip(&until)
+        .map(|(r, &u)| {
+            share(r.cracks.iter().filter(|c| c.time_s <= u), |c| {
+                c.mode == CrackMode::Tensile
+            })
         })
         .collect();
     let tf: Vec<f64> = window.iter().map(|w| w.0).collect();
+    // For information: the openings of the same cracks read 0.3 % past the peak (the trend's
+    // measure until this round).
+    let opening: Vec<f64> = runs
+        .iter()
+        .map(|r| match r.summary.opening_share_past_peak {
+            Some((v, n)) if n >= MIN_CRACKS_FOR_SHARE => v,
+            _ => f64::NAN,
+        })
+        .collect();
     let ax: Vec<f64> = runs
         .iter()
         .zip(&until)
         .map(|(r, &u)| crack_alignment(r, 0, false, u))
         .collect();
-    let (rt, ra) = (spearman(&tf), spearman(&ax));
+    let (rt, ra, ro) = (spearman(&tf), spearman(&ax), spearman(&opening));
     // Distributed shear at high σ3 (TARGETS fig7), from the cracks at stop: at σ3 ≥ 80 MPa
     // they fill at least half of a 4 × 8 grid of cells over the specimen, number at least half
     // of those at 0 MPa, and most slipped more than they opened (D_s > D_n, Eq. 28), the share
@@ -327,13 +343,14 @@ pub(crate) fn fig7(suite: &mut Suite) -> Result<()> {
         "fig7",
         ok,
         &format!(
-            "opening-dominated share (D_n ≥ D_s) of the cracks 0.3 % past the peak, read then, {:?} over {:?} cracks (ρ {rt:.2}); at stop, 0 MPa {n0} cracks; {}; lateral alignment of crack bonds {:?} (ρ {ra:.2})",
+            "tensile-mode share (MODEL §3.6) of the cracks formed to 0.3 % past the peak {:?} over {:?} cracks (ρ {rt:.2}); at stop, 0 MPa {n0} cracks; {}; for information: opening-dominated share (D_n ≥ D_s) of the window cracks read 0.3 % past the peak {:?} (ρ {ro:.2}), lateral alignment of crack bonds {:?} (ρ {ra:.2})",
             tf.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
             window.iter().map(|w| w.1).collect::<Vec<_>>(),
             high.join("; "),
+            opening.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
             ax.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>()
         ),
-        &format!("splitting at 0 MPa → distributed shear at high σ3: the opening-dominated share falls with σ3 (ρ ≤ −0.7); at σ3 ≥ 80 MPa cracks at stop in ≥ 16 of 32 cells, ≥ half the 0 MPa count, D_s > D_n share > 0.5; every share over ≥ {MIN_CRACKS_FOR_SHARE} cracks; alignment for information"),
+        &format!("splitting at 0 MPa → distributed shear at high σ3: the share of tensile-mode cracks (MODEL §3.6) formed to 0.3 % past the peak falls with σ3 (ρ ≤ −0.7); at σ3 ≥ 80 MPa cracks at stop in ≥ 16 of 32 cells, ≥ half the 0 MPa count, D_s > D_n share > 0.5 (Eq. 28); every share over ≥ {MIN_CRACKS_FOR_SHARE} cracks; opening share and alignment for information"),
     );
     Ok(())
 }
