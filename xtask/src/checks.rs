@@ -291,6 +291,11 @@ pub(crate) fn fig7(suite: &mut Suite) -> Result<()> {
         .iter()
         .zip(&until)
         .map(|(r, &u)| {
+            // A run that stopped before 0.3 % past its peak gives no share: NaN fails the
+            // trend (as the opening share's `None` did).
+            if !u.is_finite() {
+                return (f64::NAN, 0);
+            }
             share(r.cracks.iter().filter(|c| c.time_s <= u), |c| {
                 c.mode == CrackMode::Tensile
             })
