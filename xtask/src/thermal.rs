@@ -91,11 +91,18 @@ fn family(suite: &mut Suite) -> Result<Vec<RunRecord>> {
     suite.run_many(items)
 }
 
-/// How non-linear the start of a stress–strain curve is: 1 − (secant modulus to 15 % of the
-/// peak) / (secant modulus between 15 % and 45 % of the peak). 0 for a straight start; it grows
-/// when cracks close first (a concave-up start).
+/// How non-linear the start of a stress–strain curve is: 1 − (secant modulus from 5 % to 15 %
+/// of the peak) / (secant modulus between 15 % and 45 % of the peak). 0 for a straight start; it
+/// grows when cracks close first (a concave-up start). The start is the first row carrying 5 %
+/// of the peak, not the first loading row: a loosened specimen's ends travel before the platens
+/// seat (0.28 % of strain at 800 °C, docs/calibration.md), and that travel is not the closure of
+/// thermal cracks the paper reads (§4).
 fn initial_nonlinearity(r: &RunRecord) -> f64 {
-    let c = stress_strain_curve(r, "");
+    nonlinearity_of(&stress_strain_curve(r, ""))
+}
+
+/// [`initial_nonlinearity`] of one loading curve (strain %, stress MPa).
+fn nonlinearity_of(c: &Curve) -> f64 {
     let peak = c.y.iter().copied().fold(0.0, f64::max);
     let Some(k_pk) = (0..c.y.len()).find(|&k| c.y[k] >= peak) else {
         return f64::NAN;
@@ -105,13 +112,10 @@ fn initial_nonlinearity(r: &RunRecord) -> f64 {
             .find(|&k| c.y[k] >= f * peak)
             .map(|k| (c.x[k], c.y[k]))
     };
-    let (Some(a), Some(b)) = (strain_at(0.15), strain_at(0.45)) else {
+    let (Some((x0, y0)), Some(a), Some(b)) = (strain_at(0.05), strain_at(0.15), strain_at(0.45))
+    else {
         return f64::NAN;
     };
-    let (x0, y0) = (
-        c.x.first().copied().unwrap_or(0.0),
-        c.y.first().copied().unwrap_or(0.0),
-    );
     if a.0 <= x0 || b.0 <= a.0 {
         return f64::NAN;
     }
@@ -425,4 +429,40 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         "UCS and E fall as the heating rate rises (ρ ≤ −0.7), peak strain rises (ρ ≥ 0.7), each change 0.45→1.35 °C/min beyond the spread of three seeds at 0.45, at each temperature (600 °C; and 400 °C in the full suite)",
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn curve(x: Vec<f64>, y: Vec<f64>) -> Curve {
+        Curve {
+            label: String::new(),
+            x,
+            y,
+        }
+    }
+
+    #[test]
+    fn the_index_ignores_the_travel_before_the_specimen_is_seated() {
+        // 0.28 % of dead travel (no load), then a straight rise to a 100 MPa peak.
+        let x: Vec<f64> = (0..=100).map(|k| 0.01 * k as f64).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .map(|&e| (200.0 * (e - 0.28)).clamp(0.0, 100.0))
+            .collect();
+        let nl = nonlinearity_of(&curve(x, y));
+        assert!(nl.abs() < 0.05, "straight seated start gave {nl}");
+    }
+
+    #[test]
+    fn the_index_grows_with_a_concave_up_start() {
+        // σ = 100 (e/0.5)^2 up to the peak: stiffening from the start (crack closure).
+        let x: Vec<f64> = (0..=100).map(|k| 0.005 * k as f64).collect();
+        let y: Vec<f64> = x.iter().map(|&e| 100.0 * (e / 0.5).powi(2)).collect();
+        let nl = nonlinearity_of(&curve(x.clone(), y));
+        assert!(nl > 0.3, "concave-up start gave {nl}");
+        let straight: Vec<f64> = x.iter().map(|&e| 200.0 * e).collect();
+        assert!(nonlinearity_of(&curve(x, straight)).abs() < 0.05);
+    }
 }
