@@ -13,6 +13,10 @@
 //!   bonds, D_n = 0 under a compressive normal force; issue 9, docs/model.md): the summary
 //!   hashes of the UCS, biaxial, tension and treated scenes were re-recorded; their series
 //!   hashes and crack counts, the physics, are unchanged.
+//! - a contact whose stiffness changes under Eq. 10 (the temperature laws) now keeps its stored
+//!   force and energy consistent with the new stiffness, so the change is no longer booked twice
+//!   in the energy account (branch hfbal, mechanics/geometry.rs): the treated scene's summary and
+//!   series hashes were re-recorded; its thermal series and crack count (36) are unchanged.
 
 use hotfrac_core::record::RunRecord;
 use hotfrac_scenario::{Conductivity, HeatSettings, LabTest, Scenario, Treatment};
@@ -136,8 +140,8 @@ fn a_furnace_treatment_then_ucs_is_unchanged() {
     check(
         treated(),
         (
-            0xcee782ed8b84dab6,
-            0x691457e15030c684,
+            0x1a65fbc1a1ab3e71,
+            0x51d0cf58912a54c7,
             0x239f0cad75a20848,
             36,
         ),
@@ -193,12 +197,21 @@ fn a_stage_left_out_of_the_schedule_does_not_run() {
     // Snapshots only read: the physics is the same bit for bit, with fewer frames.
     assert_eq!(summary_bits(&with.summary), summary_bits(&without.summary));
     assert!(without.frames.len() < with.frames.len());
-    // Without the measure stage, no row is written and the stop rule sees none.
+    // Without the measure stage, no row is written and the stop rule sees none, so the run
+    // cannot report what a compression test must: the error names the missing result.
     let blind = full.without(hotfrac_coupler::Stage::Measure);
-    let b =
-        hotfrac_coupler::run_with_schedule(&s, &p, &blind, &mut hotfrac_coupler::Silent).unwrap();
-    assert_eq!(runs(&b, "measure"), 0);
-    assert!(b.series.rows.is_empty());
+    let err = hotfrac_coupler::run_with_schedule(&s, &p, &blind, &mut hotfrac_coupler::Silent)
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            hotfrac_coupler::CouplerError::MissingResult {
+                field: "residual_stress_mpa",
+                ..
+            }
+        ),
+        "{err:?}"
+    );
 }
 
 #[test]

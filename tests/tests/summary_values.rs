@@ -50,11 +50,11 @@ fn check(s: &Scenario, present: &[&str], absent: &[&str]) {
 fn lab_tests_write_their_numbers_and_leave_out_the_others() {
     let mut ucs = quick_ucs(1500);
     ucs.name = "sv_ucs".into();
+    // (1 500 steps stop before two rows lie in 10–40 % of the peak, so E and ν are left out
+    // rather than required: docs/scenarios.md.)
     check(
         &ucs,
         &[
-            "youngs_modulus_gpa",
-            "poisson_ratio",
             "peak_stress_mpa",
             "peak_strain",
             "residual_stress_mpa",
@@ -73,11 +73,7 @@ fn lab_tests_write_their_numbers_and_leave_out_the_others() {
     bx.name = "sv_biaxial".into();
     check(
         &bx,
-        &[
-            "peak_stress_mpa",
-            "confining_stress_mpa",
-            "youngs_modulus_gpa",
-        ],
+        &["peak_stress_mpa", "confining_stress_mpa"],
         &["tensile_strength_mpa"],
     );
     let mut ten = quick_tension(1500);

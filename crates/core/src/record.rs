@@ -232,7 +232,7 @@ pub struct Summary {
     /// Stabilised borehole pressure of an injection that met the stop rule: the mean borehole
     /// pressure over the rule's window, MPa (every pressure of the window lies within the
     /// rule's band); none when the run ended on its time limit.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stabilised_pressure_mpa: Option<f64>,
     /// Apparent volume V_b of the borehole domain when injection started, m³ per metre.
     #[serde(default, skip_serializing_if = "Option::is_none")]

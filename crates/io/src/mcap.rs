@@ -1544,7 +1544,9 @@ fn decode_run(path: &Path, bytes: &[u8], partial: bool) -> Result<Decoded, IoErr
     }
     let finished = metas.iter().rev().find(|m| m.name == METADATA_NAME);
     let started = metas.iter().find(|m| m.name == START_METADATA_NAME);
-    let complete = finished.is_some();
+    // A run is complete when its summary metadata is there and the file ends with its MCAP
+    // summary section (a file cut after the metadata but before the end is still truncated).
+    let complete = finished.is_some() && complete_file;
     let meta = match (finished, started) {
         (Some(m), _) => &m.metadata,
         (None, Some(m)) if partial => &m.metadata,

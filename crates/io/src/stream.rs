@@ -584,7 +584,8 @@ mod tests {
         .unwrap()
         .take_while(Result::is_ok)
         .count();
-        assert_eq!(n, 30 + 1 + 1);
+        // 30 rows, the frame's point cloud and its `_info` message, the cracks.
+        assert_eq!(n, 30 + 2 + 1);
         // Cut inside a chunk (each flush closed one): the chunks before it still read.
         std::fs::write(&path, &bytes[..bytes.len() / 3]).unwrap();
         let (cut, complete) = read_partial_run_mcap(&path).unwrap();
