@@ -257,7 +257,7 @@ pub fn run_schedule_from(
             tick += 1;
             scene.tick = tick;
             for &StageEntry { stage, every, .. } in &phase.stages {
-                if tick % every.max(1) != 0 {
+                if !tick.is_multiple_of(every.max(1)) {
                     continue;
                 }
                 let t0 = Instant::now();

@@ -315,7 +315,7 @@ impl Phase {
     pub fn runs(&self, stage: Stage, tick: u64) -> bool {
         self.stages
             .iter()
-            .any(|e| e.stage == stage && tick % e.every.max(1) == 0)
+            .any(|e| e.stage == stage && tick.is_multiple_of(e.every.max(1)))
     }
 }
 

@@ -119,7 +119,7 @@ pub fn relax(
     while k < max_steps {
         pipe.step(w)?;
         k += 1;
-        if k % RELAX_CHECK_EVERY == 0 || k == max_steps {
+        if k.is_multiple_of(RELAX_CHECK_EVERY) || k == max_steps {
             ratio = unbalanced_ratio(w);
             if ratio < tolerance {
                 return Ok((k, ratio, true));

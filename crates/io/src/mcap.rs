@@ -1813,7 +1813,7 @@ fn parse_scalar_row(columns: &[String], data: &[u8]) -> Result<Vec<f64>, String>
 fn parse_point_cloud(cloud: &fg::PointCloud, info: FrameInfo) -> Result<ParticleFrame, String> {
     let data = &cloud.data;
     let stride = cloud.point_stride as usize;
-    if stride == 0 || data.len() % stride != 0 {
+    if stride == 0 || !data.len().is_multiple_of(stride) {
         return Err(format!(
             "data length {} is not a multiple of point_stride {stride}",
             data.len()

@@ -611,13 +611,17 @@ impl MechanicsPipeline {
 
     /// Advance the world by one step.
     pub fn step(&mut self, w: &mut MechanicsWorld) -> Result<(), MechanicsError> {
-        if w.dt <= 0.0 || (w.step > 0 && w.step % w.integration.dt_update_interval.max(1) == 0) {
+        if w.dt <= 0.0
+            || (w.step > 0
+                && w.step
+                    .is_multiple_of(w.integration.dt_update_interval.max(1)))
+        {
             self.update_time_step(w);
         }
         let dt = w.dt;
         w.walls.control(dt);
         self.refresh_neighbors(w, false);
-        if !self.layout.order_current() || w.step % ORDER_EVERY == 0 {
+        if !self.layout.order_current() || w.step.is_multiple_of(ORDER_EVERY) {
             self.layout.order_contacts(&w.contacts.state);
         }
         self.refresh_wall_list(w);

@@ -403,7 +403,7 @@ fn match_stress(
         let sig = dem.wall_stress();
         let rate = (SERVO_GAIN * (target - sig) / e).clamp(-SERVO_MAX_RATE, SERVO_MAX_RATE);
         dem.scale_radii(1.0 + rate);
-        if k % 25 == 0
+        if k.is_multiple_of(25)
             && (sig - target).abs() < 0.5 * rel * target
             && dem.unbalanced_ratio() < RELAX_TOL
         {

@@ -215,7 +215,7 @@ fn hex_lattice_exact_bonds_and_zero_gaps() {
     let rows = ((h - 2.0 * r) / dy + 1e-9).floor() as usize + 1;
     let n_even = ((w - 2.0 * r) / (2.0 * r) + 1e-9).floor() as usize + 1;
     let n_odd = ((w - 3.0 * r) / (2.0 * r) + 1e-9).floor() as usize + 1;
-    let count = |row: usize| if row % 2 == 0 { n_even } else { n_odd };
+    let count = |row: usize| if row.is_multiple_of(2) { n_even } else { n_odd };
     let n: usize = (0..rows).map(count).sum();
     assert_eq!(pk.len(), n);
     let mut bonds = 0;
