@@ -484,16 +484,7 @@ fn recorded_lines(key: &str, r: &RunRecord, file: &std::path::Path) -> bool {
         m.energy_balance_error,
         m.stop_reason
     );
-    let total: f64 = m.stages.iter().map(|s| s.seconds).sum();
-    if total > 0.0 {
-        let shares: Vec<String> = m
-            .stages
-            .iter()
-            .filter(|s| s.runs > 0)
-            .map(|s| format!("{} {:.1} %", s.stage, 100.0 * s.seconds / total))
-            .collect();
-        println!("scene {key}: time per stage: {}", shares.join(", "));
-    }
+    crate::suite::print_stage_shares(key, m);
     let mut ok = true;
     if !crate::suite::within(m.energy_balance_error, crate::suite::ENERGY_TOLERANCE) {
         println!(

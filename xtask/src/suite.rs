@@ -159,16 +159,7 @@ impl Suite {
             "scene {key}: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s, energy balance error {:.2e} ({})",
             m.particles, m.steps, m.wall_seconds, m.particle_steps_per_second, m.energy_balance_error, m.stop_reason
         );
-        let total: f64 = m.stages.iter().map(|s| s.seconds).sum();
-        if total > 0.0 {
-            let shares: Vec<String> = m
-                .stages
-                .iter()
-                .filter(|s| s.runs > 0)
-                .map(|s| format!("{} {:.1} %", s.stage, 100.0 * s.seconds / total))
-                .collect();
-            println!("scene {key}: time per stage: {}", shares.join(", "));
-        }
+        print_stage_shares(key, m);
         // A NaN error fails (`e > tol` would let it through).
         if !within(m.energy_balance_error, ENERGY_TOLERANCE) {
             println!(
@@ -323,6 +314,21 @@ pub(crate) fn share<'a>(
         f64::NAN
     };
     (v, n)
+}
+
+/// The `scene KEY: time per stage:` line of a finished run (each stage's share of the summed
+/// stage time), printed by the suite and by the hf checks for a run read back from disk.
+pub fn print_stage_shares(key: &str, m: &hotfrac_core::record::Summary) {
+    let total: f64 = m.stages.iter().map(|s| s.seconds).sum();
+    if total > 0.0 {
+        let shares: Vec<String> = m
+            .stages
+            .iter()
+            .filter(|s| s.runs > 0)
+            .map(|s| format!("{} {:.1} %", s.stage, 100.0 * s.seconds / total))
+            .collect();
+        println!("scene {key}: time per stage: {}", shares.join(", "));
+    }
 }
 
 #[cfg(test)]
