@@ -62,6 +62,14 @@ impl Bar {
         Self(pb)
     }
 
+    /// Show `text` as the bar's message, ticking on its own until the run's first progress
+    /// report (a step that takes seconds, like packing, before the run reports).
+    pub fn message(&self, text: &str) {
+        self.0.set_message(text.to_string());
+        self.0
+            .enable_steady_tick(std::time::Duration::from_millis(250));
+    }
+
     /// Finish and clear the bar.
     pub fn finish(&self) {
         self.0.finish_and_clear();
@@ -70,6 +78,7 @@ impl Bar {
 
 impl Observer for Bar {
     fn progress(&mut self, p: &Progress) {
+        self.0.disable_steady_tick();
         if let Some(f) = p.furnace_c {
             self.0.set_message(format!(
                 "{:<11} furnace {:6.1} °C  real time {:7.2} h  mechanical step {:>9}  cracks {}",
@@ -137,6 +146,28 @@ impl Streaming {
             records: 0,
             seconds: t_start.elapsed().as_secs_f64(),
         })
+    }
+
+    /// The specimen box, once the packing of a run started before it is made.
+    pub(crate) fn specimen(&mut self, specimen_box: [f64; 4]) -> Result<()> {
+        let t = Instant::now();
+        if let Some(w) = self.writer.as_mut() {
+            w.specimen(specimen_box)?;
+        }
+        self.seconds += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// The run failed before it made anything (its packing): remove the `run.mcap` begun in
+    /// `out`, and `out` itself if the run `created` it, so that nothing of it stays behind.
+    pub(crate) fn abandon(mut self, out: &Path, created: bool) {
+        self.bar.finish();
+        drop(self.writer.take());
+        let _ = std::fs::remove_file(out.join("run.mcap"));
+        if created {
+            // Only an empty directory is removed.
+            let _ = std::fs::remove_dir(out);
+        }
     }
 
     /// The run returned `r`: on an error (an interruption after its checkpoint, a failure),
@@ -254,16 +285,13 @@ pub fn run_scenario_with(
     options: &RunOptions,
     ctl: &mut dyn hotfrac_coupler::Checkpointer,
 ) -> Result<RunRecord> {
-    let t_packing = Instant::now();
-    let packing = packing_for(s, base).with_context(|| format!("packing of `{}`", s.name))?;
-    if let Some(p) = &s.specimen.save_packing {
-        hotfrac_io::packing_file::save_packing(&base.join(p), &packing)?;
-    }
-    let packing_seconds = t_packing.elapsed().as_secs_f64();
+    // The outputs start before the packing is made (which takes seconds for a generated
+    // specimen): the directory is claimed (an earlier run's outputs refused) at once, and a run
+    // killed while it packs leaves a `run.mcap` naming its scenario and schedule.
     let start = RunRecord {
         scenario: s.name.clone(),
         schedule: hotfrac_coupler::Schedule::for_scenario(s).lines(),
-        specimen_box: packing.bounds,
+        specimen_box: [f64::NAN; 4],
         ..RunRecord::default()
     };
     let stream_options = hotfrac_io::StreamOptions {
@@ -271,7 +299,26 @@ pub fn run_scenario_with(
         overwrite: options.overwrite,
         ..hotfrac_io::StreamOptions::default()
     };
+    let created = !out.exists();
     let mut obs = Streaming::start(&s.name, out, &start, &stream_options, options.progress)?;
+    obs.bar.message("packing the specimen");
+    let t_packing = Instant::now();
+    let packed = packing_for(s, base).and_then(|p| {
+        if let Some(f) = &s.specimen.save_packing {
+            hotfrac_io::packing_file::save_packing(&base.join(f), &p)?;
+        }
+        Ok(p)
+    });
+    let packing = match packed {
+        Ok(p) => p,
+        Err(e) => {
+            // Nothing of the run was made: leave no file of it behind.
+            obs.abandon(out, created);
+            return Err(e.context(format!("packing of `{}`", s.name)));
+        }
+    };
+    let packing_seconds = t_packing.elapsed().as_secs_f64();
+    obs.specimen(packing.bounds)?;
     let rec = hotfrac_coupler::run_checkpointed(s, &packing, &mut obs, ctl);
     obs.bar.finish();
     let mut rec = obs

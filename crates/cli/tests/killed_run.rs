@@ -89,3 +89,136 @@ fn a_killed_run_leaves_readable_partial_outputs() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_run_killed_while_it_packs_leaves_a_run_mcap_naming_its_run_and_claims_its_directory() {
+    let dir = std::env::temp_dir().join(format!("hotfrac-cli-packing-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // scenarios/ucs.ron on a specimen four times its area: a packing of tens of seconds.
+    let ucs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/ucs.ron");
+    let text = std::fs::read_to_string(ucs)
+        .unwrap()
+        .replace("width_m: 0.05", "width_m: 0.1")
+        .replace("height_m: 0.1", "height_m: 0.2");
+    let scenario = dir.join("ucs.ron");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
+        .args(["--threads", "1", "run", "--out"])
+        .arg(&out)
+        .arg(&scenario)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mcap = out.join("run.mcap");
+    let t0 = Instant::now();
+    // The file is started (and flushed) before the packing.
+    while hotfrac_io::read_partial_run_mcap(&mcap).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "no run.mcap after 60 s"
+        );
+        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let seen = t0.elapsed();
+    child.kill().unwrap();
+    child.wait().unwrap();
+
+    assert!(
+        !out.join("series.csv").exists(),
+        "no row before the packing"
+    );
+    let (rec, complete) = hotfrac_io::read_partial_run_mcap(&mcap).expect("run.mcap reads");
+    assert!(!complete);
+    assert_eq!(rec.scenario, "ucs");
+    assert!(
+        rec.schedule.iter().any(|l| l.contains("phase 2: load")),
+        "{:?}",
+        rec.schedule
+    );
+    assert!(rec.series.rows.is_empty() && rec.frames.is_empty());
+    assert!(
+        rec.specimen_box.iter().all(|v| v.is_nan()),
+        "no box before the packing"
+    );
+    let inspect = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
+        .arg("inspect")
+        .arg(&mcap)
+        .output()
+        .unwrap();
+    assert!(inspect.status.success(), "{inspect:?}");
+    let described = String::from_utf8(inspect.stdout).unwrap();
+    assert!(
+        described.contains("INCOMPLETE") && described.contains("stopped while packing"),
+        "{described}"
+    );
+
+    // A run into it is refused before it packs (within about the time the first took to start).
+    let t1 = Instant::now();
+    let again = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
+        .args(["run", "--out"])
+        .arg(&out)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(!again.status.success());
+    assert!(
+        t1.elapsed() < seen + Duration::from_secs(5),
+        "refused after {:?}",
+        t1.elapsed()
+    );
+    let err = String::from_utf8(again.stderr).unwrap();
+    assert!(
+        err.contains("earlier run") && err.contains("run.mcap"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_run_whose_packing_fails_leaves_no_file_behind() {
+    let dir = std::env::temp_dir().join(format!("hotfrac-cli-badpack-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let ucs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/ucs.ron");
+    let text = std::fs::read_to_string(ucs).unwrap().replace(
+        "packing: random(r_min_m: 5e-4, radius_ratio: 1.66, target_porosity: 0.16, isotropic_stress_pa: 1e6)",
+        "packing: table(path: \"missing_discs.txt\")",
+    );
+    assert!(text.contains("missing_discs.txt"));
+    let scenario = dir.join("ucs.ron");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
+        .args(["run", "--out"])
+        .arg(&out)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8(run.stderr).unwrap();
+    assert!(err.contains("missing_discs.txt"), "{err}");
+    assert!(
+        !out.exists(),
+        "the run created {} and left it",
+        out.display()
+    );
+    // Into a directory that was there, the directory stays (and nothing of the run in it).
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let again = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
+        .args(["run", "--out"])
+        .arg(&out)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(!again.status.success());
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["notes.txt"], "left behind: {left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

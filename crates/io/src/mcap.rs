@@ -62,6 +62,10 @@ pub const METADATA_NAME: &str = "hotfrac";
 /// Name of the metadata record written when a file starts (scenario, schedule, specimen box),
 /// so that the file of a run that never finished still names its run.
 pub const START_METADATA_NAME: &str = "hotfrac_start";
+/// Name of the metadata record written once the packing is made (`specimen_box`), when the
+/// file was started before it ([`McapStream::specimen`]): a run killed while it packs leaves a
+/// file that names its run but has no box.
+pub const SPECIMEN_METADATA_NAME: &str = "hotfrac_specimen";
 /// Key of the physics records' names (JSON array) in the [`METADATA_NAME`] record.
 pub const PHYSICS_KEY: &str = "physics";
 
@@ -214,14 +218,18 @@ pub fn describe_mcap(path: &Path) -> Result<String, IoError> {
         count(&|c| c.is_thermal())
     );
     let b = run.specimen_box;
-    let _ = writeln!(
-        out,
-        "specimen box: [{}, {}] x [{}, {}] m",
-        fmt_num(b[0]),
-        fmt_num(b[2]),
-        fmt_num(b[1]),
-        fmt_num(b[3])
-    );
+    if b.iter().all(|v| v.is_finite()) {
+        let _ = writeln!(
+            out,
+            "specimen box: [{}, {}] x [{}, {}] m",
+            fmt_num(b[0]),
+            fmt_num(b[2]),
+            fmt_num(b[1]),
+            fmt_num(b[3])
+        );
+    } else {
+        let _ = writeln!(out, "specimen box: none yet (stopped while packing)");
+    }
     for p in &run.physics {
         describe_physics(&mut out, p);
     }
@@ -728,19 +736,38 @@ impl<W: Write + Seek> McapStream<W> {
             frame_times: BTreeMap::new(),
             end_ns: 0,
         };
-        let specimen_box =
-            serde_json::to_string(&start.specimen_box).map_err(|e| IoError::json(path, e))?;
-        let metadata = Metadata {
+        let mut metadata = Metadata {
             name: START_METADATA_NAME.to_string(),
             metadata: BTreeMap::from([
                 ("scenario".to_string(), start.scenario.clone()),
                 ("schedule".to_string(), start.schedule.join("\n")),
-                ("specimen_box".to_string(), specimen_box),
             ]),
         };
+        // A file started before the packing has no box yet (non-finite): `specimen` adds it.
+        if start.specimen_box.iter().all(|v| v.is_finite()) {
+            let specimen_box =
+                serde_json::to_string(&start.specimen_box).map_err(|e| IoError::json(path, e))?;
+            metadata
+                .metadata
+                .insert("specimen_box".to_string(), specimen_box);
+        }
         s.ch.writer.write_metadata(&metadata).map_err(mcap_err)?;
         s.write_record(start, false)?;
         Ok(s)
+    }
+
+    /// The specimen box `[xmin, ymin, xmax, ymax]` (m) of a file started before its packing
+    /// was made: a [`SPECIMEN_METADATA_NAME`] metadata record.
+    pub fn specimen(&mut self, specimen_box: [f64; 4]) -> Result<(), IoError> {
+        let b = serde_json::to_string(&specimen_box).map_err(|e| self.json_err(e))?;
+        let metadata = Metadata {
+            name: SPECIMEN_METADATA_NAME.to_string(),
+            metadata: BTreeMap::from([("specimen_box".to_string(), b)]),
+        };
+        self.ch
+            .writer
+            .write_metadata(&metadata)
+            .map_err(|e| self.mcap_err(e))
     }
 
     fn mcap_err(&self, e: ::mcap::McapError) -> IoError {
@@ -1562,7 +1589,26 @@ fn decode_run(path: &Path, bytes: &[u8], partial: bool) -> Result<Decoded, IoErr
             "" => Vec::new(),
             s => s.split('\n').map(str::to_string).collect(),
         },
-        specimen_box: parse_metadata_json(path, "specimen_box", key("specimen_box")?)?,
+        // A partial file's box: the specimen record's, else the start record's, else none yet
+        // (killed while it packed: NaN, which the figures ignore).
+        specimen_box: match (
+            complete,
+            metas
+                .iter()
+                .rev()
+                .find(|m| m.name == SPECIMEN_METADATA_NAME),
+        ) {
+            (false, Some(m)) => {
+                let text = m.metadata.get("specimen_box").ok_or_else(|| {
+                    bad(format!(
+                        "metadata {SPECIMEN_METADATA_NAME:?} has no key \"specimen_box\""
+                    ))
+                })?;
+                parse_metadata_json(path, "specimen_box", text)?
+            }
+            (false, None) if !meta.contains_key("specimen_box") => [f64::NAN; 4],
+            _ => parse_metadata_json(path, "specimen_box", key("specimen_box")?)?,
+        },
         ..RunRecord::default()
     };
     run.summary = if complete {

@@ -278,6 +278,13 @@ impl StreamWriter {
         self.maybe_flush()
     }
 
+    /// The specimen box of a run whose outputs were started before its packing was made
+    /// (`run.mcap` gets it in a [`crate::mcap::SPECIMEN_METADATA_NAME`] record; flushed).
+    pub fn specimen(&mut self, specimen_box: [f64; 4]) -> Result<(), IoError> {
+        self.mcap.specimen(specimen_box)?;
+        self.flush()
+    }
+
     /// A particle frame of `part`.
     pub fn frame(&mut self, part: RecordPart<'_>, frame: &ParticleFrame) -> Result<(), IoError> {
         self.mcap.frame(part, frame)?;
