@@ -81,8 +81,42 @@ enum Cmd {
 
 fn main() {
     if let Err(e) = real_main() {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", error_chain(&e));
         std::process::exit(1);
+    }
+}
+
+/// The error and its causes joined by `: `, each cause left out when the text so far already
+/// ends with it (the file errors of hotfrac-io print their OS error in their own message).
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if text.is_empty() {
+            text = c;
+        } else if !text.ends_with(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_chain;
+
+    #[test]
+    fn a_cause_already_in_its_message_is_printed_once() {
+        let os = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let io = hotfrac_io::IoError::os(std::path::Path::new("a.txt"), "read", os);
+        let e = anyhow::Error::new(io).context("packing of `ucs`");
+        assert_eq!(
+            error_chain(&e),
+            "packing of `ucs`: could not read a.txt: no such file"
+        );
+        let plain = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_chain(&plain), "outer: inner");
     }
 }
 
