@@ -9,7 +9,8 @@ use hotfrac_core::record::{RunRecord, Summary};
 use hotfrac_coupler::{pack, run_lab, Silent};
 use hotfrac_packing::Packing;
 use hotfrac_scenario::{
-    Biaxial, HexagonalPacking, LabTest, Loading, PackingSource, RandomPacking, Scenario, Tension,
+    Biaxial, HeatSettings, HexagonalPacking, InjectionSource, LabTest, Loading, PackingSource,
+    RandomPacking, Scenario, Tension, Treatment,
 };
 use std::path::{Path, PathBuf};
 
@@ -162,6 +163,60 @@ pub fn summary_bits(s: &Summary) -> Vec<(&'static str, Option<u64>)> {
         ("conductivity_w_mk", o(s.conductivity_w_mk)),
         ("heat_balance_error", o(s.heat_balance_error)),
     ]
+}
+
+/// The scenario file `scenarios/<name>` of the workspace, loaded and validated.
+pub fn scenario_file(name: &str) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(name);
+    hotfrac_io::scenario::load_scenario(&path).expect("scenario file")
+}
+
+/// `scenarios/heat_treated_ucs.ron` on a 10 × 20 mm specimen, to 225 °C in 100 °C increments
+/// at 20 °C/min (implicit heat, 2000 s steps, at most 200 relaxation steps), and a short UCS:
+/// 300 settling steps, 0.5 m/s, `max_steps` loading steps, a row every 50.
+pub fn small_treated(max_steps: u64) -> Scenario {
+    let mut s = scenario_file("heat_treated_ucs.ron");
+    s.specimen.width_m = 10e-3;
+    s.specimen.height_m = 20e-3;
+    s.treatment = Some(Treatment {
+        target_c: 225.0,
+        rate_c_per_min: 20.0,
+        increment_c: 100.0,
+        relax_max_steps: 200,
+        ..s.treatment.clone().expect("a treatment")
+    });
+    s.heat = Some(HeatSettings {
+        scheme: hotfrac_heat::HeatScheme::implicit(2000.0),
+        ..s.heat.clone().expect("heat")
+    });
+    if let LabTest::UniaxialCompression(l) = &mut s.test {
+        l.settle_steps = 300;
+        l.velocity_m_s = 0.5;
+    }
+    s.stop.max_steps = max_steps;
+    s.record.every_steps = 50;
+    s
+}
+
+/// `scenarios/injection.ron` on a 16 × 16 mm specimen with a 2 mm borehole, 1e-3 m³/s per
+/// metre, 3000 consolidation steps and 0.3 ms of injection (stable window 0.06 ms), a row
+/// every 50 steps.
+pub fn small_injection() -> Scenario {
+    let mut s = scenario_file("injection.ron");
+    s.specimen.width_m = 16e-3;
+    s.specimen.height_m = 16e-3;
+    let LabTest::Injection(inj) = &mut s.test else {
+        panic!("an injection scene")
+    };
+    inj.borehole_radius_m = 2e-3;
+    inj.source = InjectionSource::Rate(1e-3);
+    inj.max_time_s = 3e-4;
+    inj.stable_window_s = 6e-5;
+    inj.consolidation_steps = 3000;
+    s.record.every_steps = 50;
+    s
 }
 
 /// A fresh, empty directory under the system temp dir, unique per process and `name`.

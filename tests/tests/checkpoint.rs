@@ -14,8 +14,9 @@ use hotfrac_coupler::{
 };
 use hotfrac_io::checkpoint;
 use hotfrac_packing::Packing;
-use hotfrac_scenario::{HeatSettings, InjectionSource, LabTest, Treatment};
-use hotfrac_tests::{comparable, quick_ucs, summary_bits, with_threads};
+use hotfrac_tests::{
+    comparable, quick_ucs, small_injection, small_treated, summary_bits, with_threads,
+};
 use std::path::Path;
 
 /// Stops the run at its `stop_at`-th safe point (0: never) and, every `save_every` safe points
@@ -167,57 +168,6 @@ fn ucs() -> Scenario {
     s
 }
 
-fn scenario_file(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../scenarios")
-        .join(name);
-    hotfrac_io::scenario::load_scenario(&path).expect("scenario file")
-}
-
-/// `scenarios/heat_treated_ucs.ron` on a 10 × 20 mm specimen, to 225 °C in 100 °C increments
-/// at 20 °C/min, and a short UCS.
-fn treated() -> Scenario {
-    let mut s = scenario_file("heat_treated_ucs.ron");
-    s.specimen.width_m = 10e-3;
-    s.specimen.height_m = 20e-3;
-    s.treatment = Some(Treatment {
-        target_c: 225.0,
-        rate_c_per_min: 20.0,
-        increment_c: 100.0,
-        relax_max_steps: 200,
-        ..s.treatment.clone().expect("a treatment")
-    });
-    s.heat = Some(HeatSettings {
-        scheme: hotfrac_heat::HeatScheme::implicit(2000.0),
-        ..s.heat.clone().expect("heat")
-    });
-    if let LabTest::UniaxialCompression(l) = &mut s.test {
-        l.settle_steps = 300;
-        l.velocity_m_s = 0.5;
-    }
-    s.stop.max_steps = 800;
-    s.record.every_steps = 50;
-    s
-}
-
-/// `scenarios/injection.ron` on a 16 × 16 mm specimen with a 2 mm borehole, 3000
-/// consolidation steps and 0.3 ms of injection.
-fn injection() -> Scenario {
-    let mut s = scenario_file("injection.ron");
-    s.specimen.width_m = 16e-3;
-    s.specimen.height_m = 16e-3;
-    let LabTest::Injection(inj) = &mut s.test else {
-        panic!("an injection scene")
-    };
-    inj.borehole_radius_m = 2e-3;
-    inj.source = InjectionSource::Rate(1e-3);
-    inj.max_time_s = 3e-4;
-    inj.stable_window_s = 6e-5;
-    inj.consolidation_steps = 3000;
-    s.record.every_steps = 50;
-    s
-}
-
 #[test]
 fn a_resumed_ucs_equals_the_uninterrupted_run_at_one_and_two_threads() {
     let s = ucs();
@@ -236,7 +186,7 @@ fn a_resumed_ucs_equals_the_uninterrupted_run_at_one_and_two_threads() {
 
 #[test]
 fn a_resumed_furnace_treatment_equals_the_uninterrupted_run_at_one_and_two_threads() {
-    let s = treated();
+    let s = small_treated(800);
     let p = pack(&s).unwrap();
     // In the furnace's heating phase (its 2nd increment of 3), and in the loading phase.
     for (t, stop, phase) in [
@@ -257,7 +207,7 @@ fn a_resumed_furnace_treatment_equals_the_uninterrupted_run_at_one_and_two_threa
 
 #[test]
 fn a_resumed_injection_equals_the_uninterrupted_run_at_one_and_two_threads() {
-    let s = injection();
+    let s = small_injection();
     let p = pack(&s).unwrap();
     // In the consolidation and in the injection.
     for (t, stop, phase) in [

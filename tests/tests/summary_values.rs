@@ -4,16 +4,12 @@
 //! treatment and UCS, an injection, a conductivity test.
 
 use hotfrac_coupler::Scenario;
-use hotfrac_scenario::{HeatSettings, InjectionSource, LabTest, Treatment};
-use hotfrac_tests::{biaxial, fresh_dir, quick_tension, quick_ucs, small_random};
+use hotfrac_scenario::LabTest;
+use hotfrac_tests::{
+    biaxial, fresh_dir, quick_tension, quick_ucs, scenario_file, small_injection, small_random,
+    small_treated,
+};
 use std::path::Path;
-
-fn scenario_file(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../scenarios")
-        .join(name);
-    hotfrac_io::scenario::load_scenario(&path).expect("scenario file")
-}
 
 /// Run `s` with the CLI's writer into a fresh directory; the text of its `summary.json`.
 fn summary_text(s: &Scenario) -> (String, serde_json::Value) {
@@ -87,27 +83,8 @@ fn lab_tests_write_their_numbers_and_leave_out_the_others() {
 
 #[test]
 fn a_furnace_treatment_writes_its_numbers() {
-    let mut s = scenario_file("heat_treated_ucs.ron");
+    let mut s = small_treated(1500);
     s.name = "sv_treated".into();
-    s.specimen.width_m = 10e-3;
-    s.specimen.height_m = 20e-3;
-    s.treatment = Some(Treatment {
-        target_c: 225.0,
-        rate_c_per_min: 20.0,
-        increment_c: 100.0,
-        relax_max_steps: 200,
-        ..s.treatment.clone().expect("a treatment")
-    });
-    s.heat = Some(HeatSettings {
-        scheme: hotfrac_heat::HeatScheme::implicit(2000.0),
-        ..s.heat.clone().expect("heat")
-    });
-    if let LabTest::UniaxialCompression(l) = &mut s.test {
-        l.settle_steps = 300;
-        l.velocity_m_s = 0.5;
-    }
-    s.stop.max_steps = 1500;
-    s.record.every_steps = 50;
     check(
         &s,
         &[
@@ -123,19 +100,8 @@ fn a_furnace_treatment_writes_its_numbers() {
 
 #[test]
 fn an_injection_writes_its_numbers() {
-    let mut s = scenario_file("injection.ron");
+    let mut s = small_injection();
     s.name = "sv_injection".into();
-    s.specimen.width_m = 16e-3;
-    s.specimen.height_m = 16e-3;
-    let LabTest::Injection(inj) = &mut s.test else {
-        panic!("an injection scene")
-    };
-    inj.borehole_radius_m = 2e-3;
-    inj.source = InjectionSource::Rate(1e-3);
-    inj.max_time_s = 3e-4;
-    inj.stable_window_s = 6e-5;
-    inj.consolidation_steps = 3000;
-    s.record.every_steps = 50;
     check(
         &s,
         &[
