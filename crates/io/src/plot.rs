@@ -1432,20 +1432,38 @@ where
         .draw()?;
     let mut any_label = false;
     for (k, (curve, pts)) in plot.curves.iter().zip(curves).enumerate() {
+        // Past the palette's ten colours the curves are told apart by dashed lines and hollow
+        // markers (curves 10–19), so no two curves of a plot look alike below 20.
         let colour = rgb(PALETTE[k % PALETTE.len()]);
-        let line =
-            chart.draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))?;
+        let second = k / PALETTE.len() % 2 == 1;
+        let marker_style = if second {
+            colour.stroke_width(2)
+        } else {
+            colour.filled()
+        };
+        let line = if second {
+            chart.draw_series(DashedLineSeries::new(
+                pts.iter().copied(),
+                8,
+                5,
+                colour.stroke_width(2),
+            ))?
+        } else {
+            chart.draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))?
+        };
         if !curve.label.is_empty() {
             any_label = true;
             let marker = if plot.points { 4 } else { 0 };
+            let gap = if second { (9, 15) } else { (12, 12) };
             line.label(curve.label.as_str()).legend(move |(lx, ly)| {
                 EmptyElement::at((lx, ly))
-                    + PathElement::new(vec![(0, 0), (24, 0)], colour.stroke_width(2))
-                    + Circle::new((12, 0), marker, colour.filled())
+                    + PathElement::new(vec![(0, 0), (gap.0, 0)], colour.stroke_width(2))
+                    + PathElement::new(vec![(gap.1, 0), (24, 0)], colour.stroke_width(2))
+                    + Circle::new((12, 0), marker, marker_style)
             });
         }
         if plot.points {
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, marker_style)))?;
         }
     }
     let mark = RGBColor(150, 0, 20);
@@ -1552,6 +1570,48 @@ mod tests {
             std::fs::read_dir(&dir).unwrap().count(),
             4,
             "temporary files left"
+        );
+    }
+
+    /// Pixels of `colour` in the line plot of `plot`, drawn into memory.
+    fn pixels_of(plot: &LinePlot, colour: Rgb) -> usize {
+        let (w, h) = LINE_PLOT_SIZE;
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        ensure_font().unwrap();
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.fill(&WHITE).unwrap();
+            draw_line_plot(&root, plot, &[]).unwrap();
+            root.present().unwrap();
+        }
+        buf.chunks(3)
+            .filter(|p| (p[0], p[1], p[2]) == colour)
+            .count()
+    }
+
+    #[test]
+    fn curves_past_the_palette_are_dashed_and_hollow() {
+        let line = Curve {
+            label: String::new(),
+            x: (0..50).map(f64::from).collect(),
+            y: (0..50).map(|k| f64::from(k % 7)).collect(),
+        };
+        let one = LinePlot {
+            curves: vec![line.clone()],
+            points: true,
+            ..LinePlot::default()
+        };
+        // The same curve as the 11th of a plot whose first ten are empty: it takes the first
+        // colour again, dashed with hollow markers.
+        let mut eleven = one.clone();
+        eleven.curves = vec![Curve::default(); 10];
+        eleven.curves.push(line);
+        let solid = pixels_of(&one, PALETTE[0]);
+        let dashed = pixels_of(&eleven, PALETTE[0]);
+        assert!(solid > 2000, "{solid}");
+        assert!(
+            dashed > solid / 4 && dashed < solid * 9 / 10,
+            "dashed {dashed} against solid {solid}"
         );
     }
 
