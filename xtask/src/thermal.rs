@@ -93,10 +93,11 @@ fn family(suite: &mut Suite) -> Result<Vec<RunRecord>> {
 
 /// How non-linear the start of a stress–strain curve is: 1 − (secant modulus from 5 % to 15 %
 /// of the peak) / (secant modulus between 15 % and 45 % of the peak). 0 for a straight start; it
-/// grows when cracks close first (a concave-up start). The start is the first row carrying 5 %
-/// of the peak, not the first loading row: a loosened specimen's ends travel before the platens
-/// seat (0.28 % of strain at 800 °C, docs/calibration.md), and that travel is not the closure of
-/// thermal cracks the paper reads (§4).
+/// grows when cracks close first (a concave-up start). The start is the row from which the
+/// stress stays at or above 5 % of the peak up to the peak, not the first loading row: a
+/// loosened specimen's ends travel before the platens seat (0.28 % of strain at 800 °C,
+/// docs/calibration.md), sometimes after a brief contact spike, and that travel is not the
+/// closure of thermal cracks the paper reads (§4).
 fn initial_nonlinearity(r: &RunRecord) -> f64 {
     nonlinearity_of(&stress_strain_curve(r, ""))
 }
@@ -107,8 +108,14 @@ fn nonlinearity_of(c: &Curve) -> f64 {
     let Some(k_pk) = (0..c.y.len()).find(|&k| c.y[k] >= peak) else {
         return f64::NAN;
     };
+    // Seated from the last rise through 5 % of the peak before the peak: a brief contact
+    // spike before the ends travel freely does not start the curve.
+    let k_seat = (0..k_pk)
+        .rev()
+        .find(|&k| c.y[k] < 0.05 * peak)
+        .map_or(0, |k| k + 1);
     let strain_at = |f: f64| {
-        (0..=k_pk)
+        (k_seat..=k_pk)
             .find(|&k| c.y[k] >= f * peak)
             .map(|k| (c.x[k], c.y[k]))
     };
@@ -453,6 +460,25 @@ mod tests {
             .collect();
         let nl = nonlinearity_of(&curve(x, y));
         assert!(nl.abs() < 0.05, "straight seated start gave {nl}");
+    }
+
+    #[test]
+    fn a_contact_spike_before_the_travel_does_not_start_the_curve() {
+        // A spike to 8 % of the peak at 0.01 %, free travel to 0.29 %, then a straight rise.
+        let x: Vec<f64> = (0..=100).map(|k| 0.01 * k as f64).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(k, &e)| {
+                if k == 1 {
+                    8.0
+                } else {
+                    (200.0 * (e - 0.29)).clamp(0.0, 100.0)
+                }
+            })
+            .collect();
+        let nl = nonlinearity_of(&curve(x, y));
+        assert!(nl.abs() < 0.05, "straight start after a spike gave {nl}");
     }
 
     #[test]
