@@ -162,3 +162,38 @@ fn low_viscosity_fluid_with_the_explicit_integrator_picks_its_substeps_or_refuse
         }
     }
 }
+
+/// After breakdown the fracture reaches the rim, the rim fills to the confining stress and the
+/// jacket lifts (no disc touches the walls): the rim fluid then holds the walls, and the servo
+/// must count its stiffness (K_f × wall length × perimeter / V_r, `hold_jacket`). Without it the
+/// walls touched nothing, had the gain of a zero stiffness and moved in and out at the servo's
+/// maximum speed every fluid step, the rim and borehole pressures swung by ±10–20 % around σ
+/// and the run never met the stop rule; the wall work booked by the forward rule over those
+/// swings left the energy account 16–24 % off (docs/hydraulic-fracturing.md, 25 °C 5 MPa).
+/// Here: the pressure settles (the stop rule, every pressure of its window within 1 % of the
+/// peak) at the jacket's σ within 5 %, and the energy account closes to 1 %.
+#[test]
+fn a_lifted_jacket_settles_the_borehole_pressure_at_sigma() {
+    let mut s = injection(1e-2, 4e-3);
+    if let LabTest::Injection(i) = &mut s.test {
+        i.stable_window_s = 2e-4;
+    }
+    let r = run(&s);
+    let e = r.summary.energy_balance_error;
+    let rim = r.series.column("rim_pressure_mpa").unwrap();
+    assert!(
+        r.summary.breakdown_pressure_mpa.is_some(),
+        "{}",
+        r.summary.stop_reason
+    );
+    assert!(
+        r.summary.stop_reason.contains("stabilised"),
+        "{}",
+        r.summary.stop_reason
+    );
+    let last_rim = *rim.last().unwrap();
+    assert!((last_rim - 5.0).abs() < 0.25, "rim {last_rim} MPa");
+    let end = r.summary.stabilised_pressure_mpa.unwrap();
+    assert!((end - 5.0).abs() < 0.25, "stabilised at {end} MPa");
+    assert!(e < 0.01, "energy balance error {e:e}");
+}

@@ -109,6 +109,9 @@ pub struct FluidRun {
     pub heat: Option<FluidHeat>,
     /// Length of the last fluid step, s (what [`FluidRun::exchange_heat`] advects over).
     last_dt: Real,
+    /// The external forces before this step's (scratch).
+    #[serde(skip, default)]
+    old_force: Vec<Vec2>,
 }
 
 fn wall_box(w: &MechanicsWorld) -> WallBox {
@@ -167,6 +170,7 @@ impl FluidRun {
             profile: FluidProfile::default(),
             heat: None,
             last_dt: 0.0,
+            old_force: Vec::new(),
         })
     }
 
@@ -243,6 +247,8 @@ impl FluidRun {
         let mut ext = std::mem::take(&mut w.particles.external_force);
         let t1 = Instant::now();
         let mut t = [t1; 3];
+        let mut old_force = std::mem::take(&mut self.old_force);
+        old_force.clear();
         let result = (|| {
             let input = input_of(w, &self.pairs, self.borehole, self.walls, temperature);
             if !self.changed.is_empty() {
@@ -267,6 +273,8 @@ impl FluidRun {
             self.last = self.hyd.advance(&input, dt)?;
             self.last_dt = dt;
             t[1] = Instant::now();
+            old_force.clear();
+            old_force.extend_from_slice(&ext);
             for f in ext.iter_mut() {
                 *f = Vec2::ZERO;
             }
@@ -275,6 +283,11 @@ impl FluidRun {
             Ok(())
         })();
         w.particles.external_force = ext;
+        // The fluid forces were replaced between two steps: book the trapezoid rule's share.
+        if old_force.len() == w.particles.len() {
+            w.external_force_replaced(&old_force);
+        }
+        self.old_force = old_force;
         let pr = &mut self.profile;
         pr.steps += 1;
         pr.gather_s += (t1 - t0).as_secs_f64();

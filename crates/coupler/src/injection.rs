@@ -22,7 +22,7 @@ use crate::progress::{Observer, Progress};
 use hotfrac_core::record::{
     CellFrame, CrackCause, ParticleFrame, RecordClock, RecordPart, ScalarSeries,
 };
-use hotfrac_core::Real;
+use hotfrac_core::{Real, THICKNESS};
 use hotfrac_hydraulics::hydraulic_conductivity;
 use hotfrac_mechanics::{MechanicsWorld, Side, WallControl};
 
@@ -220,17 +220,41 @@ impl FluidMeasure {
     /// contact stress becomes its confining stress less the rim pressure, so that contact and
     /// fluid together hold the confining stress. A rim pressure above it makes the target
     /// negative: the wall backs off (the jacket lifts) and the rim grows.
-    pub fn hold_jacket(&mut self, fluid: &FluidRun, w: &mut MechanicsWorld) {
+    ///
+    /// The rim fluid is a spring on the walls: moving the walls by dx (all four, inward)
+    /// changes the rim's V_r by −perimeter × dx × t and its pressure by K_f × that / V_r, so a
+    /// wall of length L bounds a stiffness k_f = K_f L × perimeter × t / V_r (N/m²), which
+    /// joins the contacts' in the servo gain ([`hotfrac_mechanics::Wall::extra_stiffness`]),
+    /// times `fluid_every` (the rim pressure the walls see is refreshed only every
+    /// `fluid_every` mechanical steps, which the servo spends on one error). Without it a
+    /// lifted jacket (no disc touching) had the gain of k = 0: the walls moved at the servo's
+    /// maximum speed, in and out every fluid step, and the rim pressure swung by ±10–20 %
+    /// around σ (25 °C, 5 MPa injection: docs/hydraulic-fracturing.md).
+    pub fn hold_jacket(&mut self, fluid: &FluidRun, w: &mut MechanicsWorld, fluid_every: u64) {
         let base = *self.jacket.get_or_insert_with(|| {
             w.walls.walls.map(|wl| match wl.control {
                 WallControl::Servo(t) => t,
                 _ => Real::NAN,
             })
         });
-        let p = fluid.hyd.rim_pressure();
-        for (wl, &b) in w.walls.walls.iter_mut().zip(&base) {
-            if b.is_finite() {
-                wl.control = WallControl::Servo(b - p);
+        let h = &fluid.hyd;
+        let p = h.rim_pressure();
+        let b = w.walls.bounds();
+        let (lx, ly) = (b[2] - b[0], b[3] - b[1]);
+        let perimeter = 2.0 * (lx + ly);
+        // Only a saturated rim (P > 0) is stiff; a partly filled one takes volume at P = 0.
+        let k_per_length = match h.rim() {
+            Some(r) if p > 0.0 => {
+                h.params.bulk_modulus_pa * perimeter * THICKNESS / h.apparent_volume(r)
+                    * fluid_every.max(1) as Real
+            }
+            _ => 0.0,
+        };
+        for (wl, &s) in w.walls.walls.iter_mut().zip(&base) {
+            if s.is_finite() {
+                wl.control = WallControl::Servo(s - p);
+                let length = if wl.side.is_horizontal() { lx } else { ly };
+                wl.extra_stiffness = k_per_length * length;
             }
         }
     }

@@ -266,7 +266,7 @@ impl CouplingStage for FluidStage {
                 }
                 // The servo walls feel the fluid between them and the outer ring.
                 if let Some(m) = scene.fluid_measure.as_mut() {
-                    m.hold_jacket(fluid, &mut scene.world);
+                    m.hold_jacket(fluid, &mut scene.world, phase_every(phase, Stage::Fluid));
                 }
                 Ok(())
             }

@@ -4,7 +4,10 @@
 //! k_w δ with k_w = 2 E t (the stiffness of a disc of radius r against a rigid plane at
 //! L = r, D = 2r in k = E D t / L), δ = r − distance. The servo moves the wall with
 //! v = G (σ_measured − σ_target), G = α A/(k_total dt) with α = 0.5 (PFC's servo), clamped to
-//! a maximum speed, so that σ_measured follows σ_target.
+//! a maximum speed, so that σ_measured follows σ_target. k_total is the touching discs'
+//! stiffness plus [`Wall::extra_stiffness`] (what else the wall bounds: the rim fluid of an
+//! injection scene). Without it a wall that touches no disc had the gain of k = 0 and moved at
+//! the maximum speed, in and out, against a fluid whose pressure it changes by K_f dV/V.
 
 use hotfrac_core::Real;
 use serde::{Deserialize, Serialize};
@@ -84,6 +87,12 @@ pub struct Wall {
     pub stiffness: Real,
     /// Total displacement along its inward normal since the start, m.
     pub displacement: Real,
+    /// Stiffness of what else the wall bounds besides the discs (the fluid of a rim between
+    /// the specimen and the walls, set by the coupler), N/m²: added to the contacts' in the
+    /// servo gain, so that a wall held by a stiff fluid moves by α × the force error / the
+    /// whole stiffness per step instead of at the maximum speed (module docs).
+    #[serde(default)]
+    pub extra_stiffness: Real,
 }
 
 /// The four walls and the servo settings.
@@ -110,6 +119,7 @@ impl WallSet {
             contacts: 0,
             stiffness: 0.0,
             displacement: 0.0,
+            extra_stiffness: 0.0,
         });
         Self {
             walls,
@@ -152,7 +162,7 @@ impl WallSet {
                 WallControl::Velocity(v) => v,
                 WallControl::Servo(target) => {
                     let sigma = w.force / length.max(1e-12);
-                    let k = w.stiffness.max(1e-30);
+                    let k = (w.stiffness + w.extra_stiffness).max(1e-30);
                     let g = self.servo_alpha * length / (k * dt);
                     (g * (target - sigma)).clamp(-self.servo_max_speed, self.servo_max_speed)
                 }

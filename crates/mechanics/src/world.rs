@@ -315,6 +315,24 @@ impl MechanicsWorld {
     pub fn particle_steps(&self) -> u64 {
         self.step * self.particles.len() as u64
     }
+
+    /// Call between two steps after `particles.external_force` was replaced, with `old` the
+    /// forces before: books the work the energy account would otherwise miss. A step books
+    /// an external force F_n as F_n · (x_n − x_{n−1}), but the leapfrog's kinetic energy
+    /// follows ½ (F_{n−1} + F_n) · (x_n − x_{n−1}) (the trapezoid rule, as the pair kernels
+    /// book their springs); the two agree while the force is constant. For a force replaced
+    /// between the steps the difference ½ (F_old − F_new) · v dt is booked here (v dt the
+    /// next step's x_n − x_{n−1}: the velocities and step of the last step). A force that
+    /// changes with the motion (a fluid pressure falling as its domain opens) otherwise left a
+    /// drift in the account.
+    pub fn external_force_replaced(&mut self, old: &[Vec2]) {
+        let p = &self.particles;
+        let mut work = 0.0;
+        for ((f_old, f_new), v) in old.iter().zip(&p.external_force).zip(&p.vel) {
+            work += 0.5 * (*f_old - *f_new).dot(*v);
+        }
+        self.energy.add_work(work * self.dt);
+    }
 }
 
 /// sign(x): 1, −1 or 0 (also 0 for NaN).
@@ -611,6 +629,12 @@ impl MechanicsPipeline {
 
     /// Advance the world by one step.
     pub fn step(&mut self, w: &mut MechanicsWorld) -> Result<(), MechanicsError> {
+        // Each wall's force at the last step and its move since (x_n − x_{n−1}, inward): the
+        // wall's work over that move is booked by the trapezoid rule below.
+        let last: [(Real, Real); 4] = std::array::from_fn(|k| {
+            let wl = &w.walls.walls[k];
+            (wl.force, wl.velocity * wl.side.inward() * w.dt)
+        });
         if w.dt <= 0.0
             || (w.step > 0
                 && w.step
@@ -657,13 +681,20 @@ impl MechanicsPipeline {
                 wkk[k] += q.wall_stiffness[k];
             }
         }
+        let mut ww = 0.0;
         for (k, wall) in w.walls.walls.iter_mut().enumerate() {
             wall.force = wf[k];
             wall.contacts = wc[k];
             wall.stiffness = wkk[k];
-            // Work of the wall on the particles over this step.
-            work += wf[k] * wall.velocity * wall.side.inward() * dt;
+            // Work of the wall on the particles over its last move x_{n−1} → x_n, by the
+            // trapezoid rule ½ (F_{n−1} + F_n) Δx, to match the wall energy stored at x_n (exact
+            // for the linear wall spring). The forward rule F_n Δx_{n+1} booked −k Δx² per
+            // in-and-out cycle of a servo wall (−0.33 J/m in 0.05 ms in the 25 °C, 5 MPa
+            // injection once its jacket lifted: docs/hydraulic-fracturing.md).
+            let (f_last, moved) = last[k];
+            ww += 0.5 * (f_last + wf[k]) * moved;
         }
+        work += ww;
         w.walls.advance(dt);
         let mut stored = wall_energy;
         let mut friction = 0.0;

@@ -389,3 +389,93 @@ fn viscous_and_local_damping_dissipate_without_blowing_up() {
         assert!(e1.is_finite() && e1 < 0.05 * e0, "{d:?}: {e0} → {e1}");
     }
 }
+
+/// A wall that moves in and out every step against a disc (a servo wall with nothing to hold it
+/// dithers so) does work equal to the energy it stores in the wall contact: the wall's work is
+/// booked by the trapezoid rule over each move, exact
+/// for the linear wall spring. The forward rule (F_n × the next move) lost k Δx² per in-and-out
+/// cycle: here 1000 cycles × k (0.1 m/s dt)², over 10 % of the stored energy.
+#[test]
+fn a_wall_moving_in_and_out_books_the_energy_it_stores() {
+    let r = 1e-3;
+    // The disc held still (a grip at zero velocity: it does no work), so that all the wall's
+    // work goes into the wall contact.
+    let mut p = ParticleSet::new(vec![Vec2::ZERO], vec![r], 2630.0, 0.0);
+    p.motion[0] = Motion::Prescribed;
+    let b = BondSet::new(&[], &[], &p.pos, &p.rot);
+    let walls = WallSet::new(
+        [-r + 2e-6, -10.0, 10.0, 10.0],
+        [
+            WallControl::Absent,
+            WallControl::Absent,
+            WallControl::Fixed,
+            WallControl::Absent,
+        ],
+    );
+    let integ = IntegrationParameters {
+        damping: DampingModel::None,
+        ..Default::default()
+    };
+    let mut w = MechanicsWorld::new(p, b, walls, MaterialParameters::default(), integ).unwrap();
+    let mut pipe = MechanicsPipeline::new(&w);
+    for k in 0..2000 {
+        let v = if k % 2 == 0 { 0.1 } else { -0.1 };
+        w.walls.get_mut(Side::Left).control = WallControl::Velocity(v);
+        pipe.step(&mut w).unwrap();
+    }
+    let e = &w.energy;
+    assert!(e.strain > 0.0, "the wall must touch the disc");
+    let stored = e.kinetic + e.strain;
+    let put_in = e.initial + e.external_work;
+    assert!(
+        (put_in - stored).abs() <= 1e-9 * stored,
+        "work in {put_in:e} J/m against kinetic + stored {stored:e} J/m"
+    );
+    assert!(e.balance_error() < 1e-9, "{}", e.balance_error());
+}
+
+/// A free disc pushed by an external force that is re-set every 5 steps from its position, as
+/// the fluid's pressure forces are (here a fluid spring F = −k x, k giving a period of 400
+/// steps: a pressure that falls as its domain opens): with each replacement booked by
+/// `external_force_replaced` (the trapezoid rule), the external work equals the kinetic
+/// energy gained to round-off; booked by the step alone (F_n · (x_n − x_{n−1})) the account
+/// drifts by ½ ΔF · Δx at every replacement.
+#[test]
+fn an_external_force_replaced_between_steps_is_booked_by_the_trapezoid_rule() {
+    let run = |book: bool| {
+        let mut w = world(
+            vec![Vec2::ZERO],
+            vec![1e-3],
+            &[],
+            DampingModel::None,
+            MaterialParameters::default(),
+            no_walls(),
+        );
+        w.particles.vel[0] = Vec2::new(1e-3, 0.0);
+        let mut pipe = MechanicsPipeline::new(&w);
+        pipe.step(&mut w).unwrap();
+        let (m, dt) = (w.particles.mass[0], w.dt);
+        let omega = 2.0 * std::f64::consts::PI / (400.0 * dt);
+        let k = m * omega * omega;
+        for n in 1..20_000 {
+            if n % 5 == 0 {
+                let old = w.particles.external_force.clone();
+                w.particles.external_force[0] = -k * w.particles.pos[0];
+                if book {
+                    w.external_force_replaced(&old);
+                }
+            }
+            pipe.step(&mut w).unwrap();
+        }
+        let e = &w.energy;
+        assert!(e.kinetic > 0.0);
+        (e.input() - e.accounted()).abs() / e.kinetic.max(e.input().abs())
+    };
+    let booked = run(true);
+    let unbooked = run(false);
+    assert!(booked < 1e-4, "with the trapezoid share: {booked:e}");
+    assert!(
+        unbooked > 1e3 * booked,
+        "without it: {unbooked:e} (the test must be sensitive)"
+    );
+}
