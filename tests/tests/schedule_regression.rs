@@ -17,6 +17,12 @@
 //!   force and energy consistent with the new stiffness, so the change is no longer booked twice
 //!   in the energy account (branch hfbal, mechanics/geometry.rs): the treated scene's summary and
 //!   series hashes were re-recorded; its thermal series and crack count (36) are unchanged.
+//! - a wall's work is booked by the trapezoid rule over its last move (½ (F_{n−1} + F_n) Δx,
+//!   matching the wall energy stored at x_n) instead of F_n × the next move (branch hf2,
+//!   mechanics/world.rs): only the energy account moves (the dynamics are untouched), so the
+//!   summary and series hashes of the UCS, biaxial and treated scenes (servo or moving walls)
+//!   were re-recorded; their crack counts (51, 114, 36) and the treated scene's thermal series
+//!   are unchanged.
 
 use hotfrac_core::record::RunRecord;
 use hotfrac_scenario::{Conductivity, HeatSettings, LabTest, Scenario, Treatment};
@@ -99,8 +105,8 @@ fn uniaxial_compression_is_unchanged() {
     check(
         quick_ucs(1500),
         (
-            0x5f54255922a7d464,
-            0xe1631f432071c9a3,
+            0x5e82a5867f9d0a23,
+            0xab56671be0ebe36f,
             0xcbf29ce484222325,
             51,
         ),
@@ -114,8 +120,8 @@ fn biaxial_compression_is_unchanged() {
     check(
         s,
         (
-            0x76358b6a2cc9c35a,
-            0x8331815469ad700d,
+            0xb39fd763fabc616f,
+            0xf2e82f174558fe24,
             0xcbf29ce484222325,
             114,
         ),
@@ -140,8 +146,8 @@ fn a_furnace_treatment_then_ucs_is_unchanged() {
     check(
         treated(),
         (
-            0x1a65fbc1a1ab3e71,
-            0x51d0cf58912a54c7,
+            0xadc968874c763532,
+            0xb4f4c39b3c43cd60,
             0x239f0cad75a20848,
             36,
         ),
