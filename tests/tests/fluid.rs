@@ -167,7 +167,7 @@ fn low_viscosity_fluid_with_the_explicit_integrator_picks_its_substeps_or_refuse
 /// jacket lifts (no disc touches the walls): the rim fluid then holds the walls, and the servo
 /// must count its stiffness (K_f × wall length × perimeter / V_r, `hold_jacket`). Without it the
 /// walls touched nothing, had the gain of a zero stiffness and moved in and out at the servo's
-/// maximum speed every fluid step, the rim and borehole pressures swung by ±10–20 % around σ
+/// maximum speed every fluid step, the rim and borehole pressures swung by about ±11 % around σ
 /// and the run never met the stop rule; the wall work booked by the forward rule over those
 /// swings left the energy account 16–24 % off (docs/hydraulic-fracturing.md, 25 °C 5 MPa).
 /// Here: the pressure settles (the stop rule, every pressure of its window within 1 % of the

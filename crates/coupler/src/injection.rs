@@ -228,7 +228,7 @@ impl FluidMeasure {
     /// times `fluid_every` (the rim pressure the walls see is refreshed only every
     /// `fluid_every` mechanical steps, which the servo spends on one error). Without it a
     /// lifted jacket (no disc touching) had the gain of k = 0: the walls moved at the servo's
-    /// maximum speed, in and out every fluid step, and the rim pressure swung by ±10–20 %
+    /// maximum speed, in and out every fluid step, and the rim pressure swung by about ±11 %
     /// around σ (25 °C, 5 MPa injection: docs/hydraulic-fracturing.md).
     pub fn hold_jacket(&mut self, fluid: &FluidRun, w: &mut MechanicsWorld, fluid_every: u64) {
         let base = *self.jacket.get_or_insert_with(|| {
