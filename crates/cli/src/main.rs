@@ -102,24 +102,6 @@ fn error_chain(e: &anyhow::Error) -> String {
     text
 }
 
-#[cfg(test)]
-mod tests {
-    use super::error_chain;
-
-    #[test]
-    fn a_cause_already_in_its_message_is_printed_once() {
-        let os = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
-        let io = hotfrac_io::IoError::os(std::path::Path::new("a.txt"), "read", os);
-        let e = anyhow::Error::new(io).context("packing of `ucs`");
-        assert_eq!(
-            error_chain(&e),
-            "packing of `ucs`: could not read a.txt: no such file"
-        );
-        let plain = anyhow::anyhow!("inner").context("outer");
-        assert_eq!(error_chain(&plain), "outer: inner");
-    }
-}
-
 /// A run's result; an interruption (Ctrl-C) prints how to resume and exits with status 130.
 /// The time per stage (the schedule's counters, set-up, packing and outputs, as in
 /// summary.json's `stages`), printed when the run ends.
@@ -327,4 +309,22 @@ fn real_main() -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_chain;
+
+    #[test]
+    fn a_cause_already_in_its_message_is_printed_once() {
+        let os = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let io = hotfrac_io::IoError::os(std::path::Path::new("a.txt"), "read", os);
+        let e = anyhow::Error::new(io).context("packing of `ucs`");
+        assert_eq!(
+            error_chain(&e),
+            "packing of `ucs`: could not read a.txt: no such file"
+        );
+        let plain = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_chain(&plain), "outer: inner");
+    }
 }
