@@ -2,7 +2,7 @@
 //! equalising, conservation, the explicit bound, forces, splits, permeability (Eq. 29).
 
 mod common;
-use common::{rhombus, Scene};
+use common::{closed, domains, rhombus, Scene};
 use hotfrac_core::{Real, Vec2};
 use hotfrac_hydraulics::*;
 
@@ -50,16 +50,8 @@ fn poiseuille_flux_through_one_channel() {
     s.force[k] = 300.0;
     s.kn[k] = 2e9;
     let p = saturated(Integrator::Implicit);
-    let mut h = Hydraulics::new(
-        p,
-        WallConditions::default(),
-        BoreholeDrive::Closed,
-        &s.input(),
-    )
-    .unwrap();
-    let d: Vec<u32> = (0..h.domains().slots() as u32)
-        .filter(|&f| h.domains().is_domain(f))
-        .collect();
+    let mut h = closed(p, &s);
+    let d: Vec<u32> = domains(&h);
     assert_eq!(d.len(), 2);
     set_pressure(&mut h, d[0], 3e6);
     set_pressure(&mut h, d[1], 1e6);
@@ -125,16 +117,8 @@ fn two_domains_equalise_at_the_linear_rate() {
     let mut results = Vec::new();
     for integrator in [Integrator::Explicit, Integrator::Implicit] {
         let p = saturated(integrator);
-        let mut h = Hydraulics::new(
-            p,
-            WallConditions::default(),
-            BoreholeDrive::Closed,
-            &s.input(),
-        )
-        .unwrap();
-        let d: Vec<u32> = (0..h.domains().slots() as u32)
-            .filter(|&f| h.domains().is_domain(f))
-            .collect();
+        let mut h = closed(p, &s);
+        let d: Vec<u32> = domains(&h);
         set_pressure(&mut h, d[0], 5e6);
         set_pressure(&mut h, d[1], 1e6);
         let stable = h.stable_step(&s.input()).unwrap();
@@ -169,16 +153,8 @@ fn two_domains_equalise_at_the_linear_rate() {
 fn implicit_equals_explicit_as_dt_goes_to_zero() {
     let s = rhombus(1e-3);
     let run = |integrator: Integrator, steps: usize| {
-        let mut h = Hydraulics::new(
-            saturated(integrator),
-            WallConditions::default(),
-            BoreholeDrive::Closed,
-            &s.input(),
-        )
-        .unwrap();
-        let d: Vec<u32> = (0..h.domains().slots() as u32)
-            .filter(|&f| h.domains().is_domain(f))
-            .collect();
+        let mut h = closed(saturated(integrator), &s);
+        let d: Vec<u32> = domains(&h);
         set_pressure(&mut h, d[0], 5e6);
         set_pressure(&mut h, d[1], 1e6);
         let tau = 0.5 * h.stable_step(&s.input()).unwrap();
@@ -201,16 +177,8 @@ fn explicit_refuses_steps_above_its_bound() {
         max_substeps: 10,
         ..saturated(Integrator::Explicit)
     };
-    let mut h = Hydraulics::new(
-        p,
-        WallConditions::default(),
-        BoreholeDrive::Closed,
-        &s.input(),
-    )
-    .unwrap();
-    let d: Vec<u32> = (0..h.domains().slots() as u32)
-        .filter(|&f| h.domains().is_domain(f))
-        .collect();
+    let mut h = closed(p, &s);
+    let d: Vec<u32> = domains(&h);
     set_pressure(&mut h, d[0], 5e6);
     let stable = h.stable_step(&s.input()).unwrap();
     let before = h.pressure(d[0]);
@@ -261,16 +229,8 @@ fn merge_adds_and_split_shares() {
     let r = 1e-3;
     let mut s = rhombus(r);
     let p = saturated(Integrator::Implicit);
-    let mut h = Hydraulics::new(
-        p,
-        WallConditions::default(),
-        BoreholeDrive::Closed,
-        &s.input(),
-    )
-    .unwrap();
-    let d: Vec<u32> = (0..h.domains().slots() as u32)
-        .filter(|&f| h.domains().is_domain(f))
-        .collect();
+    let mut h = closed(p, &s);
+    let d: Vec<u32> = domains(&h);
     set_pressure(&mut h, d[0], 4e6);
     set_pressure(&mut h, d[1], 2e6);
     let before = h.account().stored;
@@ -285,9 +245,7 @@ fn merge_adds_and_split_shares() {
     let k = s.pair(1, 2);
     s.open(k, 1e-3);
     h.sync_topology(&s.input()).unwrap();
-    let one: Vec<u32> = (0..h.domains().slots() as u32)
-        .filter(|&f| h.domains().is_domain(f))
-        .collect();
+    let one: Vec<u32> = domains(&h);
     assert_eq!(one.len(), 1);
     assert!((total(&h) - vf).abs() < 1e-15 * vf);
     // Merged pressure: K_f (ΣV_f − ΣV_cap)/ΣV_r = V_r-weighted mean of 4 and 2 MPa (equal V_r).
@@ -295,9 +253,7 @@ fn merge_adds_and_split_shares() {
     // Split again: both halves at the same pressure.
     s.kind[k] = PairKind::Contact;
     h.sync_topology(&s.input()).unwrap();
-    let two: Vec<u32> = (0..h.domains().slots() as u32)
-        .filter(|&f| h.domains().is_domain(f))
-        .collect();
+    let two: Vec<u32> = domains(&h);
     assert_eq!(two.len(), 2);
     assert!((h.pressure(two[0]) - h.pressure(two[1])).abs() < 1e-9 * 3e6);
     assert!((h.pressure(two[0]) - 3e6).abs() < 1e-6 * 3e6);
@@ -366,13 +322,7 @@ fn permeability_of_a_regular_network() {
 fn volume_change_moves_the_pressure_by_eq18() {
     let mut s = ring(12, 1e-3);
     let p = saturated(Integrator::Implicit);
-    let mut h = Hydraulics::new(
-        p,
-        WallConditions::default(),
-        BoreholeDrive::Closed,
-        &s.input(),
-    )
-    .unwrap();
+    let mut h = closed(p, &s);
     let b = h.borehole().unwrap();
     set_pressure(&mut h, b, 2e7);
     let (vf, vcap, vr) = (h.fluid_volume(b), h.capacity(b), h.apparent_volume(b));
@@ -400,16 +350,8 @@ fn channel_shear_is_w_half_delta_p_on_both_particles() {
     let r = 1e-3;
     let s = rhombus(r);
     let p = saturated(Integrator::Implicit);
-    let mut h = Hydraulics::new(
-        p,
-        WallConditions::default(),
-        BoreholeDrive::Closed,
-        &s.input(),
-    )
-    .unwrap();
-    let d: Vec<u32> = (0..h.domains().slots() as u32)
-        .filter(|&f| h.domains().is_domain(f))
-        .collect();
+    let mut h = closed(p, &s);
+    let d: Vec<u32> = domains(&h);
     set_pressure(&mut h, d[0], 3e6);
     set_pressure(&mut h, d[1], 1e6);
     h.stable_step(&s.input()).unwrap();
@@ -523,16 +465,8 @@ fn a_dry_domain_squeezed_shut_holds_no_pressure_and_no_negative_fluid() {
             integrator,
             ..HydraulicParameters::default()
         };
-        let mut h = Hydraulics::new(
-            p,
-            WallConditions::default(),
-            BoreholeDrive::Closed,
-            &s.input(),
-        )
-        .unwrap();
-        let d: Vec<u32> = (0..h.domains().slots() as u32)
-            .filter(|&f| h.domains().is_domain(f))
-            .collect();
+        let mut h = closed(p, &s);
+        let d: Vec<u32> = domains(&h);
         assert_eq!(d.len(), 2);
         // Which triangle has disc 3 (the one squeezed)?
         let (wet, dry) = if h.domains().cycle(d[0]).contains(&3) {

@@ -1,7 +1,7 @@
 //! Item 6 hard cases: tests that catch a blow-up, a NaN or a lost drop.
 
 mod common;
-use common::Scene;
+use common::{closed, domains, Scene};
 use hotfrac_core::{Real, Vec2};
 use hotfrac_hydraulics::*;
 
@@ -10,12 +10,6 @@ fn specimen(borehole_radius: Real) -> Scene {
     let mut s = Scene::hex(0.03, 0.03, 5e-4);
     s.cut_borehole(Vec2::new(0.015, 0.015), borehole_radius);
     s
-}
-
-fn domains(h: &Hydraulics) -> Vec<u32> {
-    (0..h.domains().slots() as u32)
-        .filter(|&f| h.domains().is_domain(f))
-        .collect()
 }
 
 fn all_finite(h: &Hydraulics) -> bool {
@@ -175,13 +169,7 @@ fn thousand_domains_merge_with_fluid() {
         initial_fill: 1.0,
         ..HydraulicParameters::default()
     };
-    let mut h = Hydraulics::new(
-        p,
-        WallConditions::default(),
-        BoreholeDrive::Closed,
-        &s.input(),
-    )
-    .unwrap();
+    let mut h = closed(p, &s);
     // A pressure field rising with x.
     let width = 2.0 * r * 1002.0;
     for f in domains(&h) {
@@ -219,13 +207,7 @@ fn domain_closing_to_zero_area() {
             integrator,
             ..HydraulicParameters::default()
         };
-        let mut h = Hydraulics::new(
-            p,
-            WallConditions::default(),
-            BoreholeDrive::Closed,
-            &s.input(),
-        )
-        .unwrap();
+        let mut h = closed(p, &s);
         let lower = h.domains().face_of(0, 1).unwrap();
         let v = h.capacity(lower) + 1e6 * h.apparent_volume(lower) / p.bulk_modulus_pa;
         h.set_fluid_volume(lower, v);

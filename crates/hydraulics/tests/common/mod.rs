@@ -205,3 +205,22 @@ pub fn rhombus(r: Real) -> Scene {
     ]);
     s
 }
+
+/// The fluid of `scene` with `params`, default (impermeable, no-wall) conditions and a closed
+/// borehole.
+pub fn closed(params: HydraulicParameters, scene: &Scene) -> Hydraulics {
+    Hydraulics::new(
+        params,
+        WallConditions::default(),
+        BoreholeDrive::Closed,
+        &scene.input(),
+    )
+    .expect("a valid scene")
+}
+
+/// The live domains of `h`, in slot order.
+pub fn domains(h: &Hydraulics) -> Vec<u32> {
+    (0..h.domains().slots() as u32)
+        .filter(|&f| h.domains().is_domain(f))
+        .collect()
+}
