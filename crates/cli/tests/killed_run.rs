@@ -2,9 +2,43 @@
 //! `series.csv` and `run.mcap` (and no `summary.json`), and a run into that directory is
 //! refused unless `--overwrite`.
 
-use std::path::Path;
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
+
+/// A fresh directory `hotfrac-cli-<tag>-<pid>` holding `ucs.ron`: `scenarios/ucs.ron` with
+/// `edit` applied. The directory and the scenario's path.
+fn ucs_scene(tag: &str, edit: impl FnOnce(String) -> String) -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("hotfrac-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let ucs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/ucs.ron");
+    let text = edit(std::fs::read_to_string(ucs).unwrap());
+    let scenario = dir.join("ucs.ron");
+    std::fs::write(&scenario, text).unwrap();
+    (dir, scenario)
+}
+
+/// `hotfrac --threads 1 run --out OUT SCENARIO` started in the background.
+fn spawn_run(out: &Path, scenario: &Path) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_hotfrac"))
+        .args(["--threads", "1", "run", "--out"])
+        .arg(out)
+        .arg(scenario)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+/// `hotfrac run --out OUT SCENARIO` to its end.
+fn run_to_end(out: &Path, scenario: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hotfrac"))
+        .args(["run", "--out"])
+        .arg(out)
+        .arg(scenario)
+        .output()
+        .unwrap()
+}
 
 /// Rows of `series.csv` so far (0 while it has no complete row).
 fn rows(path: &Path) -> usize {
@@ -13,24 +47,12 @@ fn rows(path: &Path) -> usize {
 
 #[test]
 fn a_killed_run_leaves_readable_partial_outputs() {
-    let dir = std::env::temp_dir().join(format!("hotfrac-cli-killed-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
     // scenarios/ucs.ron, a row every 100 steps: a run of minutes, rows within seconds.
-    let ucs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/ucs.ron");
-    let text = std::fs::read_to_string(ucs)
-        .unwrap()
-        .replace("every_steps: 200", "every_steps: 100");
-    let scenario = dir.join("ucs.ron");
-    std::fs::write(&scenario, text).unwrap();
+    let (dir, scenario) = ucs_scene("killed", |t| {
+        t.replace("every_steps: 200", "every_steps: 100")
+    });
     let out = dir.join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
-        .args(["--threads", "1", "run", "--out"])
-        .arg(&out)
-        .arg(&scenario)
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_run(&out, &scenario);
     let series = out.join("series.csv");
     let t0 = Instant::now();
     // Kill it once three rows are on disk (and a flush later, so run.mcap holds them too).
@@ -75,12 +97,7 @@ fn a_killed_run_leaves_readable_partial_outputs() {
     );
 
     // Running again into it is refused, naming the files and the way out.
-    let again = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
-        .args(["run", "--out"])
-        .arg(&out)
-        .arg(&scenario)
-        .output()
-        .unwrap();
+    let again = run_to_end(&out, &scenario);
     assert!(!again.status.success());
     let err = String::from_utf8(again.stderr).unwrap();
     assert!(
@@ -92,25 +109,13 @@ fn a_killed_run_leaves_readable_partial_outputs() {
 
 #[test]
 fn a_run_killed_while_it_packs_leaves_a_run_mcap_naming_its_run_and_claims_its_directory() {
-    let dir = std::env::temp_dir().join(format!("hotfrac-cli-packing-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
     // scenarios/ucs.ron on a specimen four times its area: a packing of tens of seconds.
-    let ucs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/ucs.ron");
-    let text = std::fs::read_to_string(ucs)
-        .unwrap()
-        .replace("width_m: 0.05", "width_m: 0.1")
-        .replace("height_m: 0.1", "height_m: 0.2");
-    let scenario = dir.join("ucs.ron");
-    std::fs::write(&scenario, text).unwrap();
+    let (dir, scenario) = ucs_scene("packing", |t| {
+        t.replace("width_m: 0.05", "width_m: 0.1")
+            .replace("height_m: 0.1", "height_m: 0.2")
+    });
     let out = dir.join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
-        .args(["--threads", "1", "run", "--out"])
-        .arg(&out)
-        .arg(&scenario)
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_run(&out, &scenario);
     let mcap = out.join("run.mcap");
     let t0 = Instant::now();
     // The file is started (and flushed) before the packing.
@@ -157,12 +162,7 @@ fn a_run_killed_while_it_packs_leaves_a_run_mcap_naming_its_run_and_claims_its_d
 
     // A run into it is refused before it packs (within about the time the first took to start).
     let t1 = Instant::now();
-    let again = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
-        .args(["run", "--out"])
-        .arg(&out)
-        .arg(&scenario)
-        .output()
-        .unwrap();
+    let again = run_to_end(&out, &scenario);
     assert!(!again.status.success());
     assert!(
         t1.elapsed() < seen + Duration::from_secs(5),
@@ -179,24 +179,17 @@ fn a_run_killed_while_it_packs_leaves_a_run_mcap_naming_its_run_and_claims_its_d
 
 #[test]
 fn a_run_whose_packing_fails_leaves_no_file_behind() {
-    let dir = std::env::temp_dir().join(format!("hotfrac-cli-badpack-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let ucs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/ucs.ron");
-    let text = std::fs::read_to_string(ucs).unwrap().replace(
-        "packing: random(r_min_m: 5e-4, radius_ratio: 1.66, target_porosity: 0.16, isotropic_stress_pa: 1e6)",
-        "packing: table(path: \"missing_discs.txt\")",
-    );
-    assert!(text.contains("missing_discs.txt"));
-    let scenario = dir.join("ucs.ron");
-    std::fs::write(&scenario, text).unwrap();
+    let (dir, scenario) = ucs_scene("badpack", |t| {
+        t.replace(
+            "packing: random(r_min_m: 5e-4, radius_ratio: 1.66, target_porosity: 0.16, isotropic_stress_pa: 1e6)",
+            "packing: table(path: \"missing_discs.txt\")",
+        )
+    });
+    assert!(std::fs::read_to_string(&scenario)
+        .unwrap()
+        .contains("missing_discs.txt"));
     let out = dir.join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
-        .args(["run", "--out"])
-        .arg(&out)
-        .arg(&scenario)
-        .output()
-        .unwrap();
+    let run = run_to_end(&out, &scenario);
     assert!(!run.status.success());
     let err = String::from_utf8(run.stderr).unwrap();
     assert!(err.contains("missing_discs.txt"), "{err}");
@@ -208,12 +201,7 @@ fn a_run_whose_packing_fails_leaves_no_file_behind() {
     // Into a directory that was there, the directory stays (and nothing of the run in it).
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
-    let again = Command::new(env!("CARGO_BIN_EXE_hotfrac"))
-        .args(["run", "--out"])
-        .arg(&out)
-        .arg(&scenario)
-        .output()
-        .unwrap();
+    let again = run_to_end(&out, &scenario);
     assert!(!again.status.success());
     let left: Vec<_> = std::fs::read_dir(&out)
         .unwrap()
