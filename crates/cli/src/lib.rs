@@ -44,7 +44,8 @@ pub fn packing_for(s: &Scenario, base: &Path) -> Result<Packing> {
 }
 
 /// A progress bar on a terminal (hidden otherwise) showing steps, simulated time and stress.
-pub struct Bar(ProgressBar);
+/// The bar, and whether it ticks on its own (until the run's first progress report).
+pub struct Bar(ProgressBar, bool);
 
 impl Bar {
     /// A bar for a scene named `name`.
@@ -59,7 +60,7 @@ impl Bar {
                 .unwrap_or_else(|_| ProgressStyle::default_spinner()),
         );
         pb.set_prefix(name.to_string());
-        Self(pb)
+        Self(pb, false)
     }
 
     /// Show `text` as the bar's message, ticking on its own until the run's first progress
@@ -78,7 +79,9 @@ impl Bar {
 
 impl Observer for Bar {
     fn progress(&mut self, p: &Progress) {
-        self.0.disable_steady_tick();
+        if std::mem::take(&mut self.1) {
+            self.0.disable_steady_tick();
+        }
         if let Some(f) = p.furnace_c {
             self.0.set_message(format!(
                 "{:<11} furnace {:6.1} °C  real time {:7.2} h  mechanical step {:>9}  cracks {}",
