@@ -145,7 +145,7 @@ impl FluidRun {
         broken.sort_unstable();
         broken.dedup();
         let mut edges = Vec::new();
-        gather(w, &broken, params.cutoff_gap_m, &mut pairs, &mut edges);
+        gather(w, &broken, params.cutoff_gap(), &mut pairs, &mut edges);
         let input = input_of(w, &pairs, borehole, walls, temperature);
         input.validate()?;
         let hyd = Hydraulics::new(params, conditions, drive, &input)?;
@@ -230,7 +230,7 @@ impl FluidRun {
         gather(
             w,
             &self.broken,
-            self.hyd.params.cutoff_gap_m,
+            self.hyd.params.cutoff_gap(),
             &mut self.pairs,
             &mut self.edges_new,
         );

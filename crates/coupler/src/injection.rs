@@ -9,7 +9,12 @@
 //! band of `stable_tolerance` × the peak (max − min ≤ tolerance × peak: a saw-tooth whose
 //! amplitude is larger has not stabilised, whatever its end points), and the lowest of them
 //! is above 0 (a borehole draining into dry rock after breakdown has not stabilised). The
-//! stabilised pressure reported is the mean of the window's pressures.
+//! stabilised pressure reported is the mean of the window's pressures. A pressure that keeps
+//! cycling wider than the band (a crack mouth opening past the cut-off gap and closing again:
+//! docs/hydraulic-fracturing.md) has stabilised when the means of its last three windows, all
+//! after the peak and all above 0, lie within `stable_mean_tolerance` × the peak of each other:
+//! no trend left. Its stabilised pressure is the last window's mean; the stop line names the
+//! rule and the band of the cycle.
 //!
 //! **The jacket**: with impermeable walls the fluid that reaches the walls stays in the rim
 //! (`hotfrac_hydraulics::Hydraulics::rim_pressure`); each servo wall then pushes on the particles
@@ -260,15 +265,18 @@ impl FluidMeasure {
     }
 
     /// The injection stop rule: the time limit (`elapsed_s` of the phase), or a stabilised
-    /// pressure after breakdown (module docs: every pressure of the last `window_s` within
-    /// `tolerance` × the peak of each other, all above 0); the mean of the window is then
-    /// kept as [`stabilised`](Self::stabilised).
+    /// pressure after breakdown (module docs): every pressure of the last `window_s` within
+    /// `tolerance` × the peak of each other, all above 0, or (with `mean_tolerance` > 0) the
+    /// means of the last three windows within `mean_tolerance` × the peak of each other, every
+    /// pressure of them above 0. The mean of the last window is then kept as
+    /// [`stabilised`](Self::stabilised).
     pub fn injection_done(
         &mut self,
         elapsed_s: Real,
         max_time_s: Real,
         window_s: Real,
         tolerance: Real,
+        mean_tolerance: Real,
     ) -> Option<String> {
         if elapsed_s >= max_time_s {
             return Some(format!("{max_time_s} s of injection"));
@@ -278,28 +286,54 @@ impl FluidMeasure {
         }
         let k = self.series.column_index("borehole_pressure_mpa")?;
         let rows = &self.series.rows;
-        let now = rows.last()?;
-        // The window lies wholly after the peak: a pressure still rising towards it, or
-        // falling from it, is not stabilised.
-        let first = rows.iter().rposition(|r| now[0] - r[0] >= window_s)?;
-        if rows[first][0] < self.peak.1 {
+        let now = rows.last()?[0];
+        let peak_mpa = self.peak.0 * 1e-6;
+        // The rows of window n (0 the last): times in (now − (n+1) W, now − n W]; `None`
+        // while the series does not yet reach back over it, or it starts before the peak (a
+        // pressure still rising towards it, or falling from it, is not stabilised).
+        let window = |n: usize| -> Option<(Real, Real, Real)> {
+            let start = now - (n + 1) as Real * window_s;
+            let first = rows.iter().rposition(|r| r[0] <= start)?;
+            if rows[first][0] < self.peak.1 {
+                return None;
+            }
+            let end = now - n as Real * window_s;
+            let (mut lo, mut hi, mut sum, mut count) =
+                (Real::INFINITY, Real::NEG_INFINITY, 0.0, 0usize);
+            for r in rows[first..].iter().take_while(|r| r[0] <= end) {
+                if !r[k].is_finite() {
+                    return None;
+                }
+                lo = lo.min(r[k]);
+                hi = hi.max(r[k]);
+                sum += r[k];
+                count += 1;
+            }
+            Some((lo, hi, sum / count.max(1) as Real))
+        };
+        let (lo, hi, mean) = window(0)?;
+        // (A NaN pressure in a window made it `None`.)
+        if !(lo > 0.0) {
             return None;
         }
-        let (mut lo, mut hi, mut sum) = (Real::INFINITY, Real::NEG_INFINITY, 0.0);
-        for r in &rows[first..] {
-            lo = lo.min(r[k]);
-            hi = hi.max(r[k]);
-            sum += r[k];
-        }
-        // (NaN fails both tests.)
-        if !(lo > 0.0 && hi - lo <= tolerance * self.peak.0 * 1e-6) {
-            return None;
-        }
-        let mean = sum / (rows.len() - first) as Real;
+        let rule = if hi - lo <= tolerance * peak_mpa {
+            "stabilised"
+        } else {
+            if !(mean_tolerance > 0.0) {
+                return None;
+            }
+            let (w1, w2) = (window(1)?, window(2)?);
+            let means = [mean, w1.2, w2.2];
+            let spread = means.iter().fold(Real::NEG_INFINITY, |a, &b| a.max(b))
+                - means.iter().fold(Real::INFINITY, |a, &b| a.min(b));
+            if !(w1.0 > 0.0 && w2.0 > 0.0 && spread <= mean_tolerance * peak_mpa) {
+                return None;
+            }
+            "stabilised (cycling, no trend over three windows)"
+        };
         self.stabilised = Some(mean * 1e6);
         Some(format!(
-            "pressure stabilised at {mean:.3} MPa ({lo:.3}–{hi:.3} MPa over the last {window_s} s) after breakdown at {:.3} MPa",
-            self.peak.0 * 1e-6
+            "pressure {rule} at {mean:.3} MPa ({lo:.3}–{hi:.3} MPa over the last {window_s} s) after breakdown at {peak_mpa:.3} MPa"
         ))
     }
 
@@ -333,5 +367,91 @@ impl FluidMeasure {
             qin,
             qout,
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A measure fed a borehole pressure history `p(t)` (MPa) at rows every `dt` s until `t_end`,
+    /// asked for the stop rule after every row (as the scene does); the first stop line and
+    /// its time, or `None`.
+    fn first_stop(
+        p: impl Fn(Real) -> Real,
+        dt: Real,
+        t_end: Real,
+        mean_tolerance: Real,
+    ) -> Option<(Real, String, Real)> {
+        let mut m = FluidMeasure::default();
+        let k = m.series.column_index("borehole_pressure_mpa").unwrap();
+        let width = m.series.columns.len();
+        let mut t = 0.0;
+        while t <= t_end {
+            let pa = p(t) * 1e6;
+            if pa > m.peak.0 {
+                m.peak = (pa, t);
+            }
+            if pa < (1.0 - BREAKDOWN_DROP) * m.peak.0 {
+                m.broke_down = true;
+            }
+            let mut row = vec![0.0; width];
+            row[0] = t;
+            row[k] = p(t);
+            m.series.push(row);
+            if let Some(line) = m.injection_done(t, 1.0, 5e-4, 0.01, mean_tolerance) {
+                return Some((t, line, m.stabilised.unwrap() * 1e-6));
+            }
+            t += dt;
+        }
+        None
+    }
+
+    /// A breakdown at 1 ms (peak 100 MPa, then a fall to 30 MPa by 1.2 ms), after which
+    /// the pressure `after(t)` holds.
+    fn history(after: impl Fn(Real) -> Real) -> impl Fn(Real) -> Real {
+        move |t| {
+            if t < 1e-3 {
+                1e5 * t
+            } else if t < 1.2e-3 {
+                100.0 - 70.0 * (t - 1e-3) / 2e-4
+            } else {
+                after(t)
+            }
+        }
+    }
+
+    /// A saw-tooth of ±3 MPa (6 % of the peak: wider than the 1 % band) with a period of
+    /// 0.1 ms around 30 MPa has stabilised by the mean rule once three windows after the
+    /// peak have passed, at its mean; with the mean rule off it never stabilises.
+    #[test]
+    fn a_cycling_pressure_without_trend_stabilises_at_its_mean() {
+        let saw = |t: Real| 30.0 + 3.0 * (2.0 * ((t / 1e-4).fract()) - 1.0);
+        let (t, line, p) = first_stop(history(saw), 4e-6, 5e-3, 0.0025).unwrap();
+        assert!(line.contains("cycling"), "{line}");
+        assert!((t - (1e-3 + 1.5e-3)).abs() < 0.3e-3, "stopped at {t}");
+        // (25 rows per tooth: the sampled tooth's mean is 30 − 6/50 MPa.)
+        assert!((p - (30.0 - 0.12)).abs() < 0.03, "stabilised at {p}");
+        assert!(first_stop(history(saw), 4e-6, 5e-3, 0.0).is_none());
+    }
+
+    /// The same saw-tooth on a pressure still falling by 1 MPa per ms (the three windows'
+    /// means 1 MPa apart, against the 0.25 MPa allowed) has not stabilised; a flat pressure
+    /// stops by the band rule, one window after the peak.
+    #[test]
+    fn a_trend_is_not_stabilised_and_a_flat_pressure_stops_by_the_band() {
+        let falling = |t: Real| 40.0 - 1e3 * t + 3.0 * (2.0 * ((t / 1e-4).fract()) - 1.0);
+        assert!(first_stop(history(falling), 4e-6, 5e-3, 0.0025).is_none());
+        let (t, line, p) = first_stop(history(|_| 30.0), 4e-6, 5e-3, 0.0025).unwrap();
+        assert!(!line.contains("cycling"), "{line}");
+        assert!(t < 1.2e-3 + 5e-4 + 1e-5, "stopped at {t}");
+        assert_eq!(p, 30.0);
+    }
+
+    /// A NaN pressure never stabilises.
+    #[test]
+    fn a_nan_pressure_never_stabilises() {
+        let nan = |t: Real| if t > 1.3e-3 { Real::NAN } else { 30.0 };
+        assert!(first_stop(history(nan), 4e-6, 5e-3, 0.0025).is_none());
     }
 }

@@ -410,6 +410,7 @@ impl<'a> Scene<'a> {
             }
             Until::Stabilised {
                 tolerance,
+                mean_tolerance,
                 window_s,
                 max_time_s,
             } => {
@@ -420,7 +421,7 @@ impl<'a> Scene<'a> {
                     .fluid_measure
                     .as_mut()
                     .ok_or_else(|| missing("the fluid", phase))?;
-                m.injection_done(elapsed, *max_time_s, *window_s, *tolerance)
+                m.injection_done(elapsed, *max_time_s, *window_s, *tolerance, *mean_tolerance)
             }
             Until::SteadyFlow {
                 tolerance,

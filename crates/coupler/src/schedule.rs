@@ -206,10 +206,14 @@ pub enum Until {
         max_ticks: u64,
     },
     /// The injection stop rule: the borehole pressure stabilised after breakdown (changed by
-    /// less than `tolerance` × the peak over `window_s`), or `max_time_s` of injection.
+    /// less than `tolerance` × the peak over `window_s`, or a cycling pressure whose means
+    /// over the last three windows agree within `mean_tolerance` × the peak), or
+    /// `max_time_s` of injection.
     Stabilised {
-        /// Relative tolerance.
+        /// Relative tolerance of the band.
         tolerance: Real,
+        /// Relative tolerance of the three windows' means (0: not used).
+        mean_tolerance: Real,
         /// Window, s.
         window_s: Real,
         /// Time limit, s.
@@ -276,11 +280,12 @@ impl fmt::Display for Until {
             ),
             Until::Stabilised {
                 tolerance,
+                mean_tolerance,
                 window_s,
                 max_time_s,
             } => write!(
                 f,
-                "the borehole pressure changed by < {tolerance} × its peak over {window_s} s after breakdown, or {max_time_s} s"
+                "the borehole pressure changed by < {tolerance} × its peak over {window_s} s after breakdown (or its means over three such windows by < {mean_tolerance} × its peak), or {max_time_s} s"
             ),
             Until::SteadyFlow {
                 tolerance,
@@ -709,6 +714,7 @@ impl Schedule {
             ),
             until: Until::Stabilised {
                 tolerance: inj.stable_tolerance,
+                mean_tolerance: inj.stable_mean_tolerance,
                 window_s: inj.stable_window_s,
                 max_time_s: inj.max_time_s,
             },

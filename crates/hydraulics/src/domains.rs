@@ -88,7 +88,7 @@ pub struct DomainSet {
 fn is_edge(input: &HydraulicInput<'_>, params: &HydraulicParameters, k: usize) -> bool {
     match input.pairs.kind[k] {
         PairKind::Bonded | PairKind::Contact => true,
-        PairKind::Open => input.pairs.gap[k] < params.cutoff_gap_m,
+        PairKind::Open => input.pairs.gap[k] < params.cutoff_gap(),
     }
 }
 

@@ -94,9 +94,18 @@ pub struct HydraulicParameters {
     pub porosity: Real,
     /// γ_T3 of Eq. 22: φ_T = (1 − γ_T3 (T − 25)) φ0, 1/K. Default 0.00075.
     pub porosity_temperature_coefficient: Real,
-    /// Cut-off gap, m: an open pair (broken bond, near pair) is an edge of the domain graph
-    /// while its gap is below this. Default 1.0e-5 (10 µm, ≈ 12 w0).
+    /// Cut-off gap, m, for a fluid of viscosity `cutoff_viscosity_pa_s`: an open pair (broken
+    /// bond, near pair) is an edge of the domain graph while its gap is below
+    /// [`cutoff_gap`](Self::cutoff_gap) (MODEL §5). Default 1.0e-5 (10 µm, ≈ 12 w0).
     pub cutoff_gap_m: Real,
+    /// The viscosity at which `cutoff_gap_m` applies, Pa·s, or `None` for the same cut-off gap
+    /// with every fluid. With `Some(μ_c)` the cut-off gap of a fluid of viscosity μ is
+    /// `cutoff_gap_m` × (μ/μ_c)^(1/3): one cubic-law conductance w³/(12μ) (Eq. 16) for every
+    /// fluid, so merging two domains across an opening pair is the same approximation
+    /// (a channel whose flow needs a negligible pressure drop) for water and for a viscous
+    /// fluid. Default `Some(1.0e-4)` (the paper's 0.1 mPa·s fluid; at 100 mPa·s the cut-off is
+    /// then 100 µm; docs/hydraulic-fracturing.md, "the cut-off gap").
+    pub cutoff_viscosity_pa_s: Option<Real>,
     /// Smallest apparent volume V_r used in P = K_f (V_f − V_cap)/V_r, m² (× t): a domain that
     /// closes to zero (or inverted) area keeps this, so its pressure stays finite. Default 1e-12.
     pub min_domain_area_m2: Real,
@@ -133,6 +142,7 @@ impl Default for HydraulicParameters {
             porosity: 0.005,
             porosity_temperature_coefficient: 0.00075,
             cutoff_gap_m: 1.0e-5,
+            cutoff_viscosity_pa_s: Some(1.0e-4),
             min_domain_area_m2: 1.0e-12,
             initial_fill: 0.0,
             integrator: Integrator::Implicit,
@@ -147,6 +157,17 @@ impl Default for HydraulicParameters {
 }
 
 impl HydraulicParameters {
+    /// The cut-off gap of this fluid, m: `cutoff_gap_m` × (μ/μ_c)^(1/3) with
+    /// `cutoff_viscosity_pa_s` = `Some(μ_c)`, else `cutoff_gap_m`. A pair open by less is an
+    /// edge of the domain graph (MODEL §5); at the cut-off the channel's w³/(12μ) (Eq. 16) is
+    /// the same for every fluid.
+    pub fn cutoff_gap(&self) -> Real {
+        match self.cutoff_viscosity_pa_s {
+            Some(mu_c) => self.cutoff_gap_m * (self.viscosity_pa_s / mu_c).cbrt(),
+            None => self.cutoff_gap_m,
+        }
+    }
+
     /// Check every field.
     pub fn validate(&self) -> Result<(), HydraulicError> {
         let check = |field: &'static str, value: Real, ok: bool, allowed: &'static str| {
@@ -197,6 +218,14 @@ impl HydraulicParameters {
             self.cutoff_gap_m >= 0.0 && self.cutoff_gap_m.is_finite(),
             "finite ≥ 0 m",
         )?;
+        if let Some(mu_c) = self.cutoff_viscosity_pa_s {
+            check(
+                "cutoff_viscosity_pa_s",
+                mu_c,
+                pos(mu_c),
+                "Some(finite > 0 Pa s) or None",
+            )?;
+        }
         check(
             "min_domain_area_m2",
             self.min_domain_area_m2,

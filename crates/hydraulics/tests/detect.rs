@@ -82,16 +82,52 @@ fn cutoff_gap_decides_open_edges() {
     let mut d = DomainSet::detect(&s.input(), &p).unwrap();
     let n0 = d.domain_count();
     let k = s.i.len() / 2;
-    s.open(k, 0.5 * p.cutoff_gap_m);
+    s.open(k, 0.5 * p.cutoff_gap());
     let mut ch = Vec::new();
     d.changed_pairs(&s.input(), &p, &mut ch);
     assert!(ch.is_empty());
-    s.gap[k] = 2.0 * p.cutoff_gap_m;
+    s.gap[k] = 2.0 * p.cutoff_gap();
     d.changed_pairs(&s.input(), &p, &mut ch);
     assert_eq!(ch, vec![(s.i[k], s.j[k])]);
     d.update(&s.input(), &p, &ch).unwrap();
     d.assert_well_formed(&s.pos);
     // An interior edge: two triangles become one rhombus.
+    assert_eq!(d.domain_count(), n0 - 1);
+}
+
+/// The cut-off gap scales as μ^(1/3) (MODEL §5, `cutoff_viscosity_pa_s`): one cubic-law
+/// conductance w³/(12μ) (Eq. 16) at the cut-off for every fluid. A pair open by 50 µm leaves
+/// the graph of a 0.1 mPa·s fluid (cut-off 10 µm) but stays an edge of a 100 mPa·s one
+/// (cut-off 100 µm) until it passes 100 µm; with `None` both fluids share 10 µm.
+#[test]
+fn the_cutoff_gap_is_one_conductance_for_every_fluid() {
+    let water = params();
+    let viscous = HydraulicParameters {
+        viscosity_pa_s: 0.1,
+        ..water
+    };
+    assert!((water.cutoff_gap() - 1e-5).abs() < 1e-18);
+    assert!((viscous.cutoff_gap() - 1e-4).abs() < 1e-15);
+    let c = |p: &HydraulicParameters| p.cutoff_gap().powi(3) / (12.0 * p.viscosity_pa_s);
+    assert!((c(&viscous) / c(&water) - 1.0).abs() < 1e-12);
+    let fixed = HydraulicParameters {
+        cutoff_viscosity_pa_s: None,
+        ..viscous
+    };
+    assert_eq!(fixed.cutoff_gap(), water.cutoff_gap_m);
+
+    // An interior pair of the lattice, open by 50 µm, then by 150 µm.
+    let mut s = Scene::hex(0.01, 0.01, 1e-3);
+    let n0 = DomainSet::detect(&s.input(), &water).unwrap().domain_count();
+    let k = s.i.len() / 2;
+    s.open(k, 5e-5);
+    for (p, edge) in [(&water, false), (&viscous, true), (&fixed, false)] {
+        let d = DomainSet::detect(&s.input(), p).unwrap();
+        let expected = if edge { n0 } else { n0 - 1 };
+        assert_eq!(d.domain_count(), expected, "μ {} Pa s", p.viscosity_pa_s);
+    }
+    s.gap[k] = 1.5e-4;
+    let d = DomainSet::detect(&s.input(), &viscous).unwrap();
     assert_eq!(d.domain_count(), n0 - 1);
 }
 

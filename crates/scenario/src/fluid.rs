@@ -44,6 +44,13 @@ pub struct Injection {
     pub stable_tolerance: f64,
     /// Window of the stabilisation rule, s. Default 5e-4.
     pub stable_window_s: f64,
+    /// The second way a borehole pressure stabilises: one that keeps cycling after breakdown
+    /// (a saw-tooth wider than the band of `stable_tolerance`: a crack mouth that opens and
+    /// closes, docs/hydraulic-fracturing.md) has stabilised when the means of its last three
+    /// windows of `stable_window_s` (all after the peak) lie within this fraction of the peak
+    /// of each other, i.e. it has no trend; the stabilised pressure is then the last window's
+    /// mean and the stop line gives the cycle's band. Default 0.0025; 0 turns it off.
+    pub stable_mean_tolerance: f64,
     /// Mechanical steps between two fluid updates (the fluid clock follows the mechanical
     /// one, MODEL §7; each update advances the fluid over the steps since the last). Default 5:
     /// on the first fluid-driven fracture scene (908 discs, 25 °C, 5 MPa) it moves the
@@ -79,6 +86,7 @@ impl Default for Injection {
             max_time_s: 0.01,
             stable_tolerance: 0.01,
             stable_window_s: 5e-4,
+            stable_mean_tolerance: 0.0025,
             fluid_every_steps: 5,
             heat_every_steps: 5,
             cooling_crack_delta_c: 10.0,
@@ -178,6 +186,13 @@ impl Injection {
             "test.injection.stable_tolerance",
             self.stable_tolerance,
             "0 < tolerance < 1",
+        );
+        err(
+            out,
+            (0.0..1.0).contains(&self.stable_mean_tolerance),
+            "test.injection.stable_mean_tolerance",
+            self.stable_mean_tolerance,
+            "0 ≤ tolerance < 1 (0: off)",
         );
         err(
             out,
