@@ -1232,8 +1232,19 @@ pub(crate) fn fig18(suite: &mut Suite) -> Result<()> {
             &roses,
         );
     }
+    // The paper's suppression claim is Fig. 18a, the Basel run of the base fluid (the lowest
+    // rate, 0.1 mPa·s) against the 5/10 MPa run; Fig. 18b–d then raise the rate and the
+    // viscosity to overcome it ("more and wider cracks can still be generated"), so a viscous
+    // or fast Basel run with more cracks than its 5/10 MPa twin contradicts no claim. The
+    // pair is the Basel run of 0.1 mPa·s at the lowest rate of the set (Q 0.001 in the full
+    // suite; the quick set has Basel at Q 0.01 only).
+    let q_base = g
+        .iter()
+        .filter(|(m, _)| m.p.mu < 1e-3)
+        .map(|(m, _)| m.p.q)
+        .fold(f64::INFINITY, f64::min);
     let mut sup = Vec::new();
-    for (m, _) in &g {
+    for (m, _) in g.iter().filter(|(m, _)| m.p.mu < 1e-3 && m.p.q == q_base) {
         if let Some((a, _)) = all.iter().find(|(a, _)| {
             !a.p.isotropic() && !a.p.basel() && a.p.t == 25.0 && a.p.q == m.p.q && a.p.mu == m.p.mu
         }) {
@@ -1298,10 +1309,10 @@ pub(crate) fn fig18(suite: &mut Suite) -> Result<()> {
         "fig18",
         ns > 0 && hs == ns && all_hold(suite.quick, hm, nm),
         &format!(
-            "{} Basel runs; fewer cracks than at 5/10 MPa: {ts}; more and wider with rate and viscosity: {tm}",
+            "{} Basel runs; fewer cracks than at 5/10 MPa (0.1 mPa·s, Q {q_base}: Fig. 18a's pair): {ts}; more and wider with rate and viscosity: {tm}",
             g.len()
         ),
-        "cracks suppressed against the 5/10 MPa case (the paper shows one pair: Fig. 18a against the 5/10 MPa run); more and wider with rate and viscosity (Fig. 18b–d: one run per condition, each claim on one or two pairs)",
+        "cracks suppressed against the 5/10 MPa case (the paper shows one pair: Fig. 18a, the base fluid at the low rate, against the 5/10 MPa run); more and wider with rate and viscosity (Fig. 18b–d: one run per condition, each claim on one or two pairs)",
     );
     Ok(())
 }
