@@ -13,8 +13,8 @@ static TABLE_PRINTED: AtomicBool = AtomicBool::new(false);
 /// Records read back under `HOTFRAC_HF_RUNS` (read once per suite).
 static RECORDED: std::sync::Mutex<std::collections::BTreeMap<String, RunRecord>> =
     std::sync::Mutex::new(std::collections::BTreeMap::new());
-use hotfrac_core::record::{CrackCause, RunRecord};
-use hotfrac_io::{Curve, InjectionPanel, LinePlot};
+use hotfrac_core::record::{CellFrame, CrackCause, RunRecord};
+use hotfrac_io::{BoreholeMark, Curve, InjectionPanel, LinePlot, PressureRow};
 use hotfrac_scenario::{InjectionSource, LabTest, Scenario};
 
 /// What one run of the sweep is.
@@ -624,19 +624,57 @@ fn temperatures(r: &RunRecord) -> Option<Vec<f64>> {
     (t.len() == n).then(|| t.clone())
 }
 
-/// A grid of maps of `runs` (`cols` per row) to `results/<name>.png`.
-fn grid(suite: &Suite, name: &str, title: &str, runs: &[&(Measured, RunRecord)], cols: usize) {
+/// The borehole of the last frame of `r` for its map: at the specimen's centre, out to the
+/// nearest particle centre and one mean particle radius on (into the gaps of the lining: the
+/// domains drawn over the disc cover what lies beyond the hole's face, and a hole opened to the
+/// rim shares its pressure with the gaps), at the recorded borehole pressure nearest the time of
+/// `cells`.
+fn borehole_mark(r: &RunRecord, cells: &CellFrame) -> Option<BoreholeMark> {
+    let f = r.frames.last()?;
+    let b = r.specimen_box;
+    let (cx, cy) = (0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]));
+    let mean_r = f.radius.iter().sum::<f64>() / f.radius.len().max(1) as f64;
+    let radius_m = borehole_radius(f, cx, cy) + mean_r;
+    let t = r.series.column("time_s")?;
+    let p = r.series.column("borehole_pressure_mpa")?;
+    let k = (0..t.len().min(p.len())).min_by(|&a, &b| {
+        (t[a] - cells.time_s)
+            .abs()
+            .total_cmp(&(t[b] - cells.time_s).abs())
+    })?;
+    (radius_m.is_finite() && p[k].is_finite()).then_some(BoreholeMark {
+        centre_m: (cx, cy),
+        radius_m,
+        pressure_mpa: p[k],
+    })
+}
+
+/// A grid of maps of `runs` (`cols` per row) to `results/<name>.png`, each row with its own
+/// pressure colour range (0 to the row's highest domain or borehole pressure) and bar, titled
+/// with `row_label` of the row's first run (what the row's runs share, e.g. "σ 5 MPa").
+fn grid(
+    suite: &Suite,
+    name: &str,
+    title: &str,
+    runs: &[&(Measured, RunRecord)],
+    cols: usize,
+    row_label: fn(&Point) -> String,
+) {
     let temps: Vec<Option<Vec<f64>>> = runs.iter().map(|(_, r)| temperatures(r)).collect();
     let labels: Vec<String> = runs.iter().map(|(m, _)| m.p.label()).collect();
     let mut panels = Vec::new();
-    let (mut pmax, mut wmax, mut tmax) = (0.0f64, 0.0f64, 25.0f64);
-    for (k, (_, r)) in runs.iter().enumerate() {
+    // Per drawn panel: its point and highest pressure (MPa).
+    let mut drawn: Vec<(Point, f64)> = Vec::new();
+    let (mut wmax, mut tmax) = (0.0f64, 25.0f64);
+    for (k, (m, r)) in runs.iter().enumerate() {
         let (Some(frame), Some(cells)) = (
             r.frames.last(),
             r.physics("fluid").and_then(|f| f.cells.last()),
         ) else {
             continue;
         };
+        let borehole = borehole_mark(r, cells);
+        let mut pmax = borehole.map_or(0.0, |b| b.pressure_mpa.max(0.0));
         if let Some((_, p)) = cells.fields.iter().find(|(n, _)| n == "pressure_mpa") {
             pmax = p
                 .iter()
@@ -644,6 +682,7 @@ fn grid(suite: &Suite, name: &str, title: &str, runs: &[&(Measured, RunRecord)],
                 .filter(|v| v.is_finite())
                 .fold(pmax, f64::max);
         }
+        drawn.push((m.p, pmax));
         for c in &r.cracks {
             wmax = wmax.max(c.width_m);
         }
@@ -657,11 +696,22 @@ fn grid(suite: &Suite, name: &str, title: &str, runs: &[&(Measured, RunRecord)],
             cells,
             cracks: &r.cracks,
             specimen_box: r.specimen_box,
+            borehole,
         });
     }
     if panels.is_empty() {
         return;
     }
+    let cols = cols.clamp(1, panels.len());
+    let row_labels: Vec<String> = drawn.chunks(cols).map(|c| row_label(&c[0].0)).collect();
+    let rows: Vec<PressureRow> = drawn
+        .chunks(cols)
+        .zip(&row_labels)
+        .map(|(c, label)| PressureRow {
+            label,
+            range_mpa: (0.0, c.iter().map(|d| d.1).fold(1e-3, f64::max)),
+        })
+        .collect();
     let path = suite.out.join(format!("{name}.png"));
     if let Err(e) = hotfrac_io::injection_grid_png(
         &path,
@@ -669,7 +719,7 @@ fn grid(suite: &Suite, name: &str, title: &str, runs: &[&(Measured, RunRecord)],
         &panels,
         cols,
         (25.0, tmax.max(26.0)),
-        (0.0, pmax.max(1e-3)),
+        &rows,
         wmax.max(1e-9),
     ) {
         println!("  {name}: figure not written: {e}");
@@ -796,6 +846,7 @@ fn map_check(
         ),
         &sorted,
         sorted.iter().filter(|(m, _)| m.p.sx == 5.0).count().max(1),
+        |p| format!("σ {} MPa", p.sx),
     );
     let (conf, temp) = map_pairs(&all, q, mu);
     let (hc, nc, tc) = tally(id, &conf);
@@ -1157,6 +1208,7 @@ fn direction_check(suite: &mut Suite, id: &str, fig: &str, q: f64) -> Result<()>
         &format!("{fig}: σx 10, σy 5 MPa, Q = {q} m³/s (rows μ 0.1, 100 mPa·s; columns T)"),
         &g,
         cols,
+        |p| format!("μ {} mPa·s", p.mu * 1e3),
     );
     let roses: Vec<(String, Vec<f64>)> = g
         .iter()
@@ -1220,6 +1272,7 @@ pub(crate) fn fig18(suite: &mut Suite) -> Result<()> {
         "Fig. 18: Basel at 4 km (SH 110 MPa along x, Sh 70 MPa along y, 157.4 °C)",
         &g,
         2,
+        |p| format!("Q {} m³/s", p.q),
     );
     let roses: Vec<(String, Vec<f64>)> = g
         .iter()

@@ -71,7 +71,8 @@ pub use crate::outputs::{
 pub use crate::plot::{
     crack_pattern_png, crack_rose_png, fluid_map_png, injection_grid_png, line_plot_marked_png,
     line_plot_png, particle_field_png, particle_field_scaled_png, pressure_range,
-    temperature_map_png, ColourMap, Curve, InjectionPanel, LinePlot, Marker,
+    temperature_map_png, BoreholeMark, ColourMap, Curve, InjectionPanel, LinePlot, Marker,
+    PressureRow,
 };
 pub use crate::stream::{StreamOptions, StreamWriter};
 pub use crate::vtk::{read_polydata, read_pvd, write_domains_vtk, write_run_vtk};

@@ -453,6 +453,31 @@ pub struct InjectionPanel<'a> {
     pub cracks: &'a [CrackRow],
     /// Specimen box `[xmin, ymin, xmax, ymax]`, m.
     pub specimen_box: [f64; 4],
+    /// The borehole, drawn as a disc of its pressure under the domains (`None`: not drawn).
+    pub borehole: Option<BoreholeMark>,
+}
+
+/// The borehole of an [`InjectionPanel`]. Drawn under the domains, the disc shows only where
+/// no domain covers the hole: a borehole that is a domain of the cells is filled by its own
+/// polygon (at the same pressure), one that opened to the rim (the outer face, which the cells
+/// leave out) by the disc.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoreholeMark {
+    /// Centre `(x, y)`, m.
+    pub centre_m: (f64, f64),
+    /// Radius, m (the distance to the nearest particle centre fills the hole to its lining).
+    pub radius_m: f64,
+    /// Fluid pressure in the borehole, MPa.
+    pub pressure_mpa: f64,
+}
+
+/// The pressure colour bar of one row of an [`injection_grid_png`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureRow<'a> {
+    /// What the row's panels share, shown under the bar's title (e.g. `"σ 5 MPa"`).
+    pub label: &'a str,
+    /// The row's pressure colour range `(lo, hi)`, MPa.
+    pub range_mpa: (f64, f64),
 }
 
 /// The particle colour of an injection grid at `t` ∈ [0, 1] of the temperature range: the
@@ -464,175 +489,271 @@ fn grid_temperature_colour(t: f64) -> Rgb {
 
 /// Side of one panel of an injection grid, px.
 const GRID_PANEL_PX: u32 = 380;
+/// Height of a panel's caption in an injection grid, px.
+const GRID_CAPTION_PX: u32 = 30;
+/// Width of the column of per-row pressure bars right of an injection grid, px.
+const GRID_PRESSURE_PX: u32 = 210;
 
 /// A grid of injection maps like the paper's Figs 8, 9, 11, 12, 15, 16, 18 (`cols` panels per
 /// row): in each panel the domains filled by their pressure (ColorBrewer Blues over
-/// `pressure_mpa`; dry domains light grey), the particles as discs at 70 % of their radius
-/// filled by their temperature (inferno over `temperature_c`, °C), and the cracks as segments
-/// across their pairs coloured by width (viridis from 0 to `width_max_m`; wider ones drawn
-/// last). One column of colour bars on the right, shared by every panel: temperature (°C),
-/// pressure (MPa), crack width (µm). Fails without writing when a panel's cells are malformed or
-/// a range is not a finite interval.
+/// `pressure_mpa`; dry domains light grey) over the borehole's disc ([`BoreholeMark`]), the
+/// particles as discs at 70 % of their radius filled by their temperature (inferno over
+/// `temperature_c`, °C), and the cracks as segments across their pairs coloured by width
+/// (viridis from 0 to `width_max_m`; wider ones drawn last).
+///
+/// Each row has its own pressure colour range, `pressure[r]` for row `r` (one entry per row, so
+/// one for a one-row grid), with its bar, titled with the row's label, beside the row: a row
+/// at 5 MPa confinement and one at 30 MPa differ several-fold in pressure, and one shared range
+/// would draw the low row's borehole and fracture pale. Right of these, one column of bars shared
+/// by every panel: temperature (°C), the dry swatch, crack width (µm). Fails without writing
+/// when a panel's cells are malformed, a range is not a finite interval, or `pressure` does not
+/// hold one range per row.
 pub fn injection_grid_png(
     path: &Path,
     title: &str,
     panels: &[InjectionPanel<'_>],
     cols: usize,
     temperature_c: (f64, f64),
-    pressure_mpa: (f64, f64),
+    pressure: &[PressureRow<'_>],
     width_max_m: f64,
 ) -> Result<(), IoError> {
-    for (lo, hi) in [temperature_c, pressure_mpa, (0.0, width_max_m)] {
-        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-            return Err(IoError::format(
-                path,
-                format!("colour range [{lo}, {hi}] is not a finite interval"),
-            ));
-        }
-    }
-    let mut polys = Vec::new();
-    for p in panels {
-        let poly = cell_polygons(p.cells).map_err(|m| IoError::format(path, m))?;
-        for (name, v) in &p.cells.fields {
-            if v.len() != poly.len() {
-                return Err(IoError::format(
-                    path,
-                    format!(
-                        "cell field {name:?} has {} values for {} domains",
-                        v.len(),
-                        poly.len()
-                    ),
+    let grid = InjectionGrid::new(title, panels, cols, temperature_c, pressure, width_max_m)
+        .map_err(|m| IoError::format(path, m))?;
+    render(path, grid.size(), |root| grid.draw(root))
+}
+
+/// A checked [`injection_grid_png`]: its panels' polygons and its layout.
+struct InjectionGrid<'g, 'a> {
+    title: &'g str,
+    panels: &'g [InjectionPanel<'a>],
+    polys: Vec<Vec<Vec<(f64, f64)>>>,
+    cols: usize,
+    rows: usize,
+    temperature_c: (f64, f64),
+    pressure: &'g [PressureRow<'g>],
+    width_max_m: f64,
+}
+
+impl<'g, 'a> InjectionGrid<'g, 'a> {
+    fn new(
+        title: &'g str,
+        panels: &'g [InjectionPanel<'a>],
+        cols: usize,
+        temperature_c: (f64, f64),
+        pressure: &'g [PressureRow<'g>],
+        width_max_m: f64,
+    ) -> Result<Self, String> {
+        let ranges = [temperature_c, (0.0, width_max_m)]
+            .into_iter()
+            .chain(pressure.iter().map(|p| p.range_mpa));
+        for (lo, hi) in ranges {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(format!(
+                    "colour range [{lo}, {hi}] is not a finite interval"
                 ));
             }
         }
-        polys.push(poly);
-    }
-    let cols = cols.clamp(1, panels.len().max(1));
-    let rows = panels.len().div_ceil(cols).max(1);
-    let cell_h = GRID_PANEL_PX + 30;
-    let size = (
-        cols as u32 * GRID_PANEL_PX + PANEL_PX,
-        rows as u32 * cell_h + CAPTION_PX,
-    );
-    let norm = |v: f64, (lo, hi): (f64, f64)| {
-        if hi > lo {
-            ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
-        } else {
-            0.5
+        let cols = cols.clamp(1, panels.len().max(1));
+        let rows = panels.len().div_ceil(cols).max(1);
+        if pressure.len() != rows {
+            return Err(format!(
+                "{} pressure ranges for a grid of {rows} rows (one per row)",
+                pressure.len()
+            ));
         }
-    };
-    render(path, size, |root| {
+        let mut polys = Vec::new();
+        for p in panels {
+            let poly = cell_polygons(p.cells)?;
+            for (name, v) in &p.cells.fields {
+                if v.len() != poly.len() {
+                    return Err(format!(
+                        "cell field {name:?} has {} values for {} domains",
+                        v.len(),
+                        poly.len()
+                    ));
+                }
+            }
+            polys.push(poly);
+        }
+        Ok(Self {
+            title,
+            panels,
+            polys,
+            cols,
+            rows,
+            temperature_c,
+            pressure,
+            width_max_m,
+        })
+    }
+
+    /// Height of one row: a panel and its caption, px.
+    const ROW_PX: u32 = GRID_PANEL_PX + GRID_CAPTION_PX;
+
+    /// Width × height of the figure, px.
+    fn size(&self) -> (u32, u32) {
+        (
+            self.cols as u32 * GRID_PANEL_PX + GRID_PRESSURE_PX + PANEL_PX,
+            self.rows as u32 * Self::ROW_PX + CAPTION_PX,
+        )
+    }
+
+    fn draw(&self, root: &Area<'_>) -> DrawResult {
+        let size = self.size();
         let (top, body) = root.split_vertically(CAPTION_PX);
         top.draw(&Text::new(
-            title.to_string(),
+            self.title.to_string(),
             (size.0 as i32 / 2, CAPTION_PX as i32 / 2),
             font(22).pos(Pos::new(HPos::Center, VPos::Center)),
         ))?;
-        let (grid, bars) = body.split_horizontally(cols as u32 * GRID_PANEL_PX);
-        for (k, p) in panels.iter().enumerate() {
-            let (r, c) = ((k / cols) as i32, (k % cols) as i32);
+        let (grid, right) = body.split_horizontally(self.cols as u32 * GRID_PANEL_PX);
+        let (pressure_bars, bars) = right.split_horizontally(GRID_PRESSURE_PX);
+        for (k, p) in self.panels.iter().enumerate() {
+            let (r, c) = (k / self.cols, (k % self.cols) as i32);
             let area = grid.clone().shrink(
-                (c * GRID_PANEL_PX as i32, r * cell_h as i32),
-                (GRID_PANEL_PX, cell_h),
+                (c * GRID_PANEL_PX as i32, r as i32 * Self::ROW_PX as i32),
+                (GRID_PANEL_PX, Self::ROW_PX),
             );
-            let (cap, plot) = area.split_vertically(30);
-            cap.draw(&Text::new(
-                p.label.to_string(),
-                (GRID_PANEL_PX as i32 / 2, 15),
-                font(16).pos(Pos::new(HPos::Center, VPos::Center)),
-            ))?;
-            let b = p.specimen_box;
-            let (w_mm, h_mm) = ((b[2] - b[0]) * 1e3, (b[3] - b[1]) * 1e3);
-            let side = (GRID_PANEL_PX - 16) as f64;
-            let px_per_mm = side / w_mm.max(h_mm);
-            let mut chart = ChartBuilder::on(&plot.margin(4, 4, 8, 8)).build_cartesian_2d(
-                b[0] * 1e3..b[0] * 1e3 + side / px_per_mm,
-                b[1] * 1e3..b[1] * 1e3 + side / px_per_mm,
-            )?;
-            chart.draw_series(polys[k].iter().enumerate().map(|(d, poly)| {
-                let pts: Vec<(f64, f64)> = poly.iter().map(|&(x, y)| (x * 1e3, y * 1e3)).collect();
-                Polygon::new(
-                    pts,
-                    rgb(cell_colour(p.cells, d, Some(pressure_mpa))).filled(),
-                )
-            }))?;
-            let f = p.frame;
-            let n = f.x.len().min(f.y.len()).min(f.radius.len());
-            chart.draw_series((0..n).map(|q| {
-                let t = p
-                    .temperature_c
-                    .and_then(|t| t.get(q).copied())
-                    .unwrap_or(25.0);
-                let px = (0.7 * f.radius[q] * 1e3 * px_per_mm).round().max(1.0) as i32;
-                Circle::new(
-                    (f.x[q] * 1e3, f.y[q] * 1e3),
-                    px,
-                    rgb(grid_temperature_colour(norm(t, temperature_c))).filled(),
-                )
-            }))?;
-            let mut order: Vec<&CrackRow> = p.cracks.iter().collect();
-            order.sort_by(|a, b| a.width_m.total_cmp(&b.width_m));
-            let segments: Vec<(Vec<(f64, f64)>, Rgb)> = order
-                .iter()
-                .filter_map(|c| {
-                    let [a, e] = style::crack_segment(f, c)?;
-                    let colour = style::viridis(norm(c.width_m, (0.0, width_max_m)));
-                    Some((vec![(a.0 * 1e3, a.1 * 1e3), (e.0 * 1e3, e.1 * 1e3)], colour))
-                })
-                .collect();
-            chart.draw_series(
-                segments
-                    .iter()
-                    .map(|(pts, _)| PathElement::new(pts.clone(), WHITE.stroke_width(6))),
-            )?;
-            chart.draw_series(
-                segments
-                    .into_iter()
-                    .map(|(pts, colour)| PathElement::new(pts, rgb(colour).stroke_width(4))),
-            )?;
-            plot.draw(&Rectangle::new(
-                [
-                    (8, 4),
-                    (GRID_PANEL_PX as i32 - 8, GRID_PANEL_PX as i32 - 12),
-                ],
-                RGBColor(120, 120, 120).stroke_width(1),
-            ))?;
+            self.draw_panel(&area, p, &self.polys[k], self.pressure[r].range_mpa)?;
         }
-        let bar_h = ((size.1 as i32 - CAPTION_PX as i32 - 260) / 3).clamp(60, 220);
-        let ticks = |lo: f64, hi: f64| {
+        let ticks = |(lo, hi): (f64, f64)| {
             if hi > lo {
                 field_ticks(lo, hi)
             } else {
                 vec![(0.5, fmt_tick(lo))]
             }
         };
+        // Each row's pressure bar beside it, level with its panels' tops.
+        let row_bar_h = (Self::ROW_PX as i32 - 2 * 24 - 60).clamp(60, BAR_H);
+        for (r, row) in self.pressure.iter().enumerate() {
+            let area = pressure_bars.clone().shrink(
+                (0, r as i32 * Self::ROW_PX as i32),
+                (GRID_PRESSURE_PX, Self::ROW_PX),
+            );
+            let y = text_lines(
+                &area,
+                GRID_CAPTION_PX as i32 + 4,
+                &["fluid pressure (MPa)"],
+                18,
+            )?;
+            let y = text_lines(&area, y, &[row.label], 16)?;
+            colour_bar(
+                &area,
+                y + 4,
+                "",
+                style::blues,
+                &ticks(row.range_mpa),
+                row_bar_h,
+            )?;
+        }
+        let bar_h = ((size.1 as i32 - CAPTION_PX as i32 - 170) / 2).clamp(60, BAR_H);
         let y = colour_bar(
             &bars,
-            10,
+            GRID_CAPTION_PX as i32 + 4,
             "particle temperature (°C)",
             grid_temperature_colour,
-            &ticks(temperature_c.0, temperature_c.1),
+            &ticks(self.temperature_c),
             bar_h,
         )?;
-        let y = colour_bar(
-            &bars,
-            y + 10,
-            "fluid pressure (MPa)",
-            style::blues,
-            &ticks(pressure_mpa.0, pressure_mpa.1),
-            bar_h,
-        )?;
-        dry_swatch(&bars, y, "dry domain")?;
+        dry_swatch(&bars, y + 4, "dry domain")?;
         colour_bar(
             &bars,
-            y + 36,
+            y + 40,
             "crack width (µm)",
             style::viridis,
-            &ticks(0.0, width_max_m * 1e6),
+            &ticks((0.0, self.width_max_m * 1e6)),
             bar_h,
         )?;
         Ok(())
-    })
+    }
+
+    /// One panel (caption and map) in `area`, its domains coloured over `pressure_mpa`.
+    fn draw_panel(
+        &self,
+        area: &Area<'_>,
+        p: &InjectionPanel<'_>,
+        polys: &[Vec<(f64, f64)>],
+        pressure_mpa: (f64, f64),
+    ) -> DrawResult {
+        let norm = |v: f64, (lo, hi): (f64, f64)| {
+            if hi > lo {
+                ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
+            } else {
+                0.5
+            }
+        };
+        let (cap, plot) = area.split_vertically(GRID_CAPTION_PX);
+        cap.draw(&Text::new(
+            p.label.to_string(),
+            (GRID_PANEL_PX as i32 / 2, GRID_CAPTION_PX as i32 / 2),
+            font(16).pos(Pos::new(HPos::Center, VPos::Center)),
+        ))?;
+        let b = p.specimen_box;
+        let (w_mm, h_mm) = ((b[2] - b[0]) * 1e3, (b[3] - b[1]) * 1e3);
+        let side = (GRID_PANEL_PX - 16) as f64;
+        let px_per_mm = side / w_mm.max(h_mm);
+        let mut chart = ChartBuilder::on(&plot.margin(4, 4, 8, 8)).build_cartesian_2d(
+            b[0] * 1e3..b[0] * 1e3 + side / px_per_mm,
+            b[1] * 1e3..b[1] * 1e3 + side / px_per_mm,
+        )?;
+        if let Some(h) = p.borehole.filter(|h| h.radius_m > 0.0) {
+            let colour = style::blues(norm(h.pressure_mpa, pressure_mpa));
+            chart.draw_series(std::iter::once(Circle::new(
+                (h.centre_m.0 * 1e3, h.centre_m.1 * 1e3),
+                (h.radius_m * 1e3 * px_per_mm).round().max(1.0) as i32,
+                rgb(colour).filled(),
+            )))?;
+        }
+        chart.draw_series(polys.iter().enumerate().map(|(d, poly)| {
+            let pts: Vec<(f64, f64)> = poly.iter().map(|&(x, y)| (x * 1e3, y * 1e3)).collect();
+            Polygon::new(
+                pts,
+                rgb(cell_colour(p.cells, d, Some(pressure_mpa))).filled(),
+            )
+        }))?;
+        let f = p.frame;
+        let n = f.x.len().min(f.y.len()).min(f.radius.len());
+        chart.draw_series((0..n).map(|q| {
+            let t = p
+                .temperature_c
+                .and_then(|t| t.get(q).copied())
+                .unwrap_or(25.0);
+            let px = (0.7 * f.radius[q] * 1e3 * px_per_mm).round().max(1.0) as i32;
+            Circle::new(
+                (f.x[q] * 1e3, f.y[q] * 1e3),
+                px,
+                rgb(grid_temperature_colour(norm(t, self.temperature_c))).filled(),
+            )
+        }))?;
+        let mut order: Vec<&CrackRow> = p.cracks.iter().collect();
+        order.sort_by(|a, b| a.width_m.total_cmp(&b.width_m));
+        let segments: Vec<(Vec<(f64, f64)>, Rgb)> = order
+            .iter()
+            .filter_map(|c| {
+                let [a, e] = style::crack_segment(f, c)?;
+                let colour = style::viridis(norm(c.width_m, (0.0, self.width_max_m)));
+                Some((vec![(a.0 * 1e3, a.1 * 1e3), (e.0 * 1e3, e.1 * 1e3)], colour))
+            })
+            .collect();
+        chart.draw_series(
+            segments
+                .iter()
+                .map(|(pts, _)| PathElement::new(pts.clone(), WHITE.stroke_width(6))),
+        )?;
+        chart.draw_series(
+            segments
+                .into_iter()
+                .map(|(pts, colour)| PathElement::new(pts, rgb(colour).stroke_width(4))),
+        )?;
+        plot.draw(&Rectangle::new(
+            [
+                (8, 4),
+                (GRID_PANEL_PX as i32 - 8, GRID_PANEL_PX as i32 - 12),
+            ],
+            RGBColor(120, 120, 120).stroke_width(1),
+        ))?;
+        Ok(())
+    }
 }
 
 /// A crack-direction rose: for each of `roses` (label, crack directions in radians, any
@@ -1832,27 +1953,52 @@ mod tests {
             cells,
             cracks: &run.cracks,
             specimen_box: run.specimen_box,
+            borehole: None,
         };
         let path = dir.join("grid.png");
-        let (pr, tr) = ((0.0, 12.0), (25.0, 600.0));
-        injection_grid_png(&path, "grid", &[panel, panel, panel], 2, tr, pr, 5e-6).unwrap();
+        let row = |lo, hi| PressureRow {
+            label: "σ 5 MPa",
+            range_mpa: (lo, hi),
+        };
+        let (pr, tr) = ([row(0.0, 12.0), row(0.0, 8.0)], (25.0, 600.0));
+        injection_grid_png(&path, "grid", &[panel, panel, panel], 2, tr, &pr, 5e-6).unwrap();
         let (w, h) = check_png(&path, 20_000);
         assert_eq!(
             (w, h),
             (
-                2 * GRID_PANEL_PX + PANEL_PX,
-                2 * (GRID_PANEL_PX + 30) + CAPTION_PX
+                2 * GRID_PANEL_PX + GRID_PRESSURE_PX + PANEL_PX,
+                2 * (GRID_PANEL_PX + GRID_CAPTION_PX) + CAPTION_PX
             )
         );
+        // One row: one range.
+        let one = dir.join("one.png");
+        injection_grid_png(&one, "one", &[panel, panel], 2, tr, &pr[..1], 5e-6).unwrap();
+        assert_eq!(
+            check_png(&one, 10_000).1,
+            GRID_PANEL_PX + GRID_CAPTION_PX + CAPTION_PX
+        );
         let bad = dir.join("bad.png");
-        assert!(injection_grid_png(&bad, "g", &[panel], 1, (0.0, f64::NAN), pr, 1e-6).is_err());
+        let one_row = [row(0.0, 12.0)];
+        assert!(
+            injection_grid_png(&bad, "g", &[panel], 1, (0.0, f64::NAN), &one_row, 1e-6).is_err()
+        );
+        let nan_row = [row(0.0, f64::NAN)];
+        assert!(injection_grid_png(&bad, "g", &[panel], 1, tr, &nan_row, 1e-6).is_err());
+        // A range per row, not one for three rows nor two for one.
+        let err = injection_grid_png(&bad, "g", &[panel; 3], 1, tr, &pr, 1e-6).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("2 pressure ranges for a grid of 3 rows"),
+            "{err}"
+        );
+        assert!(injection_grid_png(&bad, "g", &[panel], 1, tr, &pr, 1e-6).is_err());
         let mut broken = cells.clone();
         broken.fields[0].1.push(1.0);
         let p2 = InjectionPanel {
             cells: &broken,
             ..panel
         };
-        assert!(injection_grid_png(&bad, "g", &[p2], 1, tr, pr, 1e-6).is_err());
+        assert!(injection_grid_png(&bad, "g", &[p2], 1, tr, &one_row, 1e-6).is_err());
         assert!(!bad.exists());
         let rose = dir.join("rose.png");
         let roses = [
@@ -1862,6 +2008,197 @@ mod tests {
         crack_rose_png(&rose, "rose", &roses).unwrap();
         check_png(&rose, 2_000);
         assert!(crack_rose_png(&bad, "rose", &[]).is_err());
+    }
+
+    /// The pixels (RGB rows) of an injection grid drawn into memory, and its width.
+    fn grid_pixels(
+        panels: &[InjectionPanel<'_>],
+        cols: usize,
+        pressure: &[PressureRow<'_>],
+    ) -> (Vec<u8>, u32) {
+        let g = InjectionGrid::new("g", panels, cols, (25.0, 600.0), pressure, 5e-6).unwrap();
+        let (w, h) = g.size();
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        ensure_font().unwrap();
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.fill(&WHITE).unwrap();
+            g.draw(&root).unwrap();
+            root.present().unwrap();
+        }
+        (buf, w)
+    }
+
+    /// Pixels of `colour` in the columns `x` and rows `y` of a [`grid_pixels`] image.
+    fn count_in(
+        img: &(Vec<u8>, u32),
+        x: std::ops::Range<u32>,
+        y: std::ops::Range<u32>,
+        colour: Rgb,
+    ) -> usize {
+        count_near(img, x, y, colour, 0)
+    }
+
+    /// Pixels within `tol` of `colour` in each channel, as [`count_in`].
+    fn count_near(
+        (buf, w): &(Vec<u8>, u32),
+        x: std::ops::Range<u32>,
+        y: std::ops::Range<u32>,
+        colour: Rgb,
+        tol: u8,
+    ) -> usize {
+        let near = |a: u8, b: u8| a.abs_diff(b) <= tol;
+        y.flat_map(|r| x.clone().map(move |c| ((r * w + c) * 3) as usize))
+            .filter(|&k| {
+                near(buf[k], colour.0) && near(buf[k + 1], colour.1) && near(buf[k + 2], colour.2)
+            })
+            .count()
+    }
+
+    /// Two rows, as the paper's Figs 8–12: a 5 MPa row whose pressures span 5–30 MPa above a
+    /// 30 MPa row spanning 30–100 MPa. With a range per row the low row's borehole (a domain at
+    /// its row's top, 30 MPa) is drawn in the darkest blue of the map, which a shared 5–100 MPa
+    /// range would draw pale (30 MPa is a third of the way up); each row has its bar.
+    #[test]
+    fn each_row_of_an_injection_grid_has_its_own_pressure_range_and_bar() {
+        let run = crate::test_support::sample_injection_record();
+        let fluid = run.physics("fluid").unwrap();
+        let frame = &run.frames[2];
+        // The domain nearest the centre is the borehole at the row's top pressure; the others
+        // fall from the row's bottom at the rim to 80 % of the way up near the borehole.
+        let row_cells = |(lo, hi): (f64, f64)| {
+            let mut c = fluid.cells[2].clone();
+            let polys = cell_polygons(&c).unwrap();
+            let dist: Vec<f64> = polys
+                .iter()
+                .map(|p| {
+                    let n = p.len() as f64;
+                    let (x, y) = p.iter().fold((0.0, 0.0), |a, q| (a.0 + q.0, a.1 + q.1));
+                    (x / n - 6.0e-3).hypot(y / n - 7.0e-3)
+                })
+                .collect();
+            let hole = (0..dist.len())
+                .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+                .unwrap();
+            let p = &mut c.fields[0].1;
+            for (k, v) in p.iter_mut().enumerate() {
+                let d = (dist[k] / 7.0e-3).min(1.0);
+                *v = lo + 0.8 * (hi - lo) * (1.0 - d);
+            }
+            p[hole] = hi;
+            c.fields[1].1 = vec![1.01; dist.len()];
+            c
+        };
+        let (low, high) = ((5.0, 30.0), (30.0, 100.0));
+        let (c5, c30) = (row_cells(low), row_cells(high));
+        let panel = |label, cells| InjectionPanel {
+            label,
+            frame,
+            temperature_c: None,
+            cells,
+            cracks: &[],
+            specimen_box: run.specimen_box,
+            borehole: None,
+        };
+        let panels = [panel("5 MPa", &c5), panel("30 MPa", &c30)];
+        let rows = [
+            PressureRow {
+                label: "σ 5 MPa",
+                range_mpa: low,
+            },
+            PressureRow {
+                label: "σ 30 MPa",
+                range_mpa: high,
+            },
+        ];
+        let img = grid_pixels(&panels, 1, &rows);
+        let row_px = InjectionGrid::ROW_PX;
+        let row_band = |r: u32| CAPTION_PX + r * row_px..CAPTION_PX + (r + 1) * row_px;
+        let top = style::blues(1.0);
+        let (maps, bars) = (
+            0..GRID_PANEL_PX,
+            GRID_PANEL_PX..GRID_PANEL_PX + GRID_PRESSURE_PX,
+        );
+        // The low row's borehole domain (a triangle of the 2 mm lattice, ~1700 px² at 26 px/mm,
+        // less the particles over its corners) in its row's top colour; the high row's too.
+        let hole5 = count_in(&img, maps.clone(), row_band(0), top);
+        let hole30 = count_in(&img, maps.clone(), row_band(1), top);
+        assert!(hole5 > 100, "{hole5} px of the top colour in the 5 MPa row");
+        assert!(
+            hole30 > 100,
+            "{hole30} px of the top colour in the 30 MPa row"
+        );
+        // Shared 5–100 MPa: the low row's borehole is pale, none of it the darkest blue.
+        let shared = [PressureRow {
+            label: "all",
+            range_mpa: (5.0, 100.0),
+        }; 2];
+        let pale = grid_pixels(&panels, 1, &shared);
+        assert_eq!(count_in(&pale, maps.clone(), row_band(0), top), 0);
+        let third = style::blues((30.0 - 5.0) / 95.0);
+        assert!(count_in(&pale, maps, row_band(0), third) > 100);
+        // A bar beside each row: its top rows of pixels in the darkest blue, its bottom ones in
+        // the palest (within 2 of each channel: the outline covers the end rows), both within
+        // the row's band of the pressure column.
+        for r in 0..2 {
+            let band = row_band(r);
+            let n = count_near(&img, bars.clone(), band.clone(), top, 2);
+            assert!(n >= 20, "row {r}: {n} px of the bar's top");
+            let n = count_near(&img, bars.clone(), band, style::blues(0.0), 2);
+            assert!(n >= 20, "row {r}: {n} px of the bar's bottom");
+        }
+        // The shared column holds no pressure bar.
+        let shared_col =
+            GRID_PANEL_PX + GRID_PRESSURE_PX..GRID_PANEL_PX + GRID_PRESSURE_PX + PANEL_PX;
+        let all_rows = CAPTION_PX..CAPTION_PX + 2 * row_px;
+        assert_eq!(count_near(&img, shared_col, all_rows, top, 2), 0);
+    }
+
+    /// A borehole that is no domain of the cells (it opened to the rim) is drawn as a disc of its
+    /// pressure; without its mark the hole stays white.
+    #[test]
+    fn a_borehole_outside_the_domains_is_drawn_at_its_pressure() {
+        let run = crate::test_support::sample_injection_record();
+        let centre = (6.0e-3, 7.0e-3);
+        let mut frame = run.frames[2].clone();
+        let keep: Vec<usize> = (0..frame.x.len())
+            .filter(|&k| (frame.x[k] - centre.0).hypot(frame.y[k] - centre.1) > 2.5e-3)
+            .collect();
+        frame.x = keep.iter().map(|&k| frame.x[k]).collect();
+        frame.y = keep.iter().map(|&k| frame.y[k]).collect();
+        frame.radius = keep.iter().map(|&k| frame.radius[k]).collect();
+        frame.fields.clear();
+        let cells = CellFrame::default();
+        let mark = BoreholeMark {
+            centre_m: centre,
+            radius_m: 2.5e-3,
+            pressure_mpa: 30.0,
+        };
+        let panel = InjectionPanel {
+            label: "5 MPa",
+            frame: &frame,
+            temperature_c: None,
+            cells: &cells,
+            cracks: &[],
+            specimen_box: run.specimen_box,
+            borehole: Some(mark),
+        };
+        let rows = [PressureRow {
+            label: "σ 5 MPa",
+            range_mpa: (5.0, 30.0),
+        }];
+        let band = CAPTION_PX..CAPTION_PX + InjectionGrid::ROW_PX;
+        let top = style::blues(1.0);
+        let img = grid_pixels(&[panel], 1, &rows);
+        // The disc of 2.5 mm at 26 px/mm: ~13 000 px², less the lining particles' overlap.
+        let n = count_in(&img, 0..GRID_PANEL_PX, band.clone(), top);
+        assert!(n > 5_000, "{n} px of the borehole's colour");
+        let none = InjectionPanel {
+            borehole: None,
+            ..panel
+        };
+        let img = grid_pixels(&[none], 1, &rows);
+        assert_eq!(count_in(&img, 0..GRID_PANEL_PX, band, top), 0);
     }
 
     #[test]
