@@ -649,6 +649,23 @@ fn borehole_mark(r: &RunRecord, cells: &CellFrame) -> Option<BoreholeMark> {
     })
 }
 
+/// The label and pressure colour range (MPa) of each row of a grid of `cols` panels per row,
+/// the panels being `(point, highest pressure)` in drawing order: `row_label` of the row's first
+/// point, and 0 to the row's highest pressure (at least 1 kPa, so that the range is no point).
+fn row_ranges(
+    panels: &[(Point, f64)],
+    cols: usize,
+    row_label: fn(&Point) -> String,
+) -> Vec<(String, (f64, f64))> {
+    panels
+        .chunks(cols.max(1))
+        .map(|c| {
+            let hi = c.iter().map(|d| d.1).fold(1e-3, f64::max);
+            (row_label(&c[0].0), (0.0, hi))
+        })
+        .collect()
+}
+
 /// A grid of maps of `runs` (`cols` per row) to `results/<name>.png`, each row with its own
 /// pressure colour range (0 to the row's highest domain or borehole pressure) and bar, titled
 /// with `row_label` of the row's first run (what the row's runs share, e.g. "σ 5 MPa").
@@ -703,13 +720,12 @@ fn grid(
         return;
     }
     let cols = cols.clamp(1, panels.len());
-    let row_labels: Vec<String> = drawn.chunks(cols).map(|c| row_label(&c[0].0)).collect();
-    let rows: Vec<PressureRow> = drawn
-        .chunks(cols)
-        .zip(&row_labels)
-        .map(|(c, label)| PressureRow {
+    let ranges = row_ranges(&drawn, cols, row_label);
+    let rows: Vec<PressureRow> = ranges
+        .iter()
+        .map(|(label, range_mpa)| PressureRow {
             label,
-            range_mpa: (0.0, c.iter().map(|d| d.1).fold(1e-3, f64::max)),
+            range_mpa: *range_mpa,
         })
         .collect();
     let path = suite.out.join(format!("{name}.png"));
@@ -1377,6 +1393,79 @@ mod tests {
             width_m: w,
             cause,
         }
+    }
+
+    fn point(sx: f64, t: f64) -> Point {
+        Point {
+            index: 0,
+            sx,
+            sy: sx,
+            t,
+            q: 0.001,
+            mu: 1e-4,
+        }
+    }
+
+    /// Rows of two panels: each row's range runs from 0 to its own highest pressure, labelled
+    /// by its first point; a short last row gets its own range.
+    #[test]
+    fn each_row_of_a_map_grid_gets_its_own_pressure_range() {
+        let panels = [
+            (point(5.0, 25.0), 5.0),
+            (point(5.0, 600.0), 12.4),
+            (point(30.0, 25.0), 39.1),
+            (point(30.0, 600.0), 59.3),
+            (point(60.0, 25.0), 0.0),
+        ];
+        let rows = row_ranges(&panels, 2, |p| format!("σ {} MPa", p.sx));
+        assert_eq!(
+            rows,
+            [
+                ("σ 5 MPa".to_string(), (0.0, 12.4)),
+                ("σ 30 MPa".to_string(), (0.0, 59.3)),
+                ("σ 60 MPa".to_string(), (0.0, 1e-3)),
+            ]
+        );
+        assert_eq!(row_ranges(&panels[..2], 2, |_| String::new()).len(), 1);
+    }
+
+    /// The borehole's mark: at the box centre, out to the nearest centre plus a mean radius, at
+    /// the series' borehole pressure nearest the time of the domain snapshot.
+    #[test]
+    fn the_borehole_mark_is_the_hole_at_its_pressure_of_the_snapshot() {
+        let frame = ParticleFrame {
+            x: vec![23.0, 20.0, 10.0],
+            y: vec![20.0, 16.0, 10.0],
+            radius: vec![0.5, 1.0, 1.5],
+            ..Default::default()
+        };
+        let mut series = hotfrac_core::record::ScalarSeries::new(&[
+            ("time_s", "s"),
+            ("borehole_pressure_mpa", "MPa"),
+        ]);
+        for (t, p) in [(0.0, 0.0), (1.0, 30.0), (2.0, 5.0)] {
+            series.push(vec![t, p]);
+        }
+        let r = RunRecord {
+            frames: vec![frame],
+            series,
+            specimen_box: [0.0, 0.0, 40.0, 40.0],
+            ..Default::default()
+        };
+        let cells = |time_s| CellFrame {
+            time_s,
+            ..Default::default()
+        };
+        let m = borehole_mark(&r, &cells(1.9)).unwrap();
+        assert_eq!(m.centre_m, (20.0, 20.0));
+        assert_eq!(m.radius_m, 3.0 + 1.0);
+        assert_eq!(m.pressure_mpa, 5.0);
+        assert_eq!(borehole_mark(&r, &cells(1.2)).unwrap().pressure_mpa, 30.0);
+        let no_series = RunRecord {
+            series: Default::default(),
+            ..r
+        };
+        assert!(borehole_mark(&no_series, &cells(1.0)).is_none());
     }
 
     /// Two rows of discs (radius 0.5) along x from a borehole at the centre of a 40 × 40 box
