@@ -13,8 +13,8 @@ static TABLE_PRINTED: AtomicBool = AtomicBool::new(false);
 /// Records read back under `HOTFRAC_HF_RUNS` (read once per suite).
 static RECORDED: std::sync::Mutex<std::collections::BTreeMap<String, RunRecord>> =
     std::sync::Mutex::new(std::collections::BTreeMap::new());
-use hotfrac_core::record::{CrackCause, RunRecord};
-use hotfrac_io::{Curve, InjectionPanel, LinePlot};
+use hotfrac_core::record::{CellFrame, CrackCause, RunRecord};
+use hotfrac_io::{BoreholeMark, Curve, InjectionPanel, LinePlot, PressureRow};
 use hotfrac_scenario::{InjectionSource, LabTest, Scenario};
 
 /// What one run of the sweep is.
@@ -624,19 +624,74 @@ fn temperatures(r: &RunRecord) -> Option<Vec<f64>> {
     (t.len() == n).then(|| t.clone())
 }
 
-/// A grid of maps of `runs` (`cols` per row) to `results/<name>.png`.
-fn grid(suite: &Suite, name: &str, title: &str, runs: &[&(Measured, RunRecord)], cols: usize) {
+/// The borehole of the last frame of `r` for its map: at the specimen's centre, out to the
+/// nearest particle centre and one mean particle radius on (into the gaps of the lining: the
+/// domains drawn over the disc cover what lies beyond the hole's face, and a hole opened to the
+/// rim shares its pressure with the gaps), at the recorded borehole pressure nearest the time of
+/// `cells`.
+fn borehole_mark(r: &RunRecord, cells: &CellFrame) -> Option<BoreholeMark> {
+    let f = r.frames.last()?;
+    let b = r.specimen_box;
+    let (cx, cy) = (0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]));
+    let mean_r = f.radius.iter().sum::<f64>() / f.radius.len().max(1) as f64;
+    let radius_m = borehole_radius(f, cx, cy) + mean_r;
+    let t = r.series.column("time_s")?;
+    let p = r.series.column("borehole_pressure_mpa")?;
+    let k = (0..t.len().min(p.len())).min_by(|&a, &b| {
+        (t[a] - cells.time_s)
+            .abs()
+            .total_cmp(&(t[b] - cells.time_s).abs())
+    })?;
+    (radius_m.is_finite() && p[k].is_finite()).then_some(BoreholeMark {
+        centre_m: (cx, cy),
+        radius_m,
+        pressure_mpa: p[k],
+    })
+}
+
+/// The label and pressure colour range (MPa) of each row of a grid of `cols` panels per row,
+/// the panels being `(point, highest pressure)` in drawing order: `row_label` of the row's first
+/// point, and 0 to the row's highest pressure (at least 1 kPa, so that the range is no point).
+fn row_ranges(
+    panels: &[(Point, f64)],
+    cols: usize,
+    row_label: fn(&Point) -> String,
+) -> Vec<(String, (f64, f64))> {
+    panels
+        .chunks(cols.max(1))
+        .map(|c| {
+            let hi = c.iter().map(|d| d.1).fold(1e-3, f64::max);
+            (row_label(&c[0].0), (0.0, hi))
+        })
+        .collect()
+}
+
+/// A grid of maps of `runs` (`cols` per row) to `results/<name>.png`, each row with its own
+/// pressure colour range (0 to the row's highest domain or borehole pressure) and bar, titled
+/// with `row_label` of the row's first run (what the row's runs share, e.g. "σ 5 MPa").
+fn grid(
+    suite: &Suite,
+    name: &str,
+    title: &str,
+    runs: &[&(Measured, RunRecord)],
+    cols: usize,
+    row_label: fn(&Point) -> String,
+) {
     let temps: Vec<Option<Vec<f64>>> = runs.iter().map(|(_, r)| temperatures(r)).collect();
     let labels: Vec<String> = runs.iter().map(|(m, _)| m.p.label()).collect();
     let mut panels = Vec::new();
-    let (mut pmax, mut wmax, mut tmax) = (0.0f64, 0.0f64, 25.0f64);
-    for (k, (_, r)) in runs.iter().enumerate() {
+    // Per drawn panel: its point and highest pressure (MPa).
+    let mut drawn: Vec<(Point, f64)> = Vec::new();
+    let (mut wmax, mut tmax) = (0.0f64, 25.0f64);
+    for (k, (m, r)) in runs.iter().enumerate() {
         let (Some(frame), Some(cells)) = (
             r.frames.last(),
             r.physics("fluid").and_then(|f| f.cells.last()),
         ) else {
             continue;
         };
+        let borehole = borehole_mark(r, cells);
+        let mut pmax = borehole.map_or(0.0, |b| b.pressure_mpa.max(0.0));
         if let Some((_, p)) = cells.fields.iter().find(|(n, _)| n == "pressure_mpa") {
             pmax = p
                 .iter()
@@ -644,6 +699,7 @@ fn grid(suite: &Suite, name: &str, title: &str, runs: &[&(Measured, RunRecord)],
                 .filter(|v| v.is_finite())
                 .fold(pmax, f64::max);
         }
+        drawn.push((m.p, pmax));
         for c in &r.cracks {
             wmax = wmax.max(c.width_m);
         }
@@ -657,11 +713,21 @@ fn grid(suite: &Suite, name: &str, title: &str, runs: &[&(Measured, RunRecord)],
             cells,
             cracks: &r.cracks,
             specimen_box: r.specimen_box,
+            borehole,
         });
     }
     if panels.is_empty() {
         return;
     }
+    let cols = cols.clamp(1, panels.len());
+    let ranges = row_ranges(&drawn, cols, row_label);
+    let rows: Vec<PressureRow> = ranges
+        .iter()
+        .map(|(label, range_mpa)| PressureRow {
+            label,
+            range_mpa: *range_mpa,
+        })
+        .collect();
     let path = suite.out.join(format!("{name}.png"));
     if let Err(e) = hotfrac_io::injection_grid_png(
         &path,
@@ -669,7 +735,7 @@ fn grid(suite: &Suite, name: &str, title: &str, runs: &[&(Measured, RunRecord)],
         &panels,
         cols,
         (25.0, tmax.max(26.0)),
-        (0.0, pmax.max(1e-3)),
+        &rows,
         wmax.max(1e-9),
     ) {
         println!("  {name}: figure not written: {e}");
@@ -796,6 +862,7 @@ fn map_check(
         ),
         &sorted,
         sorted.iter().filter(|(m, _)| m.p.sx == 5.0).count().max(1),
+        |p| format!("σ {} MPa", p.sx),
     );
     let (conf, temp) = map_pairs(&all, q, mu);
     let (hc, nc, tc) = tally(id, &conf);
@@ -1157,6 +1224,7 @@ fn direction_check(suite: &mut Suite, id: &str, fig: &str, q: f64) -> Result<()>
         &format!("{fig}: σx 10, σy 5 MPa, Q = {q} m³/s (rows μ 0.1, 100 mPa·s; columns T)"),
         &g,
         cols,
+        |p| format!("μ {} mPa·s", p.mu * 1e3),
     );
     let roses: Vec<(String, Vec<f64>)> = g
         .iter()
@@ -1220,6 +1288,7 @@ pub(crate) fn fig18(suite: &mut Suite) -> Result<()> {
         "Fig. 18: Basel at 4 km (SH 110 MPa along x, Sh 70 MPa along y, 157.4 °C)",
         &g,
         2,
+        |p| format!("Q {} m³/s", p.q),
     );
     let roses: Vec<(String, Vec<f64>)> = g
         .iter()
@@ -1335,6 +1404,79 @@ mod tests {
             width_m: w,
             cause,
         }
+    }
+
+    fn point(sx: f64, t: f64) -> Point {
+        Point {
+            index: 0,
+            sx,
+            sy: sx,
+            t,
+            q: 0.001,
+            mu: 1e-4,
+        }
+    }
+
+    /// Rows of two panels: each row's range runs from 0 to its own highest pressure, labelled
+    /// by its first point; a short last row gets its own range.
+    #[test]
+    fn each_row_of_a_map_grid_gets_its_own_pressure_range() {
+        let panels = [
+            (point(5.0, 25.0), 5.0),
+            (point(5.0, 600.0), 12.4),
+            (point(30.0, 25.0), 39.1),
+            (point(30.0, 600.0), 59.3),
+            (point(60.0, 25.0), 0.0),
+        ];
+        let rows = row_ranges(&panels, 2, |p| format!("σ {} MPa", p.sx));
+        assert_eq!(
+            rows,
+            [
+                ("σ 5 MPa".to_string(), (0.0, 12.4)),
+                ("σ 30 MPa".to_string(), (0.0, 59.3)),
+                ("σ 60 MPa".to_string(), (0.0, 1e-3)),
+            ]
+        );
+        assert_eq!(row_ranges(&panels[..2], 2, |_| String::new()).len(), 1);
+    }
+
+    /// The borehole's mark: at the box centre, out to the nearest centre plus a mean radius, at
+    /// the series' borehole pressure nearest the time of the domain snapshot.
+    #[test]
+    fn the_borehole_mark_is_the_hole_at_its_pressure_of_the_snapshot() {
+        let frame = ParticleFrame {
+            x: vec![23.0, 20.0, 10.0],
+            y: vec![20.0, 16.0, 10.0],
+            radius: vec![0.5, 1.0, 1.5],
+            ..Default::default()
+        };
+        let mut series = hotfrac_core::record::ScalarSeries::new(&[
+            ("time_s", "s"),
+            ("borehole_pressure_mpa", "MPa"),
+        ]);
+        for (t, p) in [(0.0, 0.0), (1.0, 30.0), (2.0, 5.0)] {
+            series.push(vec![t, p]);
+        }
+        let r = RunRecord {
+            frames: vec![frame],
+            series,
+            specimen_box: [0.0, 0.0, 40.0, 40.0],
+            ..Default::default()
+        };
+        let cells = |time_s| CellFrame {
+            time_s,
+            ..Default::default()
+        };
+        let m = borehole_mark(&r, &cells(1.9)).unwrap();
+        assert_eq!(m.centre_m, (20.0, 20.0));
+        assert_eq!(m.radius_m, 3.0 + 1.0);
+        assert_eq!(m.pressure_mpa, 5.0);
+        assert_eq!(borehole_mark(&r, &cells(1.2)).unwrap().pressure_mpa, 30.0);
+        let no_series = RunRecord {
+            series: Default::default(),
+            ..r
+        };
+        assert!(borehole_mark(&no_series, &cells(1.0)).is_none());
     }
 
     /// Two rows of discs (radius 0.5) along x from a borehole at the centre of a 40 × 40 box
