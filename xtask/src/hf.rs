@@ -242,7 +242,7 @@ pub(crate) struct Fracture {
 
 /// Width of the boundary band, in mean particle diameters, whose cracks are not part of the
 /// hydraulic fracture: the cracks the rim pressure opens along the walls when the jacket lifts
-/// (docs/hydraulic-fracturing.md, "The pressure that fell to 0").
+/// (docs/hydraulic-fracturing.md, "History": the pressure that fell to 0).
 const WALL_BAND_DIAMETERS: f64 = 2.0;
 
 /// The hydraulic fracture: the injection cracks (not the furnace's) connected to the borehole

@@ -104,7 +104,7 @@ pub struct HydraulicParameters {
     /// fluid, so merging two domains across an opening pair is the same approximation
     /// (a channel whose flow needs a negligible pressure drop) for water and for a viscous
     /// fluid. Default `Some(1.0e-4)` (the paper's 0.1 mPa·s fluid; at 100 mPa·s the cut-off is
-    /// then 100 µm; docs/hydraulic-fracturing.md, "the cut-off gap").
+    /// then 100 µm; docs/hydraulic-fracturing.md, "The cut-off gap and the stop rule").
     pub cutoff_viscosity_pa_s: Option<Real>,
     /// Smallest apparent volume V_r used in P = K_f (V_f − V_cap)/V_r, m² (× t): a domain that
     /// closes to zero (or inverted) area keeps this, so its pressure stays finite. Default 1e-12.
