@@ -428,7 +428,22 @@ pub(crate) fn runs(suite: &mut Suite) -> Result<Vec<(Measured, RunRecord)>> {
             }
             (kept, recs)
         }
-        None => (points, suite.run_many(items)?),
+        None => {
+            // The slowest scenes first (`Suite::run_many_in`): the low rate before the high
+            // one (breakdown 0.65–5.5 ms against 0.09–0.71 ms of injection), then the viscous
+            // fluid, then the hotter rock (the furnace treatment). In the quick set on a quiet
+            // 2-core machine the Q 0.001 runs took 27–92 s and the Q 0.01 ones 9–50 s;
+            // started in the sweep's order, one core idled behind the last long run.
+            let mut start: Vec<usize> = (0..points.len()).collect();
+            start.sort_by(|&a, &b| {
+                let (pa, pb) = (&points[a], &points[b]);
+                pa.q.total_cmp(&pb.q)
+                    .then(pb.mu.total_cmp(&pa.mu))
+                    .then(pb.t.total_cmp(&pa.t))
+                    .then(a.cmp(&b))
+            });
+            (points, suite.run_many_in(items, &start)?)
+        }
     };
     let mut out = Vec::new();
     for (p, r) in points.into_iter().zip(recs) {

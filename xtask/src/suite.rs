@@ -208,30 +208,61 @@ impl Suite {
 
     /// Run several scenes at once (scene-level parallelism for small specimens, whose step
     /// loops are too short to split); each run is itself deterministic, so the results are the
-    /// same as one after the other.
+    /// same as one after the other. The records come back in the order of `items`.
     pub(crate) fn run_many(&mut self, items: Vec<(String, Scenario)>) -> Result<Vec<RunRecord>> {
+        let order: Vec<usize> = (0..items.len()).collect();
+        self.run_many_in(items, &order)
+    }
+
+    /// [`run_many`](Self::run_many), starting the scenes in the order `start` (a permutation
+    /// of the items' indices): each of the `jobs` workers takes the next scene of that order
+    /// when it is free (a shared queue, not a split of the list in halves), so a caller that
+    /// starts the longest scenes first leaves no core idle behind one long scene at the end.
+    /// The order changes when each scene runs, never its result.
+    pub(crate) fn run_many_in(
+        &mut self,
+        items: Vec<(String, Scenario)>,
+        start: &[usize],
+    ) -> Result<Vec<RunRecord>> {
+        anyhow::ensure!(
+            start.len() == items.len() && {
+                let mut seen = vec![false; items.len()];
+                start.iter().all(|&i| i < seen.len() && !std::mem::replace(&mut seen[i], true))
+            },
+            "run_many_in: the start order is not a permutation of the {} scenes",
+            items.len()
+        );
         let mut todo = Vec::new();
-        for (k, s) in &items {
-            if !self.runs.contains_key(k) {
+        for &i in start {
+            let (k, s) = &items[i];
+            if !self.runs.contains_key(k) && !todo.iter().any(|(t, _, _)| t == k) {
                 todo.push((k.clone(), s.clone(), self.packing(s)?));
             }
         }
-        use rayon::prelude::*;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(self.jobs.max(1))
             .build()
             .context("the suite's thread pool")?;
-        let done: Vec<(String, Result<RunRecord>)> = pool.install(|| {
-            todo.par_iter()
-                .map(|(k, s, p)| {
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let done: Vec<std::sync::Mutex<Option<Result<RunRecord>>>> =
+            todo.iter().map(|_| std::sync::Mutex::new(None)).collect();
+        pool.scope(|sc| {
+            for _ in 0..self.jobs.max(1) {
+                sc.spawn(|_| loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some((k, s, p)) = todo.get(i) else { break };
                     let r = hotfrac_coupler::run_lab(s, p, &mut hotfrac_coupler::Silent)
                         .with_context(|| format!("scene {k}"));
-                    (k.clone(), r)
-                })
-                .collect()
+                    *done[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                });
+            }
         });
-        for (k, r) in done {
-            self.finish(&k, r?)?;
+        for ((k, _, _), r) in todo.iter().zip(done) {
+            let r = r
+                .into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .with_context(|| format!("scene {k}: not run"))?;
+            self.finish(k, r?)?;
         }
         Ok(items.iter().map(|(k, _)| self.runs[k].clone()).collect())
     }
@@ -358,10 +389,13 @@ mod tests {
             items.push((format!("jobs_{k}"), s));
         }
         let mut runs = Vec::new();
+        // One job in the items' order, two jobs starting the second scene first
+        // (`run_many_in`): the same records, in the items' order.
         for jobs in [1, 2] {
             let mut suite = Suite::new(true, root.clone(), out.join(format!("j{jobs}")));
             suite.jobs = jobs;
-            let mut r = suite.run_many(items.clone()).unwrap();
+            let start = if jobs == 1 { [0, 1] } else { [1, 0] };
+            let mut r = suite.run_many_in(items.clone(), &start).unwrap();
             for rec in &mut r {
                 rec.summary.wall_seconds = 0.0;
                 rec.summary.particle_steps_per_second = 0.0;
@@ -378,6 +412,12 @@ mod tests {
             "the two scenes differ"
         );
         assert_eq!(runs[0], runs[1]);
+        // A start order that is not a permutation is refused before anything runs.
+        let mut suite = Suite::new(true, root.clone(), out.join("bad"));
+        for bad in [&[0, 0][..], &[0][..], &[0, 2][..]] {
+            let e = suite.run_many_in(items.clone(), bad).unwrap_err();
+            assert!(e.to_string().contains("not a permutation"), "{e}");
+        }
         let _ = std::fs::remove_dir_all(&out);
     }
 }
