@@ -227,7 +227,9 @@ impl Suite {
         anyhow::ensure!(
             start.len() == items.len() && {
                 let mut seen = vec![false; items.len()];
-                start.iter().all(|&i| i < seen.len() && !std::mem::replace(&mut seen[i], true))
+                start
+                    .iter()
+                    .all(|&i| i < seen.len() && !std::mem::replace(&mut seen[i], true))
             },
             "run_many_in: the start order is not a permutation of the {} scenes",
             items.len()

@@ -312,14 +312,15 @@ impl FluidMeasure {
             Some((lo, hi, sum / count.max(1) as Real))
         };
         let (lo, hi, mean) = window(0)?;
-        // (A NaN pressure in a window made it `None`.)
-        if !(lo > 0.0) {
+        // (A NaN pressure in a window made it `None`, so `lo` is a number.)
+        if lo <= 0.0 {
             return None;
         }
         let rule = if hi - lo <= tolerance * peak_mpa {
             "stabilised"
         } else {
-            if !(mean_tolerance > 0.0) {
+            // (Validated: 0 ≤ mean_tolerance < 1; 0 turns the branch off.)
+            if mean_tolerance <= 0.0 {
                 return None;
             }
             let (w1, w2) = (window(1)?, window(2)?);

@@ -118,7 +118,9 @@ fn the_cutoff_gap_is_one_conductance_for_every_fluid() {
 
     // An interior pair of the lattice, open by 50 µm, then by 150 µm.
     let mut s = Scene::hex(0.01, 0.01, 1e-3);
-    let n0 = DomainSet::detect(&s.input(), &water).unwrap().domain_count();
+    let n0 = DomainSet::detect(&s.input(), &water)
+        .unwrap()
+        .domain_count();
     let k = s.i.len() / 2;
     s.open(k, 5e-5);
     for (p, edge) in [(&water, false), (&viscous, true), (&fixed, false)] {
