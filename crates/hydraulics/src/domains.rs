@@ -85,10 +85,12 @@ pub struct DomainSet {
 }
 
 /// Whether pair k of the input is an edge of the domain graph.
-fn is_edge(input: &HydraulicInput<'_>, params: &HydraulicParameters, k: usize) -> bool {
+/// `cutoff` is the fluid's cut-off gap ([`HydraulicParameters::cutoff_gap`]), taken once per
+/// scan by the caller.
+fn is_edge(input: &HydraulicInput<'_>, cutoff: Real, k: usize) -> bool {
     match input.pairs.kind[k] {
         PairKind::Bonded | PairKind::Contact => true,
-        PairKind::Open => input.pairs.gap[k] < params.cutoff_gap(),
+        PairKind::Open => input.pairs.gap[k] < cutoff,
     }
 }
 
@@ -135,8 +137,9 @@ impl DomainSet {
         let pos = input.pos;
         let pairs = &input.pairs;
         // Candidate edges, then crossings.
+        let cutoff = params.cutoff_gap();
         let mut cand: Vec<(u32, u32)> = (0..pairs.len())
-            .filter(|&k| is_edge(input, params, k))
+            .filter(|&k| is_edge(input, cutoff, k))
             .map(|k| (pairs.i[k], pairs.j[k]))
             .collect();
         let dropped = drop_crossings(pos, &mut cand);
@@ -287,6 +290,7 @@ impl DomainSet {
             return self.full_change(input, params);
         }
         let pos = input.pos;
+        let cutoff = params.cutoff_gap();
         // Effective changes: (a, b, add).
         let mut ops: Vec<(u32, u32, bool)> = Vec::new();
         for &(a, b) in changed {
@@ -299,7 +303,7 @@ impl DomainSet {
             let want = input
                 .pairs
                 .find(a, b)
-                .is_some_and(|k| is_edge(input, params, k));
+                .is_some_and(|k| is_edge(input, cutoff, k));
             let have = self.slot_of(a, b).is_some();
             if want != have && !ops.iter().any(|&(x, y, _)| (x, y) == (a, b)) {
                 ops.push((a, b, want));
@@ -521,8 +525,9 @@ impl DomainSet {
         if input.pos.len() != self.deg.len() {
             return;
         }
+        let cutoff = params.cutoff_gap();
         for k in 0..p.len() {
-            let want = is_edge(input, params, k);
+            let want = is_edge(input, cutoff, k);
             let have = self.slot_of(p.i[k], p.j[k]).is_some();
             if want != have {
                 out.push((p.i[k], p.j[k]));
