@@ -91,44 +91,74 @@ fn family(suite: &mut Suite) -> Result<Vec<RunRecord>> {
     suite.run_many(items)
 }
 
-/// How non-linear the start of a stress–strain curve is: 1 − (secant modulus from 5 % to 15 %
-/// of the peak) / (secant modulus between 15 % and 45 % of the peak). 0 for a straight start; it
-/// grows when cracks close first (a concave-up start). The start is the row from which the
-/// stress stays at or above 5 % of the peak up to the peak, not the first loading row: a
-/// loosened specimen's ends travel before the platens seat (0.28 % of strain at 800 °C,
-/// docs/calibration.md), sometimes after a brief contact spike, and that travel is not the
-/// closure of thermal cracks the paper reads (§4).
+/// How non-linear the start of a stress–strain curve is, the closure of thermal cracks the
+/// paper reads in Fig. 4 (§4): see [`nonlinearity_of`].
 fn initial_nonlinearity(r: &RunRecord) -> f64 {
     nonlinearity_of(&stress_strain_curve(r, ""))
 }
 
-/// [`initial_nonlinearity`] of one loading curve (strain %, stress MPa).
-fn nonlinearity_of(c: &Curve) -> f64 {
+/// Dead travel that a stricter check refuses, strain in %: a specimen that travels this far
+/// before it carries 1 % of its peak came out of the furnace split or with loose ends (the
+/// quick 800 °C specimens of the cycled N = 30 set: 0.26–0.30 %; every other treated
+/// specimen: 0.002 %, the first recorded row; docs/calibration.md).
+const MAX_DEAD_TRAVEL_PCT: f64 = 0.05;
+
+/// The row from which a loading curve carries load: the one after the last row before the
+/// peak whose stress is below 1 % of the peak (0 if none), and the peak row. A specimen that
+/// came out of the furnace split, or with loose grains at its ends, first travels with next to
+/// no load, sometimes after a brief contact spike; that travel is not crack closure.
+fn seated(c: &Curve) -> Option<(usize, usize)> {
     let peak = c.y.iter().copied().fold(0.0, f64::max);
-    let Some(k_pk) = (0..c.y.len()).find(|&k| c.y[k] >= peak) else {
-        return f64::NAN;
-    };
-    // Seated from the last rise through 5 % of the peak before the peak: a brief contact
-    // spike before the ends travel freely does not start the curve.
+    let k_pk = (0..c.y.len()).find(|&k| c.y[k] >= peak && peak > 0.0)?;
     let k_seat = (0..k_pk)
         .rev()
-        .find(|&k| c.y[k] < 0.05 * peak)
+        .find(|&k| c.y[k] < 0.01 * peak)
         .map_or(0, |k| k + 1);
-    let strain_at = |f: f64| {
-        (k_seat..=k_pk)
-            .find(|&k| c.y[k] >= f * peak)
-            .map(|k| (c.x[k], c.y[k]))
-    };
-    let (Some((x0, y0)), Some(a), Some(b)) = (strain_at(0.05), strain_at(0.15), strain_at(0.45))
-    else {
+    Some((k_seat, k_pk))
+}
+
+/// Strain travelled before the curve carries load (see [`seated`]), %; NaN without a peak.
+fn dead_travel(c: &Curve) -> f64 {
+    seated(c).map_or(f64::NAN, |(k, _)| c.x[k] - c.x.first().copied().unwrap_or(0.0))
+}
+
+/// How non-linear the start of one loading curve (strain %, stress MPa) is. The linear part is
+/// the least-squares line through the rows, from the seated start ([`seated`]) to the peak,
+/// whose stress lies between 20 % and 60 % of the peak; the index is the strain from the seated
+/// start to where that line reaches zero stress, as a fraction of the strain from the seated
+/// start to 60 % of the peak. 0 for a straight start; > 0 when the start is softer than the
+/// linear part (cracks closing first: concave up); < 0 when it is stiffer (damage from the
+/// start). It reads every row of the start: the previous index, 1 − secant(5 → 15 %) /
+/// secant(15 → 45 %), went from −0.03 to 0.51 between two 800 °C curves that look alike,
+/// on a 0.05 MPa dip of one row (docs/calibration.md).
+fn nonlinearity_of(c: &Curve) -> f64 {
+    let Some((k_seat, k_pk)) = seated(c) else {
         return f64::NAN;
     };
-    if a.0 <= x0 || b.0 <= a.0 {
+    let peak = c.y[k_pk];
+    let rows: Vec<(f64, f64)> = (k_seat..=k_pk)
+        .map(|k| (c.x[k], c.y[k]))
+        .filter(|&(_, y)| (0.2 * peak..=0.6 * peak).contains(&y))
+        .collect();
+    let Some(k60) = (k_seat..=k_pk).find(|&k| c.y[k] >= 0.6 * peak) else {
+        return f64::NAN;
+    };
+    if rows.len() < 3 {
         return f64::NAN;
     }
-    let e_start = (a.1 - y0) / (a.0 - x0);
-    let e_mid = (b.1 - a.1) / (b.0 - a.0);
-    1.0 - e_start / e_mid
+    let n = rows.len() as f64;
+    let mx = rows.iter().map(|r| r.0).sum::<f64>() / n;
+    let my = rows.iter().map(|r| r.1).sum::<f64>() / n;
+    let sxx: f64 = rows.iter().map(|r| (r.0 - mx).powi(2)).sum();
+    let sxy: f64 = rows.iter().map(|r| (r.0 - mx) * (r.1 - my)).sum();
+    let x_seat = c.x[k_seat];
+    let span = c.x[k60] - x_seat;
+    if sxx <= 0.0 || sxy <= 0.0 || span <= 0.0 {
+        return f64::NAN;
+    }
+    // Zero-stress intercept of the linear part.
+    let x0 = mx - my * sxx / sxy;
+    (x0 - x_seat) / span
 }
 
 /// A family of uniaxial stress–strain curves in one PNG.
@@ -211,27 +241,37 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
         .map(|r| r.summary.peak_strain.unwrap_or(f64::NAN) * 100.0)
         .collect();
     let nl: Vec<f64> = runs.iter().map(initial_nonlinearity).collect();
+    let travel: Vec<f64> = runs
+        .iter()
+        .map(|r| dead_travel(&stress_strain_curve(r, "")))
+        .collect();
     let rise = spearman(&ucs[..3]);
     let fall = spearman(&ucs[2..]);
     let e_fall = spearman(&e[2..]);
     let eps_rise = spearman(&eps);
     let nl_rise = spearman(&nl);
     // Magnitude of the non-linearity (a trend alone passed on noise): the 800 °C index, mean
-    // over three seeds, at least twice the 25 °C one and above it by more than the index's
-    // seed-to-seed spread at either temperature.
-    let nl25: Vec<f64> = seeds(suite, 25.0, 0.45)?
-        .iter()
-        .map(initial_nonlinearity)
-        .collect();
-    let nl800: Vec<f64> = seeds(suite, 800.0, 0.45)?
-        .iter()
-        .map(initial_nonlinearity)
-        .collect();
+    // over three seeds, positive (a concave-up start), at least twice the 25 °C one where
+    // that is positive, and above it by more than the index's seed-to-seed spread at either
+    // temperature.
+    let s25 = seeds(suite, 25.0, 0.45)?;
+    let s800 = seeds(suite, 800.0, 0.45)?;
+    let nl25: Vec<f64> = s25.iter().map(initial_nonlinearity).collect();
+    let nl800: Vec<f64> = s800.iter().map(initial_nonlinearity).collect();
     let (m25, m800) = (mean(&nl25), mean(&nl800));
     let scatter = spread(&nl25).max(spread(&nl800));
     // Written so that a NaN fails.
-    let nl_big = m800 >= 2.0 * m25 && m800 > 0.0 && m800 - m25 > scatter;
-    let ok = ucs[2] > ucs[0]
+    let nl_big = m800 >= 2.0 * m25.max(0.0) && m800 > 0.0 && m800 - m25 > scatter;
+    // A specimen that came out of the furnace split travels before it carries load: that is
+    // not the rock of Fig. 4 (every curve of the paper carries load from the start).
+    let travel_all: Vec<f64> = travel
+        .iter()
+        .copied()
+        .chain(s25.iter().chain(&s800).map(|r| dead_travel(&stress_strain_curve(r, ""))))
+        .collect();
+    let seated_ok = travel_all.iter().all(|&t| t <= MAX_DEAD_TRAVEL_PCT);
+    let ok = seated_ok
+        && ucs[2] > ucs[0]
         && rise >= 0.5
         && fall <= -0.7
         && e_fall <= -0.7
@@ -243,7 +283,7 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
         "fig4",
         ok,
         &format!(
-            "T {} °C: UCS {} MPa (25→300 ρ {rise:.2}, 300→800 ρ {fall:.2}); E {} GPa (300→800 ρ {e_fall:.2}); peak strain {} % (ρ {eps_rise:.2}); initial non-linearity {} (ρ {nl_rise:.2}); over seeds: 25 °C {} (mean {m25:.3}), 800 °C {} (mean {m800:.3}), spread {scatter:.3}",
+            "T {} °C: UCS {} MPa (25→300 ρ {rise:.2}, 300→800 ρ {fall:.2}); E {} GPa (300→800 ρ {e_fall:.2}); peak strain {} % (ρ {eps_rise:.2}); initial non-linearity {} (ρ {nl_rise:.2}); over seeds: 25 °C {} (mean {m25:.3}), 800 °C {} (mean {m800:.3}), spread {scatter:.3}; dead travel before the curve carries load {} %, seeds {} % (≤ {MAX_DEAD_TRAVEL_PCT}: {seated_ok})",
             fmt_list(&TEMPERATURES, 0),
             fmt_list(&ucs, 1),
             fmt_list(&e, 1),
@@ -251,8 +291,10 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
             fmt_list(&nl, 2),
             fmt_list(&nl25, 3),
             fmt_list(&nl800, 3),
+            fmt_list(&travel, 3),
+            fmt_list(&travel_all[travel.len()..], 3),
         ),
-        "UCS rises 25→300 °C (UCS(300) > UCS(25), ρ ≥ 0.5 over 25, 200, 300) and falls 300→800 (ρ ≤ −0.7); E falls above 300 (ρ ≤ −0.7); peak strain rises with T (ρ ≥ 0.7); the initial non-linear part grows with T (ρ ≥ 0.7), its 800 °C index (mean of 3 seeds) ≥ 2 × the 25 °C one and above it by more than the seed spread",
+        "every specimen carries load from the start (dead travel ≤ 0.05 % strain: none came out of the furnace split); UCS rises 25→300 °C (UCS(300) > UCS(25), ρ ≥ 0.5 over 25, 200, 300) and falls 300→800 (ρ ≤ −0.7); E falls above 300 (ρ ≤ −0.7); peak strain rises with T (ρ ≥ 0.7); the initial non-linear part grows with T (closure index, ρ ≥ 0.7), its 800 °C index (mean of 3 seeds) positive, ≥ 2 × the 25 °C one where that is positive and above it by more than the seed spread",
     );
     Ok(())
 }
@@ -376,7 +418,16 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         };
         let ucs = get(&|r| r.summary.peak_stress_mpa);
         let e = get(&|r| r.summary.youngs_modulus_gpa);
-        let eps = get(&|r| r.summary.peak_strain.map(|v| v * 100.0));
+        // Peak strain from the seated start: a specimen that came out of the furnace split
+        // first travels without load, and that travel is not the ductility of Fig. 19.
+        let seated_peak = |r: &RunRecord| {
+            r.summary
+                .peak_strain
+                .map(|v| v * 100.0 - dead_travel(&stress_strain_curve(r, "")))
+        };
+        let eps = get(&seated_peak);
+        let travel = get(&|r| Some(dead_travel(&stress_strain_curve(r, ""))));
+        let intact = travel.iter().all(|&t| t <= MAX_DEAD_TRAVEL_PCT);
         let fo: Vec<String> = runs
             .iter()
             .map(|r| {
@@ -411,14 +462,15 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         let sc = [
             spread(&sget(&|r| r.summary.peak_stress_mpa)),
             spread(&sget(&|r| r.summary.youngs_modulus_gpa)),
-            spread(&sget(&|r| r.summary.peak_strain.map(|v| v * 100.0))),
+            spread(&sget(&seated_peak)),
         ];
         let n = RATES.len() - 1;
         let change = [ucs[0] - ucs[n], e[0] - e[n], eps[n] - eps[0]];
         let beyond = change.iter().zip(&sc).all(|(d, s)| d > s);
-        ok &= a <= -0.7 && b <= -0.7 && c >= 0.7 && beyond;
+        ok &= intact && a <= -0.7 && b <= -0.7 && c >= 0.7 && beyond;
         lines.push(format!(
-            "{target} °C: UCS {} MPa (ρ {a:.2}), E {} GPa (ρ {b:.2}), peak strain {} % (ρ {c:.2}); change slowest→fastest (UCS fall, E fall, strain rise) {} against the seed spread {} (beyond: {beyond}); heating-stage Fourier numbers [{}], mechanical steps per °C [{}]",
+            "{target} °C: dead travel {} % (≤ {MAX_DEAD_TRAVEL_PCT}: {intact}); UCS {} MPa (ρ {a:.2}), E {} GPa (ρ {b:.2}), peak strain from the seated start {} % (ρ {c:.2}); change slowest→fastest (UCS fall, E fall, strain rise) {} against the seed spread {} (beyond: {beyond}); heating-stage Fourier numbers [{}], mechanical steps per °C [{}]",
+            fmt_list(&travel, 3),
             fmt_list(&ucs, 1),
             fmt_list(&e, 1),
             fmt_list(&eps, 3),
@@ -433,7 +485,7 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         "fig19",
         ok,
         &format!("rates {} °C/min; {}", fmt_list(&RATES, 2), lines.join("; ")),
-        "UCS and E fall as the heating rate rises (ρ ≤ −0.7), peak strain rises (ρ ≥ 0.7), each change 0.45→1.35 °C/min beyond the spread of three seeds at 0.45, at each temperature (600 °C; and 400 °C in the full suite)",
+        "no specimen comes out of the furnace split (dead travel ≤ 0.05 % strain); UCS and E fall as the heating rate rises (ρ ≤ −0.7), peak strain from the seated start rises (ρ ≥ 0.7), each change 0.45→1.35 °C/min beyond the spread of three seeds at 0.45, at each temperature (600 °C; and 400 °C in the full suite)",
     );
     Ok(())
 }
@@ -487,8 +539,47 @@ mod tests {
         let x: Vec<f64> = (0..=100).map(|k| 0.005 * k as f64).collect();
         let y: Vec<f64> = x.iter().map(|&e| 100.0 * (e / 0.5).powi(2)).collect();
         let nl = nonlinearity_of(&curve(x.clone(), y));
-        assert!(nl > 0.3, "concave-up start gave {nl}");
+        assert!(nl > 0.2, "concave-up start gave {nl}");
         let straight: Vec<f64> = x.iter().map(|&e| 200.0 * e).collect();
-        assert!(nonlinearity_of(&curve(x, straight)).abs() < 0.05);
+        assert!(nonlinearity_of(&curve(x.clone(), straight)).abs() < 0.05);
+        // Softening from the start (concave down): negative.
+        let down: Vec<f64> = x
+            .iter()
+            .map(|&e| 100.0 * (1.0 - (1.0 - e / 0.5).powi(2)))
+            .collect();
+        let nd = nonlinearity_of(&curve(x, down));
+        assert!(nd < -0.1, "concave-down start gave {nd}");
+    }
+
+    #[test]
+    fn one_row_near_the_threshold_does_not_move_the_index() {
+        // A straight rise to 40 MPa with ±0.3 MPa of ripple, one row of it dipping at 5 % of the
+        // peak: the index of three rows (5 / 15 / 45 %) read −0.03 or 0.51 on two such curves.
+        let x: Vec<f64> = (0..=200).map(|k| 0.001 * k as f64).collect();
+        let ripple = |k: usize| 0.3 * ((k as f64) * 2.1).sin();
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(k, &e)| (400.0 * e + ripple(k)).min(40.0))
+            .collect();
+        let base = nonlinearity_of(&curve(x.clone(), y.clone()));
+        let mut dipped = y;
+        dipped[5] = 1.7;
+        let d = nonlinearity_of(&curve(x.clone(), dipped));
+        assert!(base.abs() < 0.05 && d.abs() < 0.05, "{base} {d}");
+        assert!((base - d).abs() < 0.02, "{base} {d}");
+    }
+
+    #[test]
+    fn dead_travel_is_the_strain_before_the_curve_carries_load() {
+        let x: Vec<f64> = (0..=100).map(|k| 0.01 * k as f64).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .map(|&e| (200.0 * (e - 0.28)).clamp(0.0, 100.0))
+            .collect();
+        let t = dead_travel(&curve(x.clone(), y));
+        assert!((t - 0.29).abs() < 1e-9, "{t}");
+        let seated_at_once: Vec<f64> = x.iter().map(|&e| (200.0 * e).min(100.0)).collect();
+        assert!(dead_travel(&curve(x, seated_at_once)) < 0.011);
     }
 }
