@@ -1,9 +1,9 @@
 //! The heat checks of `shared/TARGETS.md`: fig3 (conductivity), fig4 and fig5 (heat-treated
 //! uniaxial tests), fig19 (heating rate).
 
-use crate::suite::{crack_alignment, grid_cells_hit, report, spearman, Suite};
+use crate::suite::{crack_alignment, grid_cells_hit, report, share, spearman, Suite};
 use anyhow::Result;
-use hotfrac_core::record::{CrackMode, RunRecord};
+use hotfrac_core::record::{CrackMode, CrackRow, RunRecord};
 use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, Curve, LinePlot};
 use hotfrac_scenario::Scenario;
 
@@ -153,6 +153,32 @@ fn fmt_list(v: &[f64], digits: usize) -> String {
     format!("[{}]", s.join(", "))
 }
 
+/// The share of `cracks` that slipped more than they opened by the time of their record (the
+/// stop, for a finished run): D_s > D_n (Eq. 28), as fig7 reads splitting against shear. NaN
+/// over fewer than [`crate::suite::MIN_CRACKS_FOR_SHARE`] cracks.
+fn slip_share(cracks: &[CrackRow]) -> f64 {
+    share(cracks, |c| c.ds_m > c.dn_m).0
+}
+
+/// The crack rows of each run of `runs`.
+fn crack_sets(runs: &[RunRecord]) -> Vec<&[CrackRow]> {
+    runs.iter().map(|r| r.cracks.as_slice()).collect()
+}
+
+/// fig5's slip criterion over seeds: the share of [`slip_share`] of every crack at the stop
+/// (thermal and loading: the paper's "shear failure along tensile cracks … because of thermal
+/// damage before the compression", §4, read as shear on the thermal cracks) of each `cold` and
+/// each `hot` run. Returns the shares and whether every hot share is above every cold one (the
+/// smallest hot above the largest cold: beyond the seed scatter); a NaN share (under 50 cracks)
+/// or an empty side fails.
+fn slip_beyond_seeds(cold: &[&[CrackRow]], hot: &[&[CrackRow]]) -> (Vec<f64>, Vec<f64>, bool) {
+    let c: Vec<f64> = cold.iter().map(|v| slip_share(v)).collect();
+    let h: Vec<f64> = hot.iter().map(|v| slip_share(v)).collect();
+    // `>` is false with a NaN on either side.
+    let ok = !c.is_empty() && !h.is_empty() && h.iter().all(|a| c.iter().all(|b| a > b));
+    (c, h, ok)
+}
+
 /// fig3: conductivity by Eq. 30.
 pub fn fig3(suite: &mut Suite) -> Result<()> {
     let s = suite.scenario("conductivity.ron")?;
@@ -277,28 +303,51 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
         .iter()
         .map(|r| r.summary.thermal_cracks as f64)
         .collect();
-    // Shear among the loading cracks, two ways: the damage mode at breakage (shear part of
-    // Eq. 6 dominated), and the displacement at the end, D_s > D_n (Eq. 28; the measure fig7
-    // uses for splitting against shear).
-    let loading = |r: &RunRecord| -> Vec<hotfrac_core::record::CrackRow> {
+    // Shear among the loading cracks, two ways (information): the damage mode at breakage
+    // (shear part of Eq. 6 dominated), and the displacement at the end, D_s > D_n (Eq. 28).
+    let loading = |r: &RunRecord| -> Vec<CrackRow> {
         r.cracks
             .iter()
             .filter(|c| !c.is_thermal())
             .cloned()
             .collect()
     };
-    let share = |v: &[hotfrac_core::record::CrackRow],
-                 p: &dyn Fn(&hotfrac_core::record::CrackRow) -> bool| {
-        v.iter().filter(|c| p(c)).count() as f64 / v.len().max(1) as f64
-    };
     let mode_shear: Vec<f64> = runs
         .iter()
-        .map(|r| share(&loading(r), &|c| c.mode == CrackMode::Shear))
+        .map(|r| share(&loading(r), |c| c.mode == CrackMode::Shear).0)
         .collect();
-    let slip: Vec<f64> = runs
-        .iter()
-        .map(|r| share(&loading(r), &|c| c.ds_m > c.dn_m))
-        .collect();
+    let slip_loading: Vec<f64> = runs.iter().map(|r| slip_share(&loading(r))).collect();
+    // The criterion's share: every crack at the stop, thermal and loading (the shear at high T
+    // is on the thermal cracks, which slide under the load; docs/calibration.md, "fig5: the
+    // slip criterion counts the shear along the thermal cracks"), over three seeds a side.
+    let slip_all: Vec<f64> = runs.iter().map(|r| slip_share(&r.cracks)).collect();
+    let cold = seeds(suite, TEMPERATURES[0], 0.45)?;
+    let hot = seeds(suite, TEMPERATURES[TEMPERATURES.len() - 1], 0.45)?;
+    let (slip25, slip800, slip_ok) = slip_beyond_seeds(&crack_sets(&cold), &crack_sets(&hot));
+    for (r, t) in [
+        (&cold[0], TEMPERATURES[0]),
+        (&hot[0], TEMPERATURES[TEMPERATURES.len() - 1]),
+    ] {
+        if let Some(f) = r.frames.last() {
+            let th: Vec<CrackRow> = r
+                .cracks
+                .iter()
+                .filter(|c| c.is_thermal())
+                .cloned()
+                .collect();
+            hotfrac_io::crack_slip_png(
+                &suite.out.join(format!("fig5_slip_{:03}c.png", t as u32)),
+                f,
+                &r.cracks,
+                r.specimen_box,
+                &format!(
+                    "Fig. 5: {t} °C, D_s > D_n at the stop: all {:.3}, thermal {:.3}",
+                    slip_share(&r.cracks),
+                    slip_share(&th)
+                ),
+            )?;
+        }
+    }
     let r25 = &runs[0];
     let tf = r25.summary.cracks_tensile as f64 / r25.cracks.len().max(1) as f64;
     let ax = crack_alignment(r25, 0, true, f64::INFINITY);
@@ -326,19 +375,22 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
         && thermal[last] > 0.0
         && th_rise
         && network
-        && slip[last] > slip[0];
+        && slip_ok;
     report(
         suite,
         "fig5",
         ok,
         &format!(
-            "25 °C: tensile share {tf:.2}, |cos| of tensile crack bonds to the lateral axis {ax:.2}; thermal cracks before loading {} (non-decreasing: {th_rise}); 800 °C: {:.2} % of {bonds800} bonds, in {th_cells}/32 cells; loading cracks that slipped more than they opened (D_s > D_n) {}; shear-mode share at breakage {}",
+            "25 °C: tensile share {tf:.2}, |cos| of tensile crack bonds to the lateral axis {ax:.2}; thermal cracks before loading {} (non-decreasing: {th_rise}); 800 °C: {:.2} % of {bonds800} bonds, in {th_cells}/32 cells; cracks (thermal and loading) that slipped more than they opened by the stop (D_s > D_n) {}, over seeds 25 °C {}, 800 °C {} (beyond: {slip_ok}); loading cracks only {}; shear-mode share of the loading cracks at breakage {}",
             fmt_list(&thermal, 0),
             th_share * 100.0,
-            fmt_list(&slip, 3),
+            fmt_list(&slip_all, 3),
+            fmt_list(&slip25, 3),
+            fmt_list(&slip800, 3),
+            fmt_list(&slip_loading, 3),
             fmt_list(&mode_shear, 3)
         ),
-        "axial splitting at 25 °C (tensile share > 0.5, |cos| > 0.7); no thermal cracks at 25 °C, never fewer at a higher T; at 800 °C ≥ 2 % of bonds broken by heat, in ≥ 16 of 32 cells, more than at 500 °C; more shear (D_s > D_n, as fig7) among the loading cracks at 800 °C than at 25 °C",
+        "axial splitting at 25 °C (tensile share > 0.5, |cos| > 0.7); no thermal cracks at 25 °C, never fewer at a higher T; at 800 °C ≥ 2 % of bonds broken by heat, in ≥ 16 of 32 cells, more than at 500 °C; more shear along the cracks at 800 °C than at 25 °C: the D_s > D_n share of all cracks at the stop (thermal and loading, each share over ≥ 50 cracks), smallest of 3 seeds at 800 °C above the largest of 3 at 25 °C",
     );
     Ok(())
 }

@@ -8,6 +8,7 @@
 //! * [`mod@mcap`]: the whole run as one MCAP file that opens in Foxglove Studio
 //!   ([`write_run_mcap`], [`read_run_mcap`], [`describe_mcap`]);
 //! * [`plot`]: PNG figures ([`line_plot_png`], [`line_plot_marked_png`], [`crack_pattern_png`],
+//!   [`crack_slip_png`],
 //!   [`particle_field_png`], [`particle_field_scaled_png`], [`temperature_map_png`],
 //!   [`fluid_map_png`]);
 //! * [`outputs`]: the output directory of a run ([`write_run_dir`]), including the thermal
@@ -69,10 +70,10 @@ pub use crate::outputs::{
     temperature_range, temperature_snapshots, write_run_dir, write_run_dir_with, OutputOptions,
 };
 pub use crate::plot::{
-    crack_pattern_png, crack_rose_png, fluid_map_png, injection_grid_png, line_plot_marked_png,
-    line_plot_png, particle_field_png, particle_field_scaled_png, pressure_range,
-    temperature_map_png, BoreholeMark, ColourMap, Curve, InjectionPanel, LinePlot, Marker,
-    PressureRow,
+    crack_pattern_png, crack_rose_png, crack_slip_png, fluid_map_png, injection_grid_png,
+    line_plot_marked_png, line_plot_png, particle_field_png, particle_field_scaled_png,
+    pressure_range, temperature_map_png, BoreholeMark, ColourMap, Curve, InjectionPanel, LinePlot,
+    Marker, PressureRow,
 };
 pub use crate::stream::{StreamOptions, StreamWriter};
 pub use crate::vtk::{read_polydata, read_pvd, write_domains_vtk, write_run_vtk};

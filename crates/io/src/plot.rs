@@ -145,29 +145,166 @@ fn draw_cracks(
     cracks: &[CrackRow],
     halo: bool,
 ) -> DrawResult {
-    let frame = view.frame;
     let max_width = style::max_width(cracks);
     let mut order: Vec<&CrackRow> = cracks.iter().collect();
     order.sort_by(|a, b| a.width_m.total_cmp(&b.width_m));
-    let stroke = (view.px_per_mm * 1e3 * min_radius(frame) * 0.35).clamp(2.0, 5.0) as u32;
-    let segments = order.iter().filter_map(|c| {
-        let [a, b] = style::crack_segment(frame, c)?;
-        let pts = vec![(a.0 * 1e3, a.1 * 1e3), (b.0 * 1e3, b.1 * 1e3)];
-        Some((pts, rgb(style::crack_colour(c, max_width))))
-    });
-    let segments: Vec<(Vec<(f64, f64)>, RGBColor)> = segments.collect();
-    if halo {
-        chart.draw_series(
-            segments
-                .iter()
-                .map(|(pts, _)| PathElement::new(pts.clone(), WHITE.stroke_width(stroke + 2))),
-        )?;
-    }
+    let stroke = crack_stroke(view);
+    draw_crack_segments(chart, view, &order, |c| CrackInk {
+        colour: style::crack_colour(c, max_width),
+        stroke,
+        halo: halo.then_some((255, 255, 255)),
+    })
+}
+
+/// Stroke width of a crack segment in `view`, px: about a third of the smallest disc radius.
+fn crack_stroke(view: &SpecimenView<'_>) -> u32 {
+    (view.px_per_mm * 1e3 * min_radius(view.frame) * 0.35).clamp(2.0, 5.0) as u32
+}
+
+/// How one crack segment is drawn.
+struct CrackInk {
+    colour: Rgb,
+    /// Stroke width, px.
+    stroke: u32,
+    /// Colour of a segment two pixels wider drawn underneath, if any.
+    halo: Option<Rgb>,
+}
+
+/// The cracks of `order` with a geometry in the view's frame as segments through their
+/// midpoints (see [`crack_pattern_png`]), drawn as `ink` says, in that order: every halo first,
+/// then the segments over them.
+fn draw_crack_segments(
+    chart: &mut SpecimenChart<'_>,
+    view: &SpecimenView<'_>,
+    order: &[&CrackRow],
+    ink: impl Fn(&CrackRow) -> CrackInk,
+) -> DrawResult {
+    let segments: Vec<(Vec<(f64, f64)>, CrackInk)> = order
+        .iter()
+        .filter_map(|c| {
+            let [a, b] = style::crack_segment(view.frame, c)?;
+            let pts = vec![(a.0 * 1e3, a.1 * 1e3), (b.0 * 1e3, b.1 * 1e3)];
+            Some((pts, ink(c)))
+        })
+        .collect();
+    chart.draw_series(segments.iter().filter_map(|(pts, k)| {
+        let h = k.halo?;
+        Some(PathElement::new(
+            pts.clone(),
+            rgb(h).stroke_width(k.stroke + 2),
+        ))
+    }))?;
     chart.draw_series(
         segments
             .into_iter()
-            .map(|(pts, colour)| PathElement::new(pts, colour.stroke_width(stroke))),
+            .map(|(pts, k)| PathElement::new(pts, rgb(k.colour).stroke_width(k.stroke))),
     )?;
+    Ok(())
+}
+
+/// Colour of a crack that slipped more than it opened (D_s > D_n) in [`crack_slip_png`].
+const SLIPPED: Rgb = PALETTE[3];
+/// Colour of a crack that opened at least as much as it slipped (D_n ≥ D_s).
+const OPENED: Rgb = PALETTE[0];
+/// Colour of the outline (halo) of a thermal crack in [`crack_slip_png`].
+const THERMAL_OUTLINE: Rgb = (0, 0, 0);
+
+/// Whether a crack slipped more than it opened: D_s > D_n (Eq. 28) at the time of its record.
+fn slipped(c: &CrackRow) -> bool {
+    c.ds_m > c.dn_m
+}
+
+/// A crack map of what each crack did: the particles of `frame` as in [`crack_pattern_png`],
+/// each crack a segment red ([`SLIPPED`]) where D_s > D_n at the time of its record (the stop, for
+/// a finished run) and blue ([`OPENED`]) otherwise; thermal cracks (formed in the furnace) one
+/// pixel wider on each side and outlined in black, drawn over the loading cracks. The side panel
+/// holds the legend and, for thermal, loading and all cracks, how many there are and how many
+/// slipped more than they opened.
+pub fn crack_slip_png(
+    path: &Path,
+    frame: &ParticleFrame,
+    cracks: &[CrackRow],
+    specimen_box: [f64; 4],
+    title: &str,
+) -> Result<(), IoError> {
+    let view = SpecimenView::new(frame, specimen_box);
+    render(path, view.image_size(), |root| {
+        let (chart_area, panel) = view.layout(root, title)?;
+        let mut chart = view.chart(&chart_area)?;
+        view.draw_discs(&mut chart, |_| ((215, 215, 215), Some((165, 165, 165))))?;
+        let stroke = crack_stroke(&view);
+        let colour = |c: &CrackRow| if slipped(c) { SLIPPED } else { OPENED };
+        let (thermal, loading): (Vec<&CrackRow>, Vec<&CrackRow>) =
+            cracks.iter().partition(|c| c.is_thermal());
+        draw_crack_segments(&mut chart, &view, &loading, |c| CrackInk {
+            colour: colour(c),
+            stroke,
+            halo: None,
+        })?;
+        draw_crack_segments(&mut chart, &view, &thermal, |c| CrackInk {
+            colour: colour(c),
+            stroke: stroke + 2,
+            halo: Some(THERMAL_OUTLINE),
+        })?;
+        slip_panel(&panel, stroke, &thermal, &loading)
+    })
+}
+
+/// The legend and the counts of [`crack_slip_png`]'s side panel.
+fn slip_panel(
+    panel: &Area<'_>,
+    stroke: u32,
+    thermal: &[&CrackRow],
+    loading: &[&CrackRow],
+) -> DrawResult {
+    let mut y = text_lines(panel, 20, &["at the stop (Eq. 28)"], 18)?;
+    let entries = [
+        (SLIPPED, stroke, None, "D_s > D_n: slipped"),
+        (OPENED, stroke, None, "D_n ≥ D_s: opened"),
+        ((120, 120, 120), stroke, None, "loading crack"),
+        (
+            (120, 120, 120),
+            stroke + 2,
+            Some(THERMAL_OUTLINE),
+            "thermal crack (outlined)",
+        ),
+    ];
+    for (colour, width, halo, label) in entries {
+        let seg = vec![(16, y + 9), (44, y + 9)];
+        if let Some(h) = halo {
+            panel.draw(&PathElement::new(
+                seg.clone(),
+                rgb(h).stroke_width(width + 2),
+            ))?;
+        }
+        panel.draw(&PathElement::new(seg, rgb(colour).stroke_width(width)))?;
+        panel.draw(&Text::new(
+            label,
+            (53, y + 9),
+            font(14).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))?;
+        y += 26;
+    }
+    let count = |v: &[&CrackRow]| {
+        let k = v.iter().filter(|c| slipped(c)).count();
+        let share = if v.is_empty() {
+            "-".to_string()
+        } else {
+            format!("{:.3}", k as f64 / v.len() as f64)
+        };
+        format!("  {k} of {} slipped: {share}", v.len())
+    };
+    let all: Vec<&CrackRow> = thermal.iter().chain(loading).copied().collect();
+    let lines = [
+        "thermal cracks".to_string(),
+        count(thermal),
+        "loading cracks".to_string(),
+        count(loading),
+        "all cracks".to_string(),
+        count(&all),
+    ];
+    let lines: Vec<&str> = lines.iter().map(String::as_str).collect();
+    text_lines(panel, y + 14, &lines, 14)?;
     Ok(())
 }
 
