@@ -156,7 +156,7 @@ fn fmt_list(v: &[f64], digits: usize) -> String {
 /// The share of `cracks` that slipped more than they opened by the time of their record (the
 /// stop, for a finished run): D_s > D_n (Eq. 28), as fig7 reads splitting against shear. NaN
 /// over fewer than [`crate::suite::MIN_CRACKS_FOR_SHARE`] cracks.
-fn slip_share(cracks: &[CrackRow]) -> f64 {
+fn slip_share<'a>(cracks: impl IntoIterator<Item = &'a CrackRow>) -> f64 {
     share(cracks, |c| c.ds_m > c.dn_m).0
 }
 
@@ -172,8 +172,8 @@ fn crack_sets(runs: &[RunRecord]) -> Vec<&[CrackRow]> {
 /// smallest hot above the largest cold: beyond the seed scatter); a NaN share (under 50 cracks)
 /// or an empty side fails.
 fn slip_beyond_seeds(cold: &[&[CrackRow]], hot: &[&[CrackRow]]) -> (Vec<f64>, Vec<f64>, bool) {
-    let c: Vec<f64> = cold.iter().map(|v| slip_share(v)).collect();
-    let h: Vec<f64> = hot.iter().map(|v| slip_share(v)).collect();
+    let c: Vec<f64> = cold.iter().map(|v| slip_share(*v)).collect();
+    let h: Vec<f64> = hot.iter().map(|v| slip_share(*v)).collect();
     // `>` is false with a NaN on either side.
     let ok = !c.is_empty() && !h.is_empty() && h.iter().all(|a| c.iter().all(|b| a > b));
     (c, h, ok)
@@ -305,18 +305,14 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
         .collect();
     // Shear among the loading cracks, two ways (information): the damage mode at breakage
     // (shear part of Eq. 6 dominated), and the displacement at the end, D_s > D_n (Eq. 28).
-    let loading = |r: &RunRecord| -> Vec<CrackRow> {
-        r.cracks
-            .iter()
-            .filter(|c| !c.is_thermal())
-            .cloned()
-            .collect()
-    };
+    fn loading(r: &RunRecord) -> impl Iterator<Item = &CrackRow> {
+        r.cracks.iter().filter(|c| !c.is_thermal())
+    }
     let mode_shear: Vec<f64> = runs
         .iter()
-        .map(|r| share(&loading(r), |c| c.mode == CrackMode::Shear).0)
+        .map(|r| share(loading(r), |c| c.mode == CrackMode::Shear).0)
         .collect();
-    let slip_loading: Vec<f64> = runs.iter().map(|r| slip_share(&loading(r))).collect();
+    let slip_loading: Vec<f64> = runs.iter().map(|r| slip_share(loading(r))).collect();
     // The criterion's share: every crack at the stop, thermal and loading (the shear at high T
     // is on the thermal cracks, which slide under the load; docs/calibration.md, "fig5: the
     // slip criterion counts the shear along the thermal cracks"), over three seeds a side.
@@ -328,25 +324,14 @@ pub fn fig5(suite: &mut Suite) -> Result<()> {
         (&cold[0], TEMPERATURES[0]),
         (&hot[0], TEMPERATURES[TEMPERATURES.len() - 1]),
     ] {
-        if let Some(f) = r.frames.last() {
-            let th: Vec<CrackRow> = r
-                .cracks
-                .iter()
-                .filter(|c| c.is_thermal())
-                .cloned()
-                .collect();
-            hotfrac_io::crack_slip_png(
-                &suite.out.join(format!("fig5_slip_{:03}c.png", t as u32)),
-                f,
-                &r.cracks,
-                r.specimen_box,
-                &format!(
-                    "Fig. 5: {t} °C, D_s > D_n at the stop: all {:.3}, thermal {:.3}",
-                    slip_share(&r.cracks),
-                    slip_share(&th)
-                ),
-            )?;
-        }
+        hotfrac_io::crack_slip_png(
+            &suite.out.join(format!("fig5_slip_{:03}c.png", t as u32)),
+            r,
+            &format!(
+                "Fig. 5, {t} °C: D_s > D_n at the stop, {:.3} of all cracks",
+                slip_share(&r.cracks)
+            ),
+        )?;
     }
     let r25 = &runs[0];
     let tf = r25.summary.cracks_tensile as f64 / r25.cracks.len().max(1) as f64;
@@ -500,6 +485,75 @@ mod tests {
             x,
             y,
         }
+    }
+
+    /// `n` cracks of which `slipped` have D_s > D_n (a thermal crack every third).
+    fn cracks(n: usize, slipped: usize) -> Vec<CrackRow> {
+        (0..n)
+            .map(|k| CrackRow {
+                time_s: k as f64,
+                x: 0.0,
+                y: 0.0,
+                mode: CrackMode::Tensile,
+                i: 0,
+                j: 1,
+                dn_m: 1e-6,
+                ds_m: if k < slipped { 2e-6 } else { 0.5e-6 },
+                width_m: 1e-6,
+                cause: if k % 3 == 0 {
+                    hotfrac_core::record::CrackCause::Thermal
+                } else {
+                    hotfrac_core::record::CrackCause::Mechanical
+                },
+            })
+            .collect()
+    }
+
+    fn shares(cold: &[Vec<CrackRow>], hot: &[Vec<CrackRow>]) -> (Vec<f64>, Vec<f64>, bool) {
+        let s = |v: &[Vec<CrackRow>]| v.iter().map(Vec::as_slice).collect::<Vec<_>>();
+        slip_beyond_seeds(&s(cold), &s(hot))
+    }
+
+    #[test]
+    fn the_slip_criterion_passes_when_every_hot_seed_is_above_every_cold_one() {
+        // All cracks count, thermal ones included; equal D_s = D_n is not slip.
+        let mut tie = cracks(100, 36);
+        tie[0].ds_m = tie[0].dn_m;
+        let cold = [tie, cracks(100, 38), cracks(200, 72)];
+        let hot = [cracks(100, 43), cracks(100, 46), cracks(1000, 440)];
+        let (c, h, ok) = shares(&cold, &hot);
+        assert_eq!(c, vec![0.35, 0.38, 0.36]);
+        assert_eq!(h, vec![0.43, 0.46, 0.44]);
+        assert!(ok);
+    }
+
+    #[test]
+    fn the_slip_criterion_fails_when_the_seeds_overlap() {
+        // The hot mean (0.43) is above the cold mean (0.37), but one hot seed is below the
+        // largest cold seed: not beyond the scatter.
+        let cold = [cracks(100, 36), cracks(100, 40), cracks(100, 35)];
+        let hot = [cracks(100, 45), cracks(100, 39), cracks(100, 45)];
+        let (_, _, ok) = shares(&cold, &hot);
+        assert!(!ok);
+        // Equal shares do not pass either.
+        let (_, _, ok) = shares(&[cracks(100, 40)], &[cracks(100, 40)]);
+        assert!(!ok);
+    }
+
+    #[test]
+    fn the_slip_criterion_fails_on_too_few_cracks_or_nothing() {
+        // 49 cracks, all slipped: no share (NaN), and the criterion fails.
+        let (_, h, ok) = shares(&[cracks(100, 30)], &[cracks(100, 60), cracks(49, 49)]);
+        assert!(h[1].is_nan() && !ok);
+        let (c, _, ok) = shares(&[cracks(100, 30), cracks(10, 0)], &[cracks(100, 60)]);
+        assert!(c[1].is_nan() && !ok);
+        // 50 cracks are enough.
+        let (_, h, ok) = shares(&[cracks(100, 30)], &[cracks(50, 50)]);
+        assert_eq!(h, vec![1.0]);
+        assert!(ok);
+        // An empty side fails.
+        assert!(!shares(&[], &[cracks(100, 60)]).2);
+        assert!(!shares(&[cracks(100, 30)], &[]).2);
     }
 
     #[test]

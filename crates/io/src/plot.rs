@@ -8,7 +8,7 @@
 use crate::atomic::with_temp_path;
 use crate::style::{self, Rgb};
 use crate::IoError;
-use hotfrac_core::record::{CellFrame, CrackCause, CrackMode, CrackRow, ParticleFrame};
+use hotfrac_core::record::{CellFrame, CrackCause, CrackMode, CrackRow, ParticleFrame, RunRecord};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -214,40 +214,49 @@ fn slipped(c: &CrackRow) -> bool {
     c.ds_m > c.dn_m
 }
 
-/// A crack map of what each crack did: the particles of `frame` as in [`crack_pattern_png`],
-/// each crack a segment red ([`SLIPPED`]) where D_s > D_n at the time of its record (the stop, for
-/// a finished run) and blue ([`OPENED`]) otherwise; thermal cracks (formed in the furnace) one
-/// pixel wider on each side and outlined in black, drawn over the loading cracks. The side panel
-/// holds the legend and, for thermal, loading and all cracks, how many there are and how many
-/// slipped more than they opened.
-pub fn crack_slip_png(
-    path: &Path,
-    frame: &ParticleFrame,
-    cracks: &[CrackRow],
-    specimen_box: [f64; 4],
-    title: &str,
-) -> Result<(), IoError> {
-    let view = SpecimenView::new(frame, specimen_box);
+/// A crack map of what each crack of the finished `run` did by its stop: the particles of its
+/// last frame as in [`crack_pattern_png`], each crack a segment, red ([`SLIPPED`]) where its
+/// record has D_s > D_n (Eq. 28; the crack rows of a finished run hold the openings at the stop)
+/// and blue ([`OPENED`]) otherwise; thermal cracks (formed in the furnace) one pixel wider on
+/// each side and outlined in black, drawn over the loading cracks. The side panel holds the
+/// legend and, for thermal, loading and all cracks, how many there are and how many slipped
+/// more than they opened. Fails without writing when the run has no particle frame.
+pub fn crack_slip_png(path: &Path, run: &RunRecord, title: &str) -> Result<(), IoError> {
+    let frame = run
+        .frames
+        .last()
+        .ok_or_else(|| IoError::format(path, "the run has no particle frame"))?;
+    let view = SpecimenView::new(frame, run.specimen_box);
     render(path, view.image_size(), |root| {
-        let (chart_area, panel) = view.layout(root, title)?;
-        let mut chart = view.chart(&chart_area)?;
-        view.draw_discs(&mut chart, |_| ((215, 215, 215), Some((165, 165, 165))))?;
-        let stroke = crack_stroke(&view);
-        let colour = |c: &CrackRow| if slipped(c) { SLIPPED } else { OPENED };
-        let (thermal, loading): (Vec<&CrackRow>, Vec<&CrackRow>) =
-            cracks.iter().partition(|c| c.is_thermal());
-        draw_crack_segments(&mut chart, &view, &loading, |c| CrackInk {
-            colour: colour(c),
-            stroke,
-            halo: None,
-        })?;
-        draw_crack_segments(&mut chart, &view, &thermal, |c| CrackInk {
-            colour: colour(c),
-            stroke: stroke + 2,
-            halo: Some(THERMAL_OUTLINE),
-        })?;
-        slip_panel(&panel, stroke, &thermal, &loading)
+        draw_slip_map(root, &view, &run.cracks, title)
     })
+}
+
+/// The drawing of [`crack_slip_png`] on `root` (of the view's image size).
+fn draw_slip_map(
+    root: &Area<'_>,
+    view: &SpecimenView<'_>,
+    cracks: &[CrackRow],
+    title: &str,
+) -> DrawResult {
+    let (chart_area, panel) = view.layout(root, title)?;
+    let mut chart = view.chart(&chart_area)?;
+    view.draw_discs(&mut chart, |_| ((215, 215, 215), Some((165, 165, 165))))?;
+    let stroke = crack_stroke(view);
+    let colour = |c: &CrackRow| if slipped(c) { SLIPPED } else { OPENED };
+    let (thermal, loading): (Vec<&CrackRow>, Vec<&CrackRow>) =
+        cracks.iter().partition(|c| c.is_thermal());
+    draw_crack_segments(&mut chart, view, &loading, |c| CrackInk {
+        colour: colour(c),
+        stroke,
+        halo: None,
+    })?;
+    draw_crack_segments(&mut chart, view, &thermal, |c| CrackInk {
+        colour: colour(c),
+        stroke: stroke + 2,
+        halo: Some(THERMAL_OUTLINE),
+    })?;
+    slip_panel(&panel, stroke, &thermal, &loading)
 }
 
 /// The legend and the counts of [`crack_slip_png`]'s side panel.
@@ -1892,6 +1901,88 @@ mod tests {
         let p = dir.join("empty.png");
         crack_pattern_png(&p, &ParticleFrame::default(), &[], [f64::NAN; 4], "empty").unwrap();
         check_png(&p, 2_000);
+    }
+
+    /// Pixels of each of `colours` (within 40 per channel: the edges of thick lines are
+    /// blended) in the chart of the slip map of `cracks` on `frame`, drawn into memory.
+    fn slip_pixels(frame: &ParticleFrame, cracks: &[CrackRow], colours: &[Rgb]) -> Vec<usize> {
+        let view = SpecimenView::new(frame, [0.0, 0.0, 12.0e-3, 14.0e-3]);
+        let (w, h) = view.image_size();
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        ensure_font().unwrap();
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.fill(&WHITE).unwrap();
+            draw_slip_map(&root, &view, cracks, "slip").unwrap();
+            root.present().unwrap();
+        }
+        // The chart only (left of the panel, below the caption): the panel's text changes
+        // with the counts.
+        let chart_w = (view.plot_px().0 + 2 * MARGIN + Y_LABEL_AREA) as usize;
+        let (w, top) = (w as usize, CAPTION_PX as usize);
+        let in_chart = |k: usize| (k % w) < chart_w && (k / w) >= top;
+        let near = |p: &[u8], c: Rgb| {
+            [(p[0], c.0), (p[1], c.1), (p[2], c.2)]
+                .iter()
+                .all(|&(a, b)| a.abs_diff(b) <= 40)
+        };
+        colours
+            .iter()
+            .map(|&c| {
+                buf.chunks(3)
+                    .enumerate()
+                    .filter(|(k, p)| in_chart(*k) && near(p, c))
+                    .count()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_slip_map_colours_each_crack_by_what_it_did() {
+        let dir = test_dir("plot_slip");
+        let mut run = crate::test_support::sample_record();
+        let frame = run.frames.last().unwrap().clone();
+        // The sample's cracks all opened more than they slipped; make the first (mechanical)
+        // and the last (thermal) slip.
+        let opened = run.cracks.clone();
+        assert!(opened.iter().all(|c| !slipped(c)));
+        let mut mixed = opened.clone();
+        for k in [0, mixed.len() - 1] {
+            mixed[k].ds_m = 3.0 * mixed[k].dn_m;
+        }
+        assert!(mixed[mixed.len() - 1].is_thermal() && !mixed[0].is_thermal());
+        run.cracks = mixed.clone();
+        let p = dir.join("slip.png");
+        crack_slip_png(&p, &run, "slip").unwrap();
+        assert_eq!(
+            check_png(&p, 10_000),
+            SpecimenView::new(&frame, run.specimen_box).image_size()
+        );
+        let before = slip_pixels(&frame, &opened, &[SLIPPED, OPENED]);
+        let after = slip_pixels(&frame, &mixed, &[SLIPPED, OPENED]);
+        // No red before; two cracks turn from blue to red.
+        assert_eq!(before[0], 0);
+        assert!(after[0] > before[0] + 20, "{before:?} -> {after:?}");
+        assert!(after[1] + 20 < before[1], "{before:?} -> {after:?}");
+        // A thermal crack is outlined (black around it), a loading one is not: the thermal
+        // cracks alone give more black than no cracks, the loading cracks alone add none to
+        // the black of the axes.
+        let (th, mech): (Vec<CrackRow>, Vec<CrackRow>) =
+            opened.iter().cloned().partition(|c| c.is_thermal());
+        let black = |v: &[CrackRow]| slip_pixels(&frame, v, &[THERMAL_OUTLINE])[0];
+        let (none, with_th, with_mech) = (black(&[]), black(&th), black(&mech));
+        assert!(with_th > none + 20, "{none} {with_th}");
+        assert!(with_mech <= none + 5, "{none} {with_mech}");
+        // No cracks still draws; no frame is refused, nothing written.
+        run.cracks.clear();
+        let p = dir.join("empty.png");
+        crack_slip_png(&p, &run, "empty").unwrap();
+        check_png(&p, 2_000);
+        run.frames.clear();
+        let p = dir.join("none.png");
+        let e = crack_slip_png(&p, &run, "none").unwrap_err();
+        assert!(e.to_string().contains("no particle frame"), "{e}");
+        assert!(!p.exists());
     }
 
     #[test]
