@@ -510,8 +510,9 @@ mod tests {
     }
 
     fn shares(cold: &[Vec<CrackRow>], hot: &[Vec<CrackRow>]) -> (Vec<f64>, Vec<f64>, bool) {
-        let s = |v: &[Vec<CrackRow>]| v.iter().map(Vec::as_slice).collect::<Vec<_>>();
-        slip_beyond_seeds(&s(cold), &s(hot))
+        let c: Vec<&[CrackRow]> = cold.iter().map(Vec::as_slice).collect();
+        let h: Vec<&[CrackRow]> = hot.iter().map(Vec::as_slice).collect();
+        slip_beyond_seeds(&c, &h)
     }
 
     #[test]
