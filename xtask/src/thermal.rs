@@ -119,7 +119,9 @@ fn seated(c: &Curve) -> Option<(usize, usize)> {
 
 /// Strain travelled before the curve carries load (see [`seated`]), %; NaN without a peak.
 fn dead_travel(c: &Curve) -> f64 {
-    seated(c).map_or(f64::NAN, |(k, _)| c.x[k] - c.x.first().copied().unwrap_or(0.0))
+    seated(c).map_or(f64::NAN, |(k, _)| {
+        c.x[k] - c.x.first().copied().unwrap_or(0.0)
+    })
 }
 
 /// How non-linear the start of one loading curve (strain %, stress MPa) is. The linear part is
@@ -293,7 +295,11 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
     let travel_all: Vec<f64> = travel
         .iter()
         .copied()
-        .chain(s25.iter().chain(&s800).map(|r| dead_travel(&stress_strain_curve(r, ""))))
+        .chain(
+            s25.iter()
+                .chain(&s800)
+                .map(|r| dead_travel(&stress_strain_curve(r, ""))),
+        )
         .collect();
     let seated_ok = travel_all.iter().all(|&t| t <= MAX_DEAD_TRAVEL_PCT);
     let ok = seated_ok
