@@ -615,15 +615,19 @@ mod tests {
         assert!(!shares(&[cracks(100, 30)], &[]).2);
     }
 
-    #[test]
-    fn the_index_ignores_the_travel_before_the_specimen_is_seated() {
-        // 0.28 % of dead travel (no load), then a straight rise to a 100 MPa peak.
+    /// 0.28 % of dead travel (no load), then a straight rise to a 100 MPa peak.
+    fn travel_then_straight() -> Curve {
         let x: Vec<f64> = (0..=100).map(|k| 0.01 * k as f64).collect();
         let y: Vec<f64> = x
             .iter()
             .map(|&e| (200.0 * (e - 0.28)).clamp(0.0, 100.0))
             .collect();
-        let nl = nonlinearity_of(&curve(x, y));
+        curve(x, y)
+    }
+
+    #[test]
+    fn the_index_ignores_the_travel_before_the_specimen_is_seated() {
+        let nl = nonlinearity_of(&travel_then_straight());
         assert!(nl.abs() < 0.05, "straight seated start gave {nl}");
     }
 
@@ -685,12 +689,8 @@ mod tests {
 
     #[test]
     fn dead_travel_is_the_strain_before_the_curve_carries_load() {
+        let t = dead_travel(&travel_then_straight());
         let x: Vec<f64> = (0..=100).map(|k| 0.01 * k as f64).collect();
-        let y: Vec<f64> = x
-            .iter()
-            .map(|&e| (200.0 * (e - 0.28)).clamp(0.0, 100.0))
-            .collect();
-        let t = dead_travel(&curve(x.clone(), y));
         assert!((t - 0.29).abs() < 1e-9, "{t}");
         let seated_at_once: Vec<f64> = x.iter().map(|&e| (200.0 * e).min(100.0)).collect();
         assert!(dead_travel(&curve(x, seated_at_once)) < 0.011);
