@@ -98,9 +98,10 @@ fn initial_nonlinearity(r: &RunRecord) -> f64 {
 }
 
 /// Dead travel that a stricter check refuses, strain in %: a specimen that travels this far
-/// before it carries 1 % of its peak came out of the furnace split or with loose ends (the
-/// quick 800 °C specimens of the cycled N = 30 set: 0.26–0.30 %; every other treated
-/// specimen: 0.002 %, the first recorded row; docs/calibration.md).
+/// before it carries 1 % of its peak came out of the furnace split or with loose ends (with
+/// the cycled 30-step budget: 0.26 % for two quick 800 °C specimens, 0.14–0.16 % for the quick
+/// 600 °C ones at 0.9 and 1.35 °C/min; every quasi-static one: none, it carries load from the
+/// first recorded row; docs/calibration.md).
 const MAX_DEAD_TRAVEL_PCT: f64 = 0.05;
 
 /// The row from which a loading curve carries load: the one after the last row before the
