@@ -4,7 +4,12 @@
 use crate::suite::{crack_alignment, grid_cells_hit, report, share, spearman, Suite};
 use anyhow::Result;
 use hotfrac_core::record::{CrackMode, CrackRow, RunRecord};
-use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, Curve, LinePlot};
+use hotfrac_io::{
+    curve_measures::{closure_index, dead_travel},
+    line_plot_png,
+    outputs::stress_strain_curve,
+    Curve, LinePlot,
+};
 use hotfrac_scenario::Scenario;
 
 /// Treatment temperatures of Fig. 4 and Fig. 5, °C.
@@ -92,9 +97,9 @@ fn family(suite: &mut Suite) -> Result<Vec<RunRecord>> {
 }
 
 /// How non-linear the start of a stress–strain curve is, the closure of thermal cracks the
-/// paper reads in Fig. 4 (§4): see [`nonlinearity_of`].
+/// paper reads in Fig. 4 (§4): see [`closure_index`].
 fn initial_nonlinearity(r: &RunRecord) -> f64 {
-    nonlinearity_of(&stress_strain_curve(r, ""))
+    closure_index(&stress_strain_curve(r, ""))
 }
 
 /// Dead travel that a stricter check refuses, strain in %: a specimen that travels this far
@@ -104,64 +109,9 @@ fn initial_nonlinearity(r: &RunRecord) -> f64 {
 /// first recorded row; docs/calibration.md).
 const MAX_DEAD_TRAVEL_PCT: f64 = 0.05;
 
-/// The row from which a loading curve carries load: the one after the last row before the
-/// peak whose stress is below 1 % of the peak (0 if none), and the peak row. A specimen that
-/// came out of the furnace split, or with loose grains at its ends, first travels with next to
-/// no load, sometimes after a brief contact spike; that travel is not crack closure.
-fn seated(c: &Curve) -> Option<(usize, usize)> {
-    let peak = c.y.iter().copied().fold(0.0, f64::max);
-    let k_pk = (0..c.y.len()).find(|&k| c.y[k] >= peak && peak > 0.0)?;
-    let k_seat = (0..k_pk)
-        .rev()
-        .find(|&k| c.y[k] < 0.01 * peak)
-        .map_or(0, |k| k + 1);
-    Some((k_seat, k_pk))
-}
-
-/// Strain travelled before the curve carries load (see [`seated`]), %; NaN without a peak.
-fn dead_travel(c: &Curve) -> f64 {
-    seated(c).map_or(f64::NAN, |(k, _)| {
-        c.x[k] - c.x.first().copied().unwrap_or(0.0)
-    })
-}
-
-/// How non-linear the start of one loading curve (strain %, stress MPa) is. The linear part is
-/// the least-squares line through the rows, from the seated start ([`seated`]) to the peak,
-/// whose stress lies between 20 % and 60 % of the peak; the index is the strain from the seated
-/// start to where that line reaches zero stress, as a fraction of the strain from the seated
-/// start to 60 % of the peak. 0 for a straight start; > 0 when the start is softer than the
-/// linear part (cracks closing first: concave up); < 0 when it is stiffer (damage from the
-/// start). It reads every row of the start: the previous index, 1 − secant(5 → 15 %) /
-/// secant(15 → 45 %), went from −0.03 to 0.51 between two 800 °C curves that look alike,
-/// on a 0.05 MPa dip of one row (docs/calibration.md).
-fn nonlinearity_of(c: &Curve) -> f64 {
-    let Some((k_seat, k_pk)) = seated(c) else {
-        return f64::NAN;
-    };
-    let peak = c.y[k_pk];
-    let rows: Vec<(f64, f64)> = (k_seat..=k_pk)
-        .map(|k| (c.x[k], c.y[k]))
-        .filter(|&(_, y)| (0.2 * peak..=0.6 * peak).contains(&y))
-        .collect();
-    let Some(k60) = (k_seat..=k_pk).find(|&k| c.y[k] >= 0.6 * peak) else {
-        return f64::NAN;
-    };
-    if rows.len() < 3 {
-        return f64::NAN;
-    }
-    let n = rows.len() as f64;
-    let mx = rows.iter().map(|r| r.0).sum::<f64>() / n;
-    let my = rows.iter().map(|r| r.1).sum::<f64>() / n;
-    let sxx: f64 = rows.iter().map(|r| (r.0 - mx).powi(2)).sum();
-    let sxy: f64 = rows.iter().map(|r| (r.0 - mx) * (r.1 - my)).sum();
-    let x_seat = c.x[k_seat];
-    let span = c.x[k60] - x_seat;
-    if sxx <= 0.0 || sxy <= 0.0 || span <= 0.0 {
-        return f64::NAN;
-    }
-    // Zero-stress intercept of the linear part.
-    let x0 = mx - my * sxx / sxy;
-    (x0 - x_seat) / span
+/// [`dead_travel`] of a run's loading curve, %.
+fn run_dead_travel(r: &RunRecord) -> f64 {
+    dead_travel(&stress_strain_curve(r, ""))
 }
 
 /// A family of uniaxial stress–strain curves in one PNG.
@@ -270,10 +220,7 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
         .map(|r| r.summary.peak_strain.unwrap_or(f64::NAN) * 100.0)
         .collect();
     let nl: Vec<f64> = runs.iter().map(initial_nonlinearity).collect();
-    let travel: Vec<f64> = runs
-        .iter()
-        .map(|r| dead_travel(&stress_strain_curve(r, "")))
-        .collect();
+    let travel: Vec<f64> = runs.iter().map(run_dead_travel).collect();
     let rise = spearman(&ucs[..3]);
     let fall = spearman(&ucs[2..]);
     let e_fall = spearman(&e[2..]);
@@ -296,11 +243,7 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
     let travel_all: Vec<f64> = travel
         .iter()
         .copied()
-        .chain(
-            s25.iter()
-                .chain(&s800)
-                .map(|r| dead_travel(&stress_strain_curve(r, ""))),
-        )
+        .chain(s25.iter().chain(&s800).map(run_dead_travel))
         .collect();
     let seated_ok = travel_all.iter().all(|&t| t <= MAX_DEAD_TRAVEL_PCT);
     let ok = seated_ok
@@ -467,10 +410,10 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         let seated_peak = |r: &RunRecord| {
             r.summary
                 .peak_strain
-                .map(|v| v * 100.0 - dead_travel(&stress_strain_curve(r, "")))
+                .map(|v| v * 100.0 - run_dead_travel(r))
         };
         let eps = get(&seated_peak);
-        let travel = get(&|r| Some(dead_travel(&stress_strain_curve(r, ""))));
+        let travel = get(&|r| Some(run_dead_travel(r)));
         let intact = travel.iter().all(|&t| t <= MAX_DEAD_TRAVEL_PCT);
         let fo: Vec<String> = runs
             .iter()
@@ -537,14 +480,6 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn curve(x: Vec<f64>, y: Vec<f64>) -> Curve {
-        Curve {
-            label: String::new(),
-            x,
-            y,
-        }
-    }
 
     /// `n` cracks of which `slipped` have D_s > D_n (a thermal crack every third).
     fn cracks(n: usize, slipped: usize) -> Vec<CrackRow> {
@@ -614,86 +549,5 @@ mod tests {
         // An empty side fails.
         assert!(!shares(&[], &[cracks(100, 60)]).2);
         assert!(!shares(&[cracks(100, 30)], &[]).2);
-    }
-
-    /// 0.28 % of dead travel (no load), then a straight rise to a 100 MPa peak.
-    fn travel_then_straight() -> Curve {
-        let x: Vec<f64> = (0..=100).map(|k| 0.01 * k as f64).collect();
-        let y: Vec<f64> = x
-            .iter()
-            .map(|&e| (200.0 * (e - 0.28)).clamp(0.0, 100.0))
-            .collect();
-        curve(x, y)
-    }
-
-    #[test]
-    fn the_index_ignores_the_travel_before_the_specimen_is_seated() {
-        let nl = nonlinearity_of(&travel_then_straight());
-        assert!(nl.abs() < 0.05, "straight seated start gave {nl}");
-    }
-
-    #[test]
-    fn a_contact_spike_before_the_travel_does_not_start_the_curve() {
-        // A spike to 8 % of the peak at 0.01 %, free travel to 0.29 %, then a straight rise.
-        let x: Vec<f64> = (0..=100).map(|k| 0.01 * k as f64).collect();
-        let y: Vec<f64> = x
-            .iter()
-            .enumerate()
-            .map(|(k, &e)| {
-                if k == 1 {
-                    8.0
-                } else {
-                    (200.0 * (e - 0.29)).clamp(0.0, 100.0)
-                }
-            })
-            .collect();
-        let nl = nonlinearity_of(&curve(x, y));
-        assert!(nl.abs() < 0.05, "straight start after a spike gave {nl}");
-    }
-
-    #[test]
-    fn the_index_grows_with_a_concave_up_start() {
-        // σ = 100 (e/0.5)^2 up to the peak: stiffening from the start (crack closure).
-        let x: Vec<f64> = (0..=100).map(|k| 0.005 * k as f64).collect();
-        let y: Vec<f64> = x.iter().map(|&e| 100.0 * (e / 0.5).powi(2)).collect();
-        let nl = nonlinearity_of(&curve(x.clone(), y));
-        assert!(nl > 0.2, "concave-up start gave {nl}");
-        let straight: Vec<f64> = x.iter().map(|&e| 200.0 * e).collect();
-        assert!(nonlinearity_of(&curve(x.clone(), straight)).abs() < 0.05);
-        // Softening from the start (concave down): negative.
-        let down: Vec<f64> = x
-            .iter()
-            .map(|&e| 100.0 * (1.0 - (1.0 - e / 0.5).powi(2)))
-            .collect();
-        let nd = nonlinearity_of(&curve(x, down));
-        assert!(nd < -0.1, "concave-down start gave {nd}");
-    }
-
-    #[test]
-    fn one_row_near_the_threshold_does_not_move_the_index() {
-        // A straight rise to 40 MPa with ±0.3 MPa of ripple, one row of it dipping at 5 % of the
-        // peak: the index of three rows (5 / 15 / 45 %) read −0.03 or 0.51 on two such curves.
-        let x: Vec<f64> = (0..=200).map(|k| 0.001 * k as f64).collect();
-        let ripple = |k: usize| 0.3 * ((k as f64) * 2.1).sin();
-        let y: Vec<f64> = x
-            .iter()
-            .enumerate()
-            .map(|(k, &e)| (400.0 * e + ripple(k)).min(40.0))
-            .collect();
-        let base = nonlinearity_of(&curve(x.clone(), y.clone()));
-        let mut dipped = y;
-        dipped[5] = 1.7;
-        let d = nonlinearity_of(&curve(x.clone(), dipped));
-        assert!(base.abs() < 0.05 && d.abs() < 0.05, "{base} {d}");
-        assert!((base - d).abs() < 0.02, "{base} {d}");
-    }
-
-    #[test]
-    fn dead_travel_is_the_strain_before_the_curve_carries_load() {
-        let t = dead_travel(&travel_then_straight());
-        let x: Vec<f64> = (0..=100).map(|k| 0.01 * k as f64).collect();
-        assert!((t - 0.29).abs() < 1e-9, "{t}");
-        let seated_at_once: Vec<f64> = x.iter().map(|&e| (200.0 * e).min(100.0)).collect();
-        assert!(dead_travel(&curve(x, seated_at_once)) < 0.011);
     }
 }

@@ -16,9 +16,13 @@
 //!   measure) of each group and by orientation of the pair normal to the load axis;
 //! - over the loading (start → stop), the relative displacement of each crack pair's centres:
 //!   its tangential part against its normal part (opening positive), for thermal and loading
-//!   cracks.
+//!   cracks;
+//! - the loading curve's dead travel, peak strain from the seated start and closure index
+//!   ([`hotfrac_io::curve_measures`], the measures of fig4 and fig19), and the D_s > D_n share of
+//!   all cracks at the stop (fig5's measure).
 
 use hotfrac_core::record::{CrackRow, ParticleFrame, RunRecord};
+use hotfrac_io::curve_measures;
 
 fn quantiles(mut v: Vec<f64>) -> String {
     if v.is_empty() {
@@ -78,6 +82,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r.summary.youngs_modulus_gpa.unwrap_or(f64::NAN),
         thermal.len(),
         loading.len()
+    );
+    let curve = hotfrac_io::outputs::stress_strain_curve(&r, "");
+    let travel = curve_measures::dead_travel(&curve);
+    let slipped = r.cracks.iter().filter(|c| c.ds_m > c.dn_m).count();
+    println!(
+        "loading curve: dead travel {travel:.3} %, peak strain from the seated start {:.3} %, closure index {:.3}; D_s > D_n at the stop, all cracks: {:.3} ({slipped} of {})",
+        r.summary.peak_strain.unwrap_or(f64::NAN) * 100.0 - travel,
+        curve_measures::closure_index(&curve),
+        slipped as f64 / r.cracks.len().max(1) as f64,
+        r.cracks.len()
     );
     let th = r.thermal();
     if let Some(th) = th {

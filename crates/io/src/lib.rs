@@ -45,6 +45,7 @@
 pub mod atomic;
 pub mod checkpoint;
 pub mod csv;
+pub mod curve_measures;
 pub mod error;
 pub mod json;
 pub mod mcap;
