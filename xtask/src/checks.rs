@@ -5,7 +5,7 @@ use crate::suite::{
     TABLE3,
 };
 use anyhow::Result;
-use hotfrac_core::record::{CrackMode, RunRecord};
+use hotfrac_core::record::{CrackMode, CrackRow, RunRecord};
 use hotfrac_io::{line_plot_png, outputs::stress_strain_curve, Curve, LinePlot};
 use hotfrac_mechanics::DampingModel;
 use hotfrac_scenario::{PackingSource, Scenario};
@@ -330,9 +330,10 @@ pub(crate) fn fig7(suite: &mut Suite) -> Result<()> {
         }
         let cells = grid_cells_hit(&r.cracks, r.specimen_box, 4, 8);
         let n = r.cracks.len();
-        let (slip, counted) = share(r.cracks.iter().filter(|c| c.width_m > 0.0), |c| {
-            c.ds_m > c.dn_m
-        });
+        let (slip, counted) = share(
+            r.cracks.iter().filter(|c| c.width_m > 0.0),
+            CrackRow::slipped,
+        );
         // `slip > 0.5` is false for NaN (fewer than 50 cracks).
         let this = cells >= 16 && 2 * n >= n0 && slip > 0.5;
         high_ok &= this;
@@ -599,7 +600,7 @@ mod tests {
         assert_eq!(grid_cells_hit(&cs[..0], bx, 4, 8), 0);
         // 66 cracks, two of them slipped more than they opened.
         let twice: Vec<CrackRow> = cs.iter().chain(&cs).cloned().collect();
-        let (s, n) = share(&twice, |c| c.ds_m > c.dn_m);
+        let (s, n) = share(&twice, CrackRow::slipped);
         assert_eq!(n, 66);
         assert!((s - 2.0 / 66.0).abs() < 1e-15);
         // Fewer than 50 cracks: no share.

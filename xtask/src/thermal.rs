@@ -96,12 +96,6 @@ fn family(suite: &mut Suite) -> Result<Vec<RunRecord>> {
     suite.run_many(items)
 }
 
-/// How non-linear the start of a stress–strain curve is, the closure of thermal cracks the
-/// paper reads in Fig. 4 (§4): see [`closure_index`].
-fn initial_nonlinearity(r: &RunRecord) -> f64 {
-    closure_index(&stress_strain_curve(r, ""))
-}
-
 /// Dead travel that a stricter check refuses, strain in %: a specimen that travels this far
 /// before it carries 1 % of its peak came out of the furnace split or with loose ends (with
 /// the cycled 30-step budget: 0.26 % for two quick 800 °C specimens, 0.14–0.16 % for the quick
@@ -109,9 +103,25 @@ fn initial_nonlinearity(r: &RunRecord) -> f64 {
 /// first recorded row; docs/calibration.md).
 const MAX_DEAD_TRAVEL_PCT: f64 = 0.05;
 
-/// [`dead_travel`] of a run's loading curve, %.
-fn run_dead_travel(r: &RunRecord) -> f64 {
-    dead_travel(&stress_strain_curve(r, ""))
+/// The dead travel (%) and the closure index of one loading curve ([`dead_travel`],
+/// [`closure_index`]: how non-linear the start is, the closure of thermal cracks the paper
+/// reads in Fig. 4, §4).
+fn start_of(c: &Curve) -> (f64, f64) {
+    (dead_travel(c), closure_index(c))
+}
+
+/// Peak strain from the seated start, %: the run's peak strain less the dead travel `travel`
+/// (%) of its loading curve. A specimen that came out of the furnace split first travels
+/// without load, and that travel is not the ductility of Fig. 19.
+fn seated_peak(r: &RunRecord, travel: f64) -> f64 {
+    r.summary.peak_strain.map_or(f64::NAN, |v| v * 100.0) - travel
+}
+
+/// [`start_of`] of each run's loading curve: (dead travels, closure indices).
+fn starts(runs: &[RunRecord]) -> (Vec<f64>, Vec<f64>) {
+    runs.iter()
+        .map(|r| start_of(&stress_strain_curve(r, "")))
+        .unzip()
 }
 
 /// A family of uniaxial stress–strain curves in one PNG.
@@ -140,7 +150,7 @@ fn fmt_list(v: &[f64], digits: usize) -> String {
 /// stop, for a finished run): D_s > D_n (Eq. 28), as fig7 reads splitting against shear. NaN
 /// over fewer than [`crate::suite::MIN_CRACKS_FOR_SHARE`] cracks.
 fn slip_share<'a>(cracks: impl IntoIterator<Item = &'a CrackRow>) -> f64 {
-    share(cracks, |c| c.ds_m > c.dn_m).0
+    share(cracks, CrackRow::slipped).0
 }
 
 /// The crack rows of each run of `runs`.
@@ -197,11 +207,12 @@ pub fn fig3(suite: &mut Suite) -> Result<()> {
 /// fig4: the treated stress–strain family and its trends.
 pub fn fig4(suite: &mut Suite) -> Result<()> {
     let runs = family(suite)?;
-    let curves = runs
+    let curves: Vec<Curve> = runs
         .iter()
         .zip(TEMPERATURES)
         .map(|(r, t)| stress_strain_curve(r, &format!("{t} °C")))
         .collect();
+    let (travel, nl): (Vec<f64>, Vec<f64>) = curves.iter().map(start_of).unzip();
     stress_strain_png(
         &suite.out.join("fig4_stress_strain.png"),
         "Fig. 4: uniaxial compression after heating to T at 0.45 °C/min and cooling".into(),
@@ -219,8 +230,6 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
         .iter()
         .map(|r| r.summary.peak_strain.unwrap_or(f64::NAN) * 100.0)
         .collect();
-    let nl: Vec<f64> = runs.iter().map(initial_nonlinearity).collect();
-    let travel: Vec<f64> = runs.iter().map(run_dead_travel).collect();
     let rise = spearman(&ucs[..3]);
     let fall = spearman(&ucs[2..]);
     let e_fall = spearman(&e[2..]);
@@ -232,8 +241,8 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
     // temperature.
     let s25 = seeds(suite, 25.0, 0.45)?;
     let s800 = seeds(suite, 800.0, 0.45)?;
-    let nl25: Vec<f64> = s25.iter().map(initial_nonlinearity).collect();
-    let nl800: Vec<f64> = s800.iter().map(initial_nonlinearity).collect();
+    let (travel25, nl25) = starts(&s25);
+    let (travel800, nl800) = starts(&s800);
     let (m25, m800) = (mean(&nl25), mean(&nl800));
     let scatter = spread(&nl25).max(spread(&nl800));
     // Written so that a NaN fails.
@@ -243,7 +252,8 @@ pub fn fig4(suite: &mut Suite) -> Result<()> {
     let travel_all: Vec<f64> = travel
         .iter()
         .copied()
-        .chain(s25.iter().chain(&s800).map(run_dead_travel))
+        .chain(travel25)
+        .chain(travel800)
         .collect();
     let seated_ok = travel_all.iter().all(|&t| t <= MAX_DEAD_TRAVEL_PCT);
     let ok = seated_ok
@@ -388,11 +398,12 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
             .map(|&rate| treated(suite, target, rate))
             .collect::<Result<Vec<_>>>()?;
         let runs = suite.run_many(items)?;
-        let curves = runs
+        let curves: Vec<Curve> = runs
             .iter()
             .zip(RATES)
             .map(|(r, rate)| stress_strain_curve(r, &format!("{rate} °C/min")))
             .collect();
+        let travel: Vec<f64> = curves.iter().map(dead_travel).collect();
         stress_strain_png(
             &suite
                 .out
@@ -405,15 +416,11 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         };
         let ucs = get(&|r| r.summary.peak_stress_mpa);
         let e = get(&|r| r.summary.youngs_modulus_gpa);
-        // Peak strain from the seated start: a specimen that came out of the furnace split
-        // first travels without load, and that travel is not the ductility of Fig. 19.
-        let seated_peak = |r: &RunRecord| {
-            r.summary
-                .peak_strain
-                .map(|v| v * 100.0 - run_dead_travel(r))
-        };
-        let eps = get(&seated_peak);
-        let travel = get(&|r| Some(run_dead_travel(r)));
+        let eps: Vec<f64> = runs
+            .iter()
+            .zip(&travel)
+            .map(|(r, &t)| seated_peak(r, t))
+            .collect();
         let intact = travel.iter().all(|&t| t <= MAX_DEAD_TRAVEL_PCT);
         let fo: Vec<String> = runs
             .iter()
@@ -449,7 +456,12 @@ pub fn fig19(suite: &mut Suite) -> Result<()> {
         let sc = [
             spread(&sget(&|r| r.summary.peak_stress_mpa)),
             spread(&sget(&|r| r.summary.youngs_modulus_gpa)),
-            spread(&sget(&seated_peak)),
+            spread(
+                &sd.iter()
+                    .zip(&starts(&sd).0)
+                    .map(|(r, &t)| seated_peak(r, t))
+                    .collect::<Vec<_>>(),
+            ),
         ];
         let n = RATES.len() - 1;
         let change = [ucs[0] - ucs[n], e[0] - e[n], eps[n] - eps[0]];

@@ -136,6 +136,13 @@ impl CrackRow {
     pub fn is_thermal(&self) -> bool {
         self.cause == CrackCause::Thermal
     }
+
+    /// Whether the crack slipped more than it opened by the time of its record (the stop, for a
+    /// finished run): D_s > D_n of Eq. 28, the split between shear and opening that fig5, fig7
+    /// and the slip map read.
+    pub fn slipped(&self) -> bool {
+        self.ds_m > self.dn_m
+    }
 }
 
 /// What every run reports in `summary.json` (issue 2 item 8). Stresses in MPa, compression

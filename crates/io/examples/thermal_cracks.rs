@@ -50,7 +50,7 @@ fn dist(f: &ParticleFrame, i: u32, j: u32) -> f64 {
 }
 
 fn slip_share(v: &[&CrackRow]) -> f64 {
-    v.iter().filter(|c| c.ds_m > c.dn_m).count() as f64 / v.len().max(1) as f64
+    v.iter().filter(|c| c.slipped()).count() as f64 / v.len().max(1) as f64
 }
 
 /// (tangential, normal) relative displacement of the pair's centres from frame `a` to `b`, in
@@ -85,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let curve = hotfrac_io::outputs::stress_strain_curve(&r, "");
     let travel = curve_measures::dead_travel(&curve);
-    let slipped = r.cracks.iter().filter(|c| c.ds_m > c.dn_m).count();
+    let slipped = r.cracks.iter().filter(|c| c.slipped()).count();
     println!(
         "loading curve: dead travel {travel:.3} %, peak strain from the seated start {:.3} %, closure index {:.3}; D_s > D_n at the stop, all cracks: {:.3} ({slipped} of {})",
         r.summary.peak_strain.unwrap_or(f64::NAN) * 100.0 - travel,

@@ -209,11 +209,6 @@ const OPENED: Rgb = PALETTE[0];
 /// Colour of the outline (halo) of a thermal crack in [`crack_slip_png`].
 const THERMAL_OUTLINE: Rgb = (0, 0, 0);
 
-/// Whether a crack slipped more than it opened: D_s > D_n (Eq. 28) at the time of its record.
-fn slipped(c: &CrackRow) -> bool {
-    c.ds_m > c.dn_m
-}
-
 /// A crack map of what each crack of the finished `run` did by its stop: the particles of its
 /// last frame as in [`crack_pattern_png`], each crack a segment, red ([`SLIPPED`]) where its
 /// record has D_s > D_n (Eq. 28; the crack rows of a finished run hold the openings at the stop)
@@ -243,7 +238,7 @@ fn draw_slip_map(
     let mut chart = view.chart(&chart_area)?;
     view.draw_discs(&mut chart, |_| ((215, 215, 215), Some((165, 165, 165))))?;
     let stroke = crack_stroke(view);
-    let colour = |c: &CrackRow| if slipped(c) { SLIPPED } else { OPENED };
+    let colour = |c: &CrackRow| if c.slipped() { SLIPPED } else { OPENED };
     let (thermal, loading): (Vec<&CrackRow>, Vec<&CrackRow>) =
         cracks.iter().partition(|c| c.is_thermal());
     draw_crack_segments(&mut chart, view, &loading, |c| CrackInk {
@@ -295,7 +290,7 @@ fn slip_panel(
         y += 26;
     }
     let count = |v: &[&CrackRow]| {
-        let k = v.iter().filter(|c| slipped(c)).count();
+        let k = v.iter().filter(|c| c.slipped()).count();
         let share = if v.is_empty() {
             "-".to_string()
         } else {
@@ -1945,7 +1940,7 @@ mod tests {
         // The sample's cracks all opened more than they slipped; make the first (mechanical)
         // and the last (thermal) slip.
         let opened = run.cracks.clone();
-        assert!(opened.iter().all(|c| !slipped(c)));
+        assert!(opened.iter().all(|c| !c.slipped()));
         let mut mixed = opened.clone();
         for k in [0, mixed.len() - 1] {
             mixed[k].ds_m = 3.0 * mixed[k].dn_m;
